@@ -1,0 +1,57 @@
+"""chainsearch: active object search with chain graphs, MCMC, node maps and ant colonies.
+
+The public API is re-exported here; see ``__all__``.
+"""
+
+from chainsearch.exceptions import (
+    ChainsearchError,
+    DataError,
+    EvidenceError,
+    FormatError,
+    InferenceError,
+    ModelError,
+    NotFittedError,
+)
+from chainsearch.inference import (
+    exact_joint,
+    exact_marginals,
+    log_probability_of_evidence,
+    probability_of_evidence,
+)
+from chainsearch.model import (
+    ChainGraph,
+    Factor,
+    build_model,
+    from_pgmpy,
+    load_model,
+    read_bif,
+    save_model,
+    to_document,
+    to_pgmpy,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ChainsearchError",
+    "ModelError",
+    "EvidenceError",
+    "InferenceError",
+    "FormatError",
+    "DataError",
+    "NotFittedError",
+    "ChainGraph",
+    "Factor",
+    "build_model",
+    "to_document",
+    "load_model",
+    "save_model",
+    "from_pgmpy",
+    "to_pgmpy",
+    "read_bif",
+    "exact_marginals",
+    "exact_joint",
+    "probability_of_evidence",
+    "log_probability_of_evidence",
+    "__version__",
+]

@@ -1,0 +1,28 @@
+"""Where the shipped data (``datasets/`` beside the package) lives."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from chainsearch.exceptions import ChainsearchError
+
+__all__ = ["datasets_dir", "dataset_path"]
+
+
+def datasets_dir() -> Path:
+    """The ``datasets/`` folder of this checkout."""
+    return Path(__file__).resolve().parent.parent / "datasets"
+
+
+def dataset_path(*parts: str) -> Path:
+    """Path of a shipped data file, e.g. ``dataset_path("models", "two-viewpoints.yaml")``.
+
+    Raises
+    ------
+    ChainsearchError
+        If the file is not there (the package was installed without its data).
+    """
+    path = datasets_dir().joinpath(*parts)
+    if not path.exists():
+        raise ChainsearchError(f"shipped data file {'/'.join(parts)!r} not found under {datasets_dir()}")
+    return path

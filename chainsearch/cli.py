@@ -1,0 +1,103 @@
+"""The ``chainsearch`` command."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from collections.abc import Sequence
+
+import numpy as np
+
+from chainsearch.exceptions import ChainsearchError
+
+__all__ = ["main"]
+
+
+def _parse_evidence(items: Sequence[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise SystemExit(f"chainsearch: evidence {item!r}: expected VARIABLE=STATE")
+        k, v = item.split("=", 1)
+        out[k] = v
+    return out
+
+
+def _coerce_evidence(g, evidence: dict[str, str]) -> dict:
+    # States typed on a command line are strings; match them to the model's labels by their text.
+    out = {}
+    for name, text in evidence.items():
+        if name in g:
+            by_text = {str(s): s for s in g.states(name)}
+            out[name] = by_text.get(text, text)
+        else:
+            out[name] = text
+    return out
+
+
+def format_marginals(g, marginals: dict[str, np.ndarray], *, digits: int = 4) -> str:
+    """One line per variable: ``name  state=p  state=p ...``."""
+    width = max((len(v) for v in marginals), default=0)
+    lines = []
+    for v, m in marginals.items():
+        cells = "  ".join(f"{s}={p:.{digits}f}" for s, p in zip(g.states(v), m))
+        lines.append(f"{v:<{width}}  {cells}")
+    return "\n".join(lines)
+
+
+def _cmd_marginals(args: argparse.Namespace) -> int:
+    from chainsearch.inference.exact import exact_marginals
+    from chainsearch.model.document import load_model
+
+    g = load_model(args.model)
+    evidence = _coerce_evidence(g, _parse_evidence(args.evidence))
+    m = exact_marginals(g, evidence=evidence)
+    if args.variables:
+        m = {v: m[v] for v in args.variables if v in m}
+    print(f"model: {args.model}  ({g!r})")
+    print(f"evidence: {evidence or 'none'}")
+    print(format_marginals(g, m))
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from chainsearch._datasets import dataset_path
+
+    path = dataset_path("models", "two-viewpoints.yaml")
+    try:
+        path = path.relative_to(Path.cwd())
+    except ValueError:
+        pass
+    print("chainsearch demo: posterior marginals of the shipped two-viewpoint model,")
+    print("after the robot saw a toothbrush from viewpoint 1.\n")
+    ns = argparse.Namespace(model=str(path), evidence=["O[toothbrush,1]=yes", "O[mug,1]=no"], variables=None)
+    return _cmd_marginals(ns)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="chainsearch", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("marginals", help="exact posterior marginals of a model file (JSON/YAML document)")
+    p.add_argument("model", help="model document (.json, .yaml)")
+    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
+    p.add_argument("-v", "--variables", nargs="*", default=None, metavar="VAR", help="only these variables")
+    p.set_defaults(func=_cmd_marginals)
+
+    p = sub.add_parser("demo", help="the main job on shipped data")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ChainsearchError as exc:
+        print(f"chainsearch: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,260 @@
+"""Exact inference for chain graphs under LWF semantics, by variable elimination.
+
+Each chain component tau contributes its factors (potentials inside it and CPDs pointing into
+it) and, where the component has parents and its normaliser ``Z(x_pa)`` is not constant, the
+factor ``1 / Z(x_pa)``. The product of all these is the LWF joint. Queries then prune the
+components that are neither queried, observed nor ancestors of either (their conditionals sum to
+one) and eliminate the rest with a greedy min-weight order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from chainsearch.exceptions import EvidenceError, InferenceError, ModelError
+from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, eliminate
+from chainsearch.model.chain_graph import ChainGraph
+
+__all__ = [
+    "exact_marginals",
+    "exact_joint",
+    "probability_of_evidence",
+    "log_probability_of_evidence",
+    "check_evidence",
+]
+
+
+@dataclass(frozen=True)
+class _LWF:
+    factors: tuple[tuple[int, WorkFactor], ...]  # (component index, factor)
+    components: tuple[frozenset[str], ...]
+    component_of: dict[str, int]
+    component_parents: tuple[frozenset[int], ...]  # parent component indices
+    normalisers: tuple[WorkFactor, ...]  # the 1 / Z(x_pa) factors, also inside ``factors``
+
+
+def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
+    cached = getattr(g, "_lwf_cache", None)
+    if cached is not None and cached[0] == g._version:
+        return cached[1]
+    comps = g.chain_components()
+    comp_of = {v: i for i, c in enumerate(comps) for v in c}
+    cards = {v: g.cardinality(v) for v in g.variables}
+    by_comp: list[list[WorkFactor]] = [[] for _ in comps]
+    n_cpds = [0] * len(comps)
+    for f in g.factors():
+        home = comp_of[f.child] if f.kind == "cpd" else comp_of[f.variables[0]]
+        by_comp[home].append((f.variables, f.table))
+        n_cpds[home] += f.kind == "cpd"
+    out: list[tuple[int, WorkFactor]] = []
+    parents_of: list[frozenset[int]] = []
+    normalisers: list[WorkFactor] = []
+    for i, comp in enumerate(comps):
+        pa = g.component_parents(comp)
+        parents_of.append(frozenset(comp_of[p] for p in pa))
+        fs = by_comp[i]
+        if not fs:  # a variable with no factor at all is uniform
+            (v,) = comp
+            fs = [((v,), np.ones(cards[v]))]
+        out.extend((i, f) for f in fs)
+        if len(comp) == 1 and len(fs) == 1 and n_cpds[i] == 1:
+            continue  # a lone CPD is normalised already
+        z, log_scale = eliminate(fs, pa, cards, max_factor_size=max_factor_size)
+        if (z <= 0).any():
+            idx = tuple(int(j) for j in np.argwhere(z <= 0)[0])
+            config = {p: g.states(p)[j] for p, j in zip(pa, idx)}
+            raise ModelError(
+                f"chain component {sorted(comp)}: its factors have total weight zero for parent "
+                f"configuration {config}, so p(x_tau | x_pa) is undefined"
+            )
+        if pa and not np.allclose(z, z.flat[0], rtol=1e-13, atol=0.0):
+            out.append((i, (pa, 1.0 / z)))
+            normalisers.append((pa, 1.0 / z))
+        # A constant normaliser only rescales the joint; results are normalised at the end.
+    result = _LWF(tuple(out), tuple(comps), comp_of, tuple(parents_of), tuple(normalisers))
+    g._lwf_cache = (g._version, result)  # type: ignore[attr-defined]
+    return result
+
+
+def check_evidence(g: ChainGraph, evidence: Mapping[str, Hashable] | None) -> dict[str, int]:
+    """Map ``{name: state label}`` to ``{name: state index}``, raising :class:`EvidenceError`."""
+    if evidence is None:
+        return {}
+    if not isinstance(evidence, Mapping):
+        raise EvidenceError(f"evidence: expected a mapping {{variable: state}}, got {type(evidence).__name__}")
+    out = {}
+    for name, state in evidence.items():
+        if name not in g:
+            raise EvidenceError(f"evidence names unknown variable {name!r}")
+        states = g.states(name)
+        try:
+            out[name] = states.index(state)
+        except ValueError:
+            raise EvidenceError(
+                f"evidence {name}={state!r}: unknown state; {name!r} has states {list(states)}"
+            ) from None
+    return out
+
+
+def _reduce(factor: WorkFactor, ev: Mapping[str, int]) -> WorkFactor:
+    scope, table = factor
+    if not any(v in ev for v in scope):
+        return factor
+    index = tuple(ev[v] if v in ev else slice(None) for v in scope)
+    return tuple(v for v in scope if v not in ev), table[index]
+
+
+def _relevant_factors(
+    g: ChainGraph, lwf: _LWF, targets: Sequence[str], ev: Mapping[str, int]
+) -> list[WorkFactor]:
+    # Components that are neither queried, observed, nor ancestors of those sum to one: drop them.
+    stack = [lwf.component_of[v] for v in (*targets, *ev)]
+    needed: set[int] = set()
+    while stack:
+        c = stack.pop()
+        if c in needed:
+            continue
+        needed.add(c)
+        stack.extend(lwf.component_parents[c])
+    return [_reduce(f, ev) for c, f in lwf.factors if c in needed]
+
+
+def _joint(g, variables, ev, max_factor_size) -> tuple[np.ndarray, float]:
+    lwf = _lwf(g, max_factor_size)
+    cards = {v: g.cardinality(v) for v in g.variables}
+    factors = _relevant_factors(g, lwf, variables, ev)
+    free = [v for v in variables if v not in ev]
+    table, log_scale = eliminate(factors, free, cards, max_factor_size=max_factor_size)
+    total = table.sum()
+    if not total > 0:
+        raise EvidenceError(f"evidence {_labels(g, ev)} has probability zero under the model")
+    return table / total, log_scale + float(np.log(total))
+
+
+def _labels(g: ChainGraph, ev: Mapping[str, int]) -> dict:
+    return {v: g.states(v)[i] for v, i in ev.items()}
+
+
+def exact_marginals(
+    g: ChainGraph,
+    evidence: Mapping[str, Hashable] | None = None,
+    *,
+    variables: Sequence[str] | None = None,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> dict[str, np.ndarray]:
+    """Posterior marginal of every variable (or of ``variables``) given ``evidence``.
+
+    Parameters
+    ----------
+    g : ChainGraph
+    evidence : dict, optional
+        ``{variable: state label}``.
+    variables : sequence of str, optional
+        The variables to return; all by default. Observed ones get a one-hot vector.
+    max_factor_size : int
+        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+
+    Returns
+    -------
+    dict
+        ``{name: ndarray over the variable's states}``, each summing to 1.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown variables or states, or evidence of probability zero.
+    InferenceError
+        If the elimination would build a factor larger than ``max_factor_size``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"])
+    >>> g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> cs.exact_marginals(g, evidence={"wet": "yes"})["rain"].round(4)
+    array([0.3333, 0.6667])
+    """
+    ev = check_evidence(g, evidence)
+    names = g.variables if variables is None else tuple(variables)
+    for v in names:
+        if v not in g:
+            raise EvidenceError(f"variables: unknown variable {v!r}")
+    if ev:
+        _joint(g, [], ev, max_factor_size)  # raises on impossible evidence, once
+    out = {}
+    for v in names:
+        if v in ev:
+            m = np.zeros(g.cardinality(v))
+            m[ev[v]] = 1.0
+        else:
+            m, _ = _joint(g, [v], ev, max_factor_size)
+        out[v] = m
+    return out
+
+
+def exact_joint(
+    g: ChainGraph,
+    variables: Sequence[str],
+    evidence: Mapping[str, Hashable] | None = None,
+    *,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> np.ndarray:
+    """The posterior joint of ``variables`` given ``evidence``, axes in the order given.
+
+    Observed variables among ``variables`` keep an axis, one-hot on the observed state.
+    """
+    ev = check_evidence(g, evidence)
+    variables = tuple(variables)
+    if len(set(variables)) != len(variables):
+        raise EvidenceError(f"variables: expected distinct names, got {list(variables)}")
+    for v in variables:
+        if v not in g:
+            raise EvidenceError(f"variables: unknown variable {v!r}")
+    free = [v for v in variables if v not in ev]
+    table, _ = _joint(g, free, ev, max_factor_size)
+    shape = [g.cardinality(v) for v in variables]
+    full = np.zeros(shape)
+    index = tuple(ev[v] if v in ev else slice(None) for v in variables)
+    full[index] = table
+    return full
+
+
+def log_probability_of_evidence(
+    g: ChainGraph,
+    evidence: Mapping[str, Hashable],
+    *,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> float:
+    """``log p(evidence)`` under the LWF joint (0.0 for empty evidence).
+
+    Returns ``-inf`` for impossible evidence rather than raising.
+    """
+    ev = check_evidence(g, evidence)
+    if not ev:
+        return 0.0
+    lwf = _lwf(g, max_factor_size)
+    cards = {v: g.cardinality(v) for v in g.variables}
+    # Constant normalisers were dropped from the factors: compare with the same product unobserved.
+    num_f = _relevant_factors(g, lwf, [], ev)
+    den_f = _relevant_factors(g, lwf, list(ev), {})
+    num, ls_num = eliminate(num_f, [], cards, max_factor_size=max_factor_size)
+    den, ls_den = eliminate(den_f, [], cards, max_factor_size=max_factor_size)
+    if not float(num) > 0:
+        return float("-inf")
+    return float(np.log(num) + ls_num - np.log(den) - ls_den)
+
+
+def probability_of_evidence(
+    g: ChainGraph,
+    evidence: Mapping[str, Hashable],
+    *,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> float:
+    """``p(evidence)`` under the LWF joint; see :func:`log_probability_of_evidence`."""
+    return float(np.exp(log_probability_of_evidence(g, evidence, max_factor_size=max_factor_size)))

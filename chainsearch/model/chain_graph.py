@@ -1,0 +1,498 @@
+"""The chain-graph container: discrete variables, directed CPDs and undirected potentials.
+
+A chain graph mixes directed edges (``parent -> child``, from CPDs) and undirected edges (between
+the variables of one potential). Its *chain components* are the connected components of the
+undirected edges; a valid chain graph has no cycle that contains a directed edge, so the
+components form a DAG. The distribution is the LWF one:
+
+    p(x) = prod over components tau of p(x_tau | x_pa(tau)),
+
+where each ``p(x_tau | x_pa(tau))`` is the product of the component's potentials and of the CPDs
+whose child lies in tau, normalised for every configuration of the component's parents.
+
+Every ``add_*`` call is checked before anything changes: a rejected call raises
+:class:`~chainsearch.exceptions.ModelError` and leaves the model exactly as it was.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterable, Sequence
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from chainsearch.exceptions import ModelError
+from chainsearch.model.factor import Factor
+
+__all__ = ["ChainGraph", "CPD_TOLERANCE"]
+
+#: Largest allowed deviation from 1 of a CPD row sum.
+CPD_TOLERANCE = 1e-9
+
+
+def _as_table(table: Any, what: str) -> np.ndarray:
+    try:
+        arr = np.array(table, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"{what}: expected a numeric table, got {type(table).__name__} ({exc})") from None
+    if arr.dtype == object:  # pragma: no cover - np.array with float dtype never returns object
+        raise ModelError(f"{what}: expected a numeric table, got a ragged sequence")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ModelError(f"{what}: expected finite entries, got {arr[idx]} at index {idx}")
+    if (arr < 0).any():
+        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
+        raise ModelError(f"{what}: expected non-negative entries, got {arr[idx]} at index {idx}")
+    arr.setflags(write=False)
+    return arr
+
+
+class _Components:
+    """Union-find over variables for the undirected (chain) components, with member lists."""
+
+    def __init__(self) -> None:
+        self.parent: dict[str, str] = {}
+        self.members: dict[str, list[str]] = {}
+
+    def copy(self) -> "_Components":
+        new = _Components()
+        new.parent = dict(self.parent)
+        new.members = {k: list(v) for k, v in self.members.items()}
+        return new
+
+    def add(self, v: str) -> None:
+        self.parent[v] = v
+        self.members[v] = [v]
+
+    def find(self, v: str) -> str:
+        root = v
+        while self.parent[root] != root:
+            root = self.parent[root]
+        while self.parent[v] != root:  # path compression
+            self.parent[v], v = root, self.parent[v]
+        return root
+
+    def union(self, a: str, b: str) -> None:
+        ra, rb = self.find(a), self.find(b)
+        if ra == rb:
+            return
+        if len(self.members[ra]) < len(self.members[rb]):
+            ra, rb = rb, ra
+        self.parent[rb] = ra
+        self.members[ra].extend(self.members.pop(rb))
+
+
+class ChainGraph:
+    """A discrete chain graph built from variables, CPDs and potentials.
+
+    Examples
+    --------
+    >>> g = ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"])
+    >>> g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> g.parents("wet")
+    ('rain',)
+    >>> g
+    <ChainGraph: 2 variables, 1 CPD, 0 potentials, 2 chain components>
+    """
+
+    def __init__(self) -> None:
+        self._states: dict[str, tuple[Hashable, ...]] = {}
+        self._factors: list[Factor] = []
+        self._cpd_of: dict[str, int] = {}
+        self._graph = nx.DiGraph()
+        self._components = _Components()
+        self._version = 0  # bumped on every change; caches key on it
+
+    # ------------------------------------------------------------------ building
+    def add_variable(self, name: str, states: Sequence[Hashable]) -> None:
+        """Add a discrete variable.
+
+        Parameters
+        ----------
+        name : str
+            A new, non-empty variable name.
+        states : sequence of hashable
+            At least one state label, all distinct. The order fixes the table axes.
+
+        Raises
+        ------
+        ModelError
+            If the name is not a string, already used, or the states are empty or repeated.
+        """
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"variable name: expected a non-empty string, got {name!r}")
+        if name in self._states:
+            raise ModelError(f"variable {name!r}: the name is already used (states {list(self._states[name])})")
+        if isinstance(states, (str, bytes)) or not isinstance(states, Iterable):
+            raise ModelError(f"variable {name!r}: expected a sequence of state labels, got {states!r}")
+        states = tuple(states)
+        if not states:
+            raise ModelError(f"variable {name!r}: expected at least one state, got an empty list")
+        try:
+            unique = len(set(states))
+        except TypeError:
+            raise ModelError(f"variable {name!r}: expected hashable state labels, got {list(states)!r}") from None
+        if unique != len(states):
+            seen: set = set()
+            dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
+            raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
+        self._states[name] = states
+        self._graph.add_node(name, states=states)
+        self._components.add(name)
+        self._version += 1
+
+    def add_cpd(self, child: str, parents: Sequence[str] = (), table: Any = None) -> None:
+        """Add the conditional table ``P(child | parents)``.
+
+        Parameters
+        ----------
+        child : str
+            A known variable that has no CPD yet.
+        parents : sequence of str
+            Known, distinct variables other than ``child``.
+        table : array_like, shape ``(*parent_cards, child_card)``
+            Finite, non-negative; the last axis sums to 1 (within ``CPD_TOLERANCE``).
+
+        Raises
+        ------
+        ModelError
+            On unknown variables, a second CPD for ``child``, a wrong shape, bad entries, rows
+            that do not sum to 1, or edges that would close a (partially) directed cycle.
+        """
+        parents = self._check_names(parents, f"CPD of {child!r}: parents")
+        self._check_names([child], "CPD child")
+        if child in parents:
+            raise ModelError(f"CPD of {child!r}: a variable cannot be its own parent (parents {list(parents)})")
+        if child in self._cpd_of:
+            raise ModelError(f"CPD of {child!r}: the variable already has a CPD {self._factors[self._cpd_of[child]]!r}")
+        variables = (*parents, child)
+        what = f"CPD P({child}{' | ' + ', '.join(parents) if parents else ''})"
+        arr = self._check_shape(_as_table(table, what), variables, what)
+        sums = arr.sum(axis=-1)
+        off = np.abs(sums - 1.0) > CPD_TOLERANCE
+        if off.any():
+            idx = tuple(int(i) for i in np.argwhere(off)[0])
+            config = {p: self._states[p][i] for p, i in zip(parents, idx)}
+            raise ModelError(
+                f"{what}: expected every row (last axis) to sum to 1, got {sums[idx]!r} for parents {config}"
+            )
+        for p in parents:
+            self._check_no_cycle_through(p, child)
+        self._commit(Factor("cpd", variables, arr, child))
+
+    def add_potential(self, variables: Sequence[str], table: Any) -> None:
+        """Add a non-negative undirected potential over ``variables``.
+
+        The variables become pairwise linked by undirected edges and so join one chain
+        component.
+
+        Raises
+        ------
+        ModelError
+            On unknown or repeated variables, a wrong shape, negative, NaN or infinite entries,
+            an all-zero table, or variables tied by a directed path (which would put a
+            directed edge inside a chain component).
+        """
+        variables = self._check_names(variables, "potential")
+        if not variables:
+            raise ModelError("potential: expected at least one variable, got none")
+        what = f"potential phi({', '.join(variables)})"
+        arr = self._check_shape(_as_table(table, what), variables, what)
+        if not arr.any():
+            raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
+        self._check_merge(variables, what)
+        self._commit(Factor("potential", variables, arr))
+
+    def _commit(self, factor: Factor) -> None:
+        # Only reached once every check has passed: the model changes here and nowhere else.
+        self._factors.append(factor)
+        if factor.kind == "cpd":
+            self._cpd_of[factor.child] = len(self._factors) - 1  # type: ignore[index]
+            for p in factor.parents:
+                self._graph.add_edge(p, factor.child, undirected=False)
+        else:
+            vs = factor.variables
+            for i, a in enumerate(vs):
+                for b in vs[i + 1 :]:
+                    self._graph.add_edge(a, b, undirected=True)
+                    self._graph.add_edge(b, a, undirected=True)
+                    self._components.union(a, b)
+        self._version += 1
+
+    # ------------------------------------------------------------------ checks
+    def _check_names(self, names: Any, what: str) -> tuple[str, ...]:
+        if isinstance(names, str) or not isinstance(names, Iterable):
+            raise ModelError(f"{what}: expected a sequence of variable names, got {names!r}")
+        names = tuple(names)
+        unknown = [n for n in names if not isinstance(n, str) or n not in self._states]
+        if unknown:
+            raise ModelError(f"{what}: unknown variable(s) {unknown!r}; known variables are {self._short_list()}")
+        if len(set(names)) != len(names):
+            raise ModelError(f"{what}: expected distinct variables, got {list(names)!r}")
+        return names
+
+    def _short_list(self) -> str:
+        names = list(self._states)
+        if len(names) > 12:
+            return f"{names[:12]!r} and {len(names) - 12} more"
+        return repr(names)
+
+    def _check_shape(self, arr: np.ndarray, variables: Sequence[str], what: str) -> np.ndarray:
+        expected = tuple(len(self._states[v]) for v in variables)
+        if arr.shape != expected:
+            axes = ", ".join(f"{v}: {len(self._states[v])}" for v in variables)
+            raise ModelError(f"{what}: expected a table of shape {expected} ({axes}), got shape {arr.shape}")
+        return arr
+
+    def _semi_directed_reach(self, start: Iterable[str], targets: set[str], need_directed: bool):
+        """Search from ``start`` along directed edges forward and undirected edges both ways.
+
+        Returns a path (list of names) to a target, or None. With ``need_directed`` the path must
+        contain at least one directed edge.
+        """
+        # state: (variable, used_directed)
+        start = list(start)
+        prev: dict[tuple[str, bool], tuple[str, bool] | None] = {(s, False): None for s in start}
+        stack = list(prev)
+        while stack:
+            node = stack.pop()
+            v, used = node
+            if v in targets and (used or not need_directed) and prev[node] is not None:
+                path = []
+                cur: tuple[str, bool] | None = node
+                while cur is not None:
+                    path.append(cur[0])
+                    cur = prev[cur]
+                return path[::-1]
+            for w, data in self._graph.succ[v].items():
+                nxt = (w, used or not data["undirected"])
+                if nxt not in prev:
+                    prev[nxt] = node
+                    stack.append(nxt)
+        return None
+
+    def _check_no_cycle_through(self, parent: str, child: str) -> None:
+        # Adding parent -> child closes a cycle iff child already reaches parent semi-directedly.
+        if parent == child:
+            return
+        path = self._semi_directed_reach([child], {parent}, need_directed=False)
+        if path is not None:
+            raise ModelError(
+                f"CPD of {child!r}: the edge {parent} -> {child} would close the cycle "
+                f"{' ~ '.join(path)} -> {child}; a chain graph allows no cycle with a directed edge"
+            )
+
+    def _check_merge(self, variables: Sequence[str], what: str) -> None:
+        roots = {self._components.find(v) for v in variables}
+        if len(roots) < 2:
+            return
+        members: set[str] = set()
+        for r in roots:
+            members.update(self._components.members[r])
+        path = self._semi_directed_reach(sorted(members), members, need_directed=True)
+        if path is not None:
+            raise ModelError(
+                f"{what}: its variables lie in different chain components joined by the directed "
+                f"path {' ~ '.join(path)}; undirected edges between them would put a directed edge "
+                "inside one chain component"
+            )
+
+    def validate(self) -> None:
+        """Check the whole model; raise :class:`ModelError` naming the offending variables.
+
+        Checks that tables have the right shapes and entries, that CPD rows sum to 1, and that
+        no cycle contains a directed edge. Every ``add_*`` call already enforces these, so a
+        model built through the API validates; call this on models assembled by other means.
+        """
+        for f in self._factors:
+            what = repr(f)
+            for v in f.variables:
+                if v not in self._states:
+                    raise ModelError(f"{what}: unknown variable {v!r}")
+            self._check_shape(_as_table(f.table, what), f.variables, what)
+            if f.kind == "cpd":
+                sums = f.table.sum(axis=-1)
+                if np.abs(sums - 1.0).max(initial=0.0) > CPD_TOLERANCE:
+                    raise ModelError(f"{what}: expected rows summing to 1, got sums {np.unique(sums)[:5]!r}")
+            elif not f.table.any():
+                raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
+        comps = self.chain_components()  # raises on a cycle through components
+        index = {v: i for i, c in enumerate(comps) for v in c}
+        for u, v, data in self._graph.edges(data=True):
+            if not data["undirected"] and index[u] == index[v]:
+                raise ModelError(
+                    f"directed edge {u} -> {v} lies inside the chain component {sorted(comps[index[u]])}"
+                )
+
+    # ------------------------------------------------------------------ inspecting
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """Variable names in the order they were added."""
+        return tuple(self._states)
+
+    @property
+    def graph(self) -> nx.DiGraph:
+        """A read-only view of the networkx graph underneath.
+
+        Nodes carry ``states``. A directed edge ``u -> v`` has ``undirected=False``; an
+        undirected edge ``u - v`` is stored as both ``u -> v`` and ``v -> u`` with
+        ``undirected=True``.
+        """
+        return self._graph.copy(as_view=True)
+
+    def states(self, name: str) -> tuple[Hashable, ...]:
+        """The state labels of variable ``name``."""
+        self._check_names([name], "states")
+        return self._states[name]
+
+    def cardinality(self, name: str) -> int:
+        """The number of states of variable ``name``."""
+        return len(self.states(name))
+
+    def parents(self, name: str) -> tuple[str, ...]:
+        """Direct parents of ``name`` (tails of directed edges into it), sorted by insertion."""
+        self._check_names([name], "parents")
+        return tuple(u for u, d in self._graph.pred[name].items() if not d["undirected"])
+
+    def children(self, name: str) -> tuple[str, ...]:
+        """Direct children of ``name``."""
+        self._check_names([name], "children")
+        return tuple(w for w, d in self._graph.succ[name].items() if not d["undirected"])
+
+    def neighbours(self, name: str) -> tuple[str, ...]:
+        """Variables joined to ``name`` by an undirected edge."""
+        self._check_names([name], "neighbours")
+        return tuple(w for w, d in self._graph.succ[name].items() if d["undirected"])
+
+    def factors(self) -> list[Factor]:
+        """All CPDs and potentials, in the order they were added."""
+        return list(self._factors)
+
+    def cpd(self, child: str) -> Factor | None:
+        """The CPD of ``child``, or None if it has none."""
+        self._check_names([child], "cpd")
+        i = self._cpd_of.get(child)
+        return None if i is None else self._factors[i]
+
+    @property
+    def cpds(self) -> list[Factor]:
+        """The CPDs, in the order they were added."""
+        return [f for f in self._factors if f.kind == "cpd"]
+
+    @property
+    def potentials(self) -> list[Factor]:
+        """The undirected potentials, in the order they were added."""
+        return [f for f in self._factors if f.kind == "potential"]
+
+    def chain_components(self) -> list[frozenset[str]]:
+        """The chain components, each after the components of its parents.
+
+        Ties are broken by the insertion order of the components' first variables, so the
+        result is deterministic.
+
+        Raises
+        ------
+        ModelError
+            If the components do not form a DAG.
+        """
+        order = {v: i for i, v in enumerate(self._states)}
+        groups: dict[str, list[str]] = {}
+        for v in self._states:
+            groups.setdefault(self._components.find(v), []).append(v)
+        comp_of = {v: r for r, vs in groups.items() for v in vs}
+        dag = nx.DiGraph()
+        dag.add_nodes_from(groups)
+        for u, v, d in self._graph.edges(data=True):
+            if not d["undirected"] and comp_of[u] != comp_of[v]:
+                dag.add_edge(comp_of[u], comp_of[v])
+        try:
+            roots = list(nx.lexicographical_topological_sort(dag, key=lambda r: order[groups[r][0]]))
+        except nx.NetworkXUnfeasible:
+            cycle = nx.find_cycle(dag)
+            raise ModelError(
+                f"the chain components {[sorted(groups[a]) for a, _ in cycle]} form a directed cycle"
+            ) from None
+        return [frozenset(groups[r]) for r in roots]
+
+    def component_parents(self, component: Iterable[str]) -> tuple[str, ...]:
+        """Parents of a chain component: tails of directed edges into it from outside."""
+        comp = set(component)
+        order = {v: i for i, v in enumerate(self._states)}
+        out: dict[str, None] = {}
+        for v in sorted(comp, key=order.__getitem__):
+            for p in self.parents(v):
+                if p not in comp:
+                    out[p] = None
+        return tuple(out)
+
+    # ------------------------------------------------------------------ misc
+    def copy(self) -> "ChainGraph":
+        """An independent copy (tables are immutable and shared)."""
+        new = ChainGraph()
+        new._states = dict(self._states)
+        new._factors = list(self._factors)
+        new._cpd_of = dict(self._cpd_of)
+        new._graph = self._graph.copy()
+        new._components = self._components.copy()
+        return new
+
+    def with_tables(self, tables: Sequence[Any]) -> "ChainGraph":
+        """A new model of the same structure with every factor's table replaced, in order.
+
+        Each table is checked as ``add_cpd`` / ``add_potential`` would check it.
+        """
+        if len(tables) != len(self._factors):
+            raise ModelError(f"with_tables: expected {len(self._factors)} tables, got {len(tables)}")
+        new = ChainGraph()
+        for v, s in self._states.items():
+            new.add_variable(v, s)
+        for f, t in zip(self._factors, tables):
+            if f.kind == "cpd":
+                new.add_cpd(f.child, f.parents, t)  # type: ignore[arg-type]
+            else:
+                new.add_potential(f.variables, t)
+        return new
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ChainGraph):
+            return NotImplemented
+        # Equal variables (in order), the same CPD for every child, the same potentials in order;
+        # the interleaving of CPDs and potentials does not change the model.
+        mine = {f.child: f for f in self.cpds}
+        theirs = {f.child: f for f in other.cpds}
+        return self._states == other._states and mine == theirs and self.potentials == other.potentials
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __len__(self) -> int:
+        return len(self._states)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._states
+
+    def __repr__(self) -> str:
+        n_cpd = len(self._cpd_of)
+        n_pot = len(self._factors) - n_cpd
+        n_comp = len({self._components.find(v) for v in self._states})
+        return (
+            f"<ChainGraph: {len(self._states)} variables, {n_cpd} CPD{'s' if n_cpd != 1 else ''}, "
+            f"{n_pot} potential{'s' if n_pot != 1 else ''}, {n_comp} chain component{'s' if n_comp != 1 else ''}>"
+        )
+
+    def describe(self) -> str:
+        """A multi-line, human-readable summary of variables, factors and components."""
+        lines = [repr(self), "variables:"]
+        for v, s in self._states.items():
+            lines.append(f"  {v}: {list(s)}")
+        lines.append("factors:")
+        lines.extend(f"  {f!r}" for f in self._factors)
+        lines.append("chain components (parents first):")
+        for c in self.chain_components():
+            members = [v for v in self._states if v in c]
+            pa = self.component_parents(c)
+            lines.append(f"  {{{', '.join(members)}}}" + (f" <- {{{', '.join(pa)}}}" if pa else ""))
+        return "\n".join(lines)

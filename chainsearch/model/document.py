@@ -1,0 +1,288 @@
+"""The declarative form of a chain graph: a plain-data document, with templated families.
+
+A document is a mapping (from Python, JSON or YAML) with these keys, all optional but
+``variables``::
+
+    format: chainsearch-model
+    version: 1
+    index:                      # named index sets that templates range over
+      v: [0, 1, 2]
+      c: [mug, toothbrush]
+      link: [[0, 1], [1, 2]]    # elements may be tuples, unpacked by "i,j" below
+    tables:                     # named tables, referred to as "@name"
+      room_pair: [[0.3, 0.1], [0.1, 0.5]]
+    variables:
+      - {name: "V[{v}]", for: {v: v}, states: [kitchen, bathroom]}
+    potentials:
+      - {variables: ["V[{i}]", "V[{j}]"], for: {"i,j": link}, table: "@room_pair"}
+    cpds:
+      - {child: "E[{c},{v}]", parents: ["V[{v}]"], for: {c: c, v: v}, table: "@E|V[{c}]"}
+
+An entry with ``for`` is a *family*: it stands for one entry per element of the Cartesian product
+of the index sets it names (in the order given), with every ``{placeholder}`` in its names and in
+its ``"@table"`` reference filled in by :meth:`str.format`. ``for`` values are the names of index
+sets or inline lists. ``states`` may also be ``"@name"``, naming an index set.
+
+:func:`to_document` writes the expanded form (one entry per variable and factor), which
+:func:`build_model` reads back into an equal model: the round trip is lossless.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from chainsearch._utils import atomic_write_text
+from chainsearch.exceptions import FormatError, ModelError
+from chainsearch.model.chain_graph import ChainGraph
+
+__all__ = ["build_model", "to_document", "load_model", "save_model", "FORMAT_NAME", "FORMAT_VERSION"]
+
+FORMAT_NAME = "chainsearch-model"
+FORMAT_VERSION = 1
+
+_TOP_KEYS = {"format", "version", "name", "description", "index", "tables", "variables", "cpds", "potentials"}
+_ENTRY_KEYS = {
+    "variables": {"name", "states", "for"},
+    "cpds": {"child", "parents", "table", "for"},
+    "potentials": {"variables", "table", "for"},
+}
+
+
+def _expand(entry: Mapping, where: str, index: Mapping[str, list]) -> list[dict[str, Any]]:
+    spec = entry.get("for")
+    if spec is None:
+        return [{}]
+    if not isinstance(spec, Mapping) or not spec:
+        raise FormatError(f"{where}.for: expected a mapping {{placeholder: index set}}, got {spec!r}")
+    keys, pools = [], []
+    for key, source in spec.items():
+        if isinstance(source, str):
+            if source not in index:
+                raise FormatError(f"{where}.for: unknown index set {source!r}; known sets are {sorted(index)}")
+            pool = index[source]
+        elif isinstance(source, (list, tuple)):
+            pool = list(source)
+        else:
+            raise FormatError(f"{where}.for.{key}: expected an index-set name or a list, got {source!r}")
+        names = [k.strip() for k in str(key).split(",")]
+        keys.append(names)
+        pools.append(pool)
+    bindings = []
+    for combo in itertools.product(*pools):
+        b: dict[str, Any] = {}
+        for names, value in zip(keys, combo):
+            if len(names) == 1:
+                b[names[0]] = value
+            else:
+                if not isinstance(value, (list, tuple)) or len(value) != len(names):
+                    raise FormatError(
+                        f"{where}.for: placeholders {','.join(names)} expect elements of length "
+                        f"{len(names)}, got {value!r}"
+                    )
+                b.update(zip(names, value))
+        bindings.append(b)
+    return bindings
+
+
+def _fill(text: Any, b: Mapping[str, Any], where: str) -> str:
+    if not isinstance(text, str):
+        raise FormatError(f"{where}: expected a string, got {text!r}")
+    if not b:
+        return text
+    try:
+        return text.format_map(b)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise FormatError(f"{where}: cannot fill template {text!r} with {dict(b)}: {exc!r}") from None
+
+
+def _table(value: Any, b: Mapping, where: str, tables: Mapping[str, Any]) -> Any:
+    if isinstance(value, str):
+        if not value.startswith("@"):
+            raise FormatError(f"{where}.table: expected a nested list or an '@name' reference, got {value!r}")
+        name = _fill(value[1:], b, f"{where}.table")
+        if name not in tables:
+            raise FormatError(f"{where}.table: unknown table {name!r}; known tables: {sorted(tables)[:10]}")
+        return tables[name]
+    if value is None:
+        raise FormatError(f"{where}: missing field 'table'")
+    return value
+
+
+def build_model(
+    document: Mapping[str, Any],
+    *,
+    index: Mapping[str, Any] | None = None,
+    tables: Mapping[str, Any] | None = None,
+) -> ChainGraph:
+    """Build a :class:`ChainGraph` from its declarative document.
+
+    Parameters
+    ----------
+    document : mapping
+        The document (see the module docstring for the schema).
+    index, tables : mapping, optional
+        Index sets and named tables that add to (and override) the document's own, so that one
+        template document can be instantiated for many index sets and parameter sets.
+
+    Raises
+    ------
+    FormatError
+        If the document does not follow the schema; the message names the entry.
+    ModelError
+        If an entry is an invalid variable or factor; the message names the entry.
+
+    Examples
+    --------
+    >>> doc = {
+    ...     "index": {"v": [0, 1, 2]},
+    ...     "variables": [{"name": "X{v}", "for": {"v": "v"}, "states": ["a", "b"]}],
+    ...     "potentials": [{"variables": ["X0", "X1"], "table": [[2, 1], [1, 2]]}],
+    ... }
+    >>> build_model(doc)
+    <ChainGraph: 3 variables, 0 CPDs, 1 potential, 2 chain components>
+    """
+    if not isinstance(document, Mapping):
+        raise FormatError(f"model document: expected a mapping, got {type(document).__name__}")
+    unknown = set(document) - _TOP_KEYS
+    if unknown:
+        raise FormatError(f"model document: unknown key(s) {sorted(unknown)}; allowed are {sorted(_TOP_KEYS)}")
+    fmt = document.get("format", FORMAT_NAME)
+    if fmt != FORMAT_NAME:
+        raise FormatError(f"model document: expected format {FORMAT_NAME!r}, got {fmt!r}")
+    version = document.get("version", FORMAT_VERSION)
+    if version != FORMAT_VERSION:
+        raise FormatError(f"model document: expected version {FORMAT_VERSION}, got {version!r}")
+    idx = {**dict(document.get("index") or {}), **dict(index or {})}
+    idx = {k: list(v) for k, v in idx.items()}
+    tabs = {**dict(document.get("tables") or {}), **dict(tables or {})}
+    if "variables" not in document:
+        raise FormatError("model document: missing key 'variables'")
+
+    g = ChainGraph()
+    for section in ("variables", "potentials", "cpds"):
+        entries = document.get(section) or []
+        if not isinstance(entries, list):
+            raise FormatError(f"{section}: expected a list of entries, got {type(entries).__name__}")
+        for k, entry in enumerate(entries):
+            where = f"{section}[{k}]"
+            if not isinstance(entry, Mapping):
+                raise FormatError(f"{where}: expected a mapping, got {entry!r}")
+            bad = set(entry) - _ENTRY_KEYS[section]
+            if bad:
+                raise FormatError(f"{where}: unknown field(s) {sorted(bad)}; allowed are {sorted(_ENTRY_KEYS[section])}")
+            for b in _expand(entry, where, idx):
+                try:
+                    _add_entry(g, section, entry, b, where, idx, tabs)
+                except ModelError as exc:
+                    raise ModelError(f"{where}: {exc}") from None
+    return g
+
+
+def _add_entry(g, section, entry, b, where, idx, tabs) -> None:
+    if section == "variables":
+        name = _fill(entry.get("name"), b, f"{where}.name")
+        states = entry.get("states")
+        if isinstance(states, str) and states.startswith("@"):
+            key = _fill(states[1:], b, f"{where}.states")
+            if key not in idx:
+                raise FormatError(f"{where}.states: unknown index set {key!r}")
+            states = idx[key]
+        if not isinstance(states, (list, tuple)):
+            raise FormatError(f"{where}.states: expected a list of state labels, got {states!r}")
+        g.add_variable(name, states)
+    elif section == "cpds":
+        child = _fill(entry.get("child"), b, f"{where}.child")
+        parents = entry.get("parents") or []
+        if not isinstance(parents, (list, tuple)):
+            raise FormatError(f"{where}.parents: expected a list of names, got {parents!r}")
+        parents = [_fill(p, b, f"{where}.parents") for p in parents]
+        g.add_cpd(child, parents, _table(entry.get("table"), b, where, tabs))
+    else:
+        names = entry.get("variables")
+        if not isinstance(names, (list, tuple)):
+            raise FormatError(f"{where}.variables: expected a list of names, got {names!r}")
+        names = [_fill(n, b, f"{where}.variables") for n in names]
+        g.add_potential(names, _table(entry.get("table"), b, where, tabs))
+
+
+def _plain_state(s: Any, var: str) -> Any:
+    if isinstance(s, (bool, int, float, str)) and not isinstance(s, np.generic):
+        return s
+    if isinstance(s, np.generic):
+        return s.item()
+    raise FormatError(
+        f"variable {var!r}: state {s!r} of type {type(s).__name__} cannot be written to a document; "
+        "use str, int, float or bool labels"
+    )
+
+
+def to_document(g: ChainGraph) -> dict[str, Any]:
+    """The expanded declarative document of ``g``; :func:`build_model` reads it back exactly."""
+    return {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "variables": [{"name": v, "states": [_plain_state(s, v) for s in g.states(v)]} for v in g.variables],
+        "potentials": [{"variables": list(f.variables), "table": f.table.tolist()} for f in g.potentials],
+        "cpds": [
+            {"child": f.child, "parents": list(f.parents), "table": f.table.tolist()} for f in g.cpds
+        ],
+    }
+
+
+def _is_yaml(path: Path) -> bool:
+    suffix = path.suffix.lower()
+    if suffix in {".yaml", ".yml"}:
+        return True
+    if suffix == ".json":
+        return False
+    raise FormatError(f"{path}: expected a .json, .yaml or .yml file name, got suffix {suffix!r}")
+
+
+def save_model(g: ChainGraph, path: str | os.PathLike) -> Path:
+    """Write ``g`` as a document (JSON or YAML, by suffix), atomically."""
+    path = Path(path)
+    doc = to_document(g)
+    if _is_yaml(path):
+        import yaml
+
+        text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
+    else:
+        text = json.dumps(doc, indent=1)
+    return atomic_write_text(path, text)
+
+
+def load_model(
+    path: str | os.PathLike,
+    *,
+    index: Mapping[str, Any] | None = None,
+    tables: Mapping[str, Any] | None = None,
+) -> ChainGraph:
+    """Read a document (JSON or YAML, by suffix) and build the model; see :func:`build_model`."""
+    path = Path(path)
+    yaml_file = _is_yaml(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise FormatError(f"{path}: cannot read the model file ({exc.strerror})") from None
+    try:
+        if yaml_file:
+            import yaml
+
+            doc = yaml.safe_load(text)
+        else:
+            doc = json.loads(text)
+    except Exception as exc:  # json.JSONDecodeError, yaml.YAMLError
+        raise FormatError(f"{path}: not a valid {'YAML' if yaml_file else 'JSON'} document ({exc})") from None
+    try:
+        return build_model(doc, index=index, tables=tables)
+    except FormatError as exc:
+        raise FormatError(f"{path}: {exc}") from None
+    except ModelError as exc:
+        raise ModelError(f"{path}: {exc}") from None

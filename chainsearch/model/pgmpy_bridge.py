@@ -1,0 +1,158 @@
+"""Conversion to and from pgmpy's discrete models, and BIF files through pgmpy's reader."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from chainsearch.exceptions import FormatError, ModelError
+from chainsearch.model.chain_graph import ChainGraph
+
+__all__ = ["from_pgmpy", "to_pgmpy", "read_bif"]
+
+
+def _states_of(factor: Any, var: str, card: int) -> list:
+    names = getattr(factor, "state_names", None) or {}
+    return list(names.get(var, range(card)))
+
+
+def from_pgmpy(model: Any) -> ChainGraph:
+    """Build a :class:`ChainGraph` from a pgmpy ``DiscreteBayesianNetwork`` or ``DiscreteMarkovNetwork``.
+
+    State names survive; variables without state names get ``0 .. card-1``. A Markov network's
+    factors become potentials (its connected parts become chain components).
+
+    Raises
+    ------
+    ModelError
+        If the model is of another type, has no tables, or a table is invalid.
+    """
+    from pgmpy.models import DiscreteBayesianNetwork, DiscreteMarkovNetwork
+
+    g = ChainGraph()
+    if isinstance(model, DiscreteBayesianNetwork):
+        cpds = {c.variable: c for c in model.get_cpds()}
+        missing = [n for n in model.nodes() if n not in cpds]
+        if missing:
+            raise ModelError(f"from_pgmpy: the Bayesian network has no CPD for {sorted(map(str, missing))}")
+        import networkx as nx
+
+        order = list(nx.lexicographical_topological_sort(model, key=str))
+        for v in order:
+            c = cpds[v]
+            g.add_variable(str(v), _states_of(c, v, int(c.cardinality[0])))
+        for v in order:
+            c = cpds[v]
+            parents = [str(p) for p in c.variables[1:]]
+            # pgmpy: values has shape (card, *evidence_cards); ours puts the child last.
+            table = np.moveaxis(np.asarray(c.values, dtype=float), 0, -1)
+            g.add_cpd(str(v), parents, table)
+        return g
+    if isinstance(model, DiscreteMarkovNetwork):
+        factors = model.get_factors()
+        if not factors:
+            raise ModelError("from_pgmpy: the Markov network has no factors")
+        seen: dict[str, list] = {}
+        for f in factors:
+            for v, card in zip(f.variables, f.cardinality):
+                states = _states_of(f, v, int(card))
+                if v in seen and seen[v] != states:
+                    raise ModelError(f"from_pgmpy: variable {v!r} has states {seen[v]} in one factor and {states} in another")
+                seen.setdefault(v, states)
+        for n in model.nodes():
+            if n not in seen:
+                raise ModelError(f"from_pgmpy: variable {n!r} is in no factor, so its states are unknown")
+        for v, states in seen.items():
+            g.add_variable(str(v), states)
+        for f in factors:
+            g.add_potential([str(v) for v in f.variables], np.asarray(f.values, dtype=float))
+        return g
+    raise ModelError(
+        f"from_pgmpy: expected a pgmpy DiscreteBayesianNetwork or DiscreteMarkovNetwork, got {type(model).__name__}"
+    )
+
+
+def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
+    """Convert to pgmpy: a ``DiscreteBayesianNetwork`` when every edge is directed, else a ``DiscreteMarkovNetwork``.
+
+    A Markov network of the chain graph's factors is the LWF joint (up to a constant) only when
+    every chain component's normaliser ``Z(x_pa)`` is constant; otherwise this raises, unless
+    ``normalise=True``, which adds the factor ``1 / Z(x_pa)`` of each such component.
+
+    Raises
+    ------
+    ModelError
+        If the Markov network would not be exact and ``normalise`` is False.
+    """
+    from pgmpy.factors.discrete import DiscreteFactor, TabularCPD
+    from pgmpy.models import DiscreteBayesianNetwork, DiscreteMarkovNetwork
+
+    g.validate()
+    states = {v: list(g.states(v)) for v in g.variables}
+    if not g.potentials and len(g.cpds) == len(g.variables):
+        bn = DiscreteBayesianNetwork()
+        bn.add_nodes_from(g.variables)
+        bn.add_edges_from((p, f.child) for f in g.cpds for p in f.parents)
+        for f in g.cpds:
+            child, parents = f.child, list(f.parents)
+            values = np.moveaxis(f.table, -1, 0).reshape(len(states[child]), -1)
+            bn.add_cpds(
+                TabularCPD(
+                    child,
+                    len(states[child]),
+                    values,
+                    evidence=parents or None,
+                    evidence_card=[len(states[p]) for p in parents] or None,
+                    state_names={v: states[v] for v in (child, *parents)},
+                )
+            )
+        bn.check_model()
+        return bn
+
+    from chainsearch.inference.exact import _lwf
+    from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
+
+    extra = list(_lwf(g, DEFAULT_MAX_FACTOR_SIZE).normalisers)
+    if extra and not normalise:
+        raise ModelError(
+            "to_pgmpy: a Markov network of this chain graph's factors would not be exact: the "
+            f"normalisers of the components with parents {[list(s) for s, _ in extra]} depend on the "
+            "parents' states; pass normalise=True to add the factors 1/Z(parents)"
+        )
+    mn = DiscreteMarkovNetwork()
+    mn.add_nodes_from(g.variables)
+    factors = []
+    for scope, table in [(f.variables, f.table) for f in g.factors()] + (extra if normalise else []):
+        for i, a in enumerate(scope):
+            for b in scope[i + 1 :]:
+                mn.add_edge(a, b)
+        factors.append(
+            DiscreteFactor(list(scope), list(table.shape), np.array(table), state_names={v: states[v] for v in scope})
+        )
+    for v in g.variables:  # a variable in no factor is uniform
+        if not any(v in f.variables for f in g.factors()):
+            factors.append(DiscreteFactor([v], [len(states[v])], np.ones(len(states[v])), state_names={v: states[v]}))
+    mn.add_factors(*factors)
+    mn.check_model()
+    return mn
+
+
+def read_bif(path: str | os.PathLike) -> ChainGraph:
+    """Read a BIF file through pgmpy's reader into a :class:`ChainGraph`.
+
+    Raises
+    ------
+    FormatError
+        If the file cannot be read or parsed.
+    """
+    from pgmpy.readwrite import BIFReader
+
+    try:
+        model = BIFReader(str(path)).get_model()
+    except FileNotFoundError:
+        raise FormatError(f"{path}: no such BIF file") from None
+    except Exception as exc:  # pyparsing and pgmpy raise assorted errors on bad files
+        raise FormatError(f"{path}: not a readable BIF file ({type(exc).__name__}: {exc})") from None
+    return from_pgmpy(model)
