@@ -146,3 +146,90 @@ def eliminate(
         table = table / peak
         log_scale += float(np.log(peak))
     return table, log_scale
+
+
+def _scaled(table: np.ndarray) -> np.ndarray:
+    peak = table.max(initial=0.0)
+    return table / peak if peak > 0 else table
+
+
+def all_marginals(
+    factors: Sequence[WorkFactor],
+    cards: dict[str, int],
+    *,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> dict[str, np.ndarray]:
+    """Normalised marginals of every variable in ``factors`` by two passes over a bucket tree.
+
+    One elimination order defines the cliques (a variable with its neighbours when it is
+    eliminated); messages flow up the tree it induces and back down, so every marginal costs
+    about two eliminations instead of one elimination per variable.
+
+    Returns
+    -------
+    dict
+        ``{variable: ndarray}`` for every variable in the factors' scopes; each sums to 1, or
+        is all zero when the factors' product is zero everywhere.
+    """
+    variables = list(dict.fromkeys(v for s, _ in factors for v in s))
+    order, largest = elimination_order([s for s, _ in factors], cards, variables)
+    if largest > max_factor_size:
+        raise InferenceError(
+            f"variable elimination would build a factor of {largest:,} entries, above "
+            f"max_factor_size={max_factor_size:,}; raise max_factor_size or simplify the model"
+        )
+    pos = {v: i for i, v in enumerate(order)}
+    n = len(order)
+    assigned: list[list[WorkFactor]] = [[] for _ in range(n)]
+    constants: list[WorkFactor] = []
+    for f in factors:
+        if f[0]:
+            assigned[min(pos[v] for v in f[0])].append(f)
+        else:
+            constants.append(f)
+    # Clique scopes by symbolic elimination (the same sets the order was chosen on).
+    scopes: list[tuple[str, ...]] = []
+    pending: list[set[str]] = [set() for _ in range(n)]
+    for i, v in enumerate(order):
+        scope = {v} | pending[i]
+        for s, _ in assigned[i]:
+            scope.update(s)
+        scopes.append(tuple(sorted(scope, key=pos.__getitem__)))
+        rest = scope - {v}
+        if rest:
+            pending[min(pos[u] for u in rest)].update(rest)
+    parent = [-1] * n
+    sep: list[tuple[str, ...]] = [()] * n
+    children: list[list[int]] = [[] for _ in range(n)]
+    for i in range(n):
+        rest = scopes[i][1:]
+        if rest:
+            parent[i] = pos[rest[0]]
+            sep[i] = rest
+            children[parent[i]].append(i)
+    def project(inputs: list[WorkFactor], scope: tuple[str, ...]) -> np.ndarray:
+        # Variables of ``scope`` that no input holds are constant along it: broadcast ones.
+        held = {u for s, _ in inputs for u in s}
+        ones = [((u,), np.ones(cards[u])) for u in scope if u not in held]
+        return _scaled(_einsum(inputs + ones, scope))
+
+    up: list[WorkFactor | None] = [None] * n
+    for i in range(n):  # children come before parents in elimination order
+        inputs = list(assigned[i]) + [up[c] for c in children[i]]  # type: ignore[misc]
+        if not inputs:
+            inputs = [((order[i],), np.ones(cards[order[i]]))]
+        if parent[i] >= 0:
+            up[i] = (sep[i], project(inputs, sep[i]))
+    down: list[WorkFactor | None] = [None] * n
+    out: dict[str, np.ndarray] = {}
+    for i in reversed(range(n)):
+        base = list(assigned[i]) + ([down[i]] if down[i] is not None else [])  # type: ignore[list-item]
+        if not base and not children[i]:
+            base = [((order[i],), np.ones(cards[order[i]]))]
+        for c in children[i]:
+            others = base + [up[k] for k in children[i] if k != c]  # type: ignore[misc]
+            down[c] = (sep[c], project(others, sep[c]))
+        belief = project(base + [up[k] for k in children[i]], (order[i],))  # type: ignore[misc]
+        total = belief.sum()
+        out[order[i]] = belief / total if total > 0 else belief
+    return out

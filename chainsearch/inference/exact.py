@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chainsearch.exceptions import EvidenceError, InferenceError, ModelError
-from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, eliminate
+from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, all_marginals, eliminate
 from chainsearch.model.chain_graph import ChainGraph
 
 __all__ = [
@@ -187,13 +187,20 @@ def exact_marginals(
             raise EvidenceError(f"variables: unknown variable {v!r}")
     if ev:
         _joint(g, [], ev, max_factor_size)  # raises on impossible evidence, once
+    free = [v for v in names if v not in ev]
+    if len(free) > 2:
+        lwf = _lwf(g, max_factor_size)
+        cards = {v: g.cardinality(v) for v in g.variables}
+        marg = all_marginals(_relevant_factors(g, lwf, free, ev), cards, max_factor_size=max_factor_size)
+    else:
+        marg = {v: _joint(g, [v], ev, max_factor_size)[0] for v in free}
     out = {}
     for v in names:
         if v in ev:
             m = np.zeros(g.cardinality(v))
             m[ev[v]] = 1.0
         else:
-            m, _ = _joint(g, [v], ev, max_factor_size)
+            m = marg[v]
         out[v] = m
     return out
 

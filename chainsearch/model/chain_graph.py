@@ -178,7 +178,7 @@ class ChainGraph:
             idx = tuple(int(i) for i in np.argwhere(off)[0])
             config = {p: self._states[p][i] for p, i in zip(parents, idx)}
             raise ModelError(
-                f"{what}: expected every row (last axis) to sum to 1, got {sums[idx]!r} for parents {config}"
+                f"{what}: expected every row (last axis) to sum to 1, got {float(sums[idx]):.12g}" + (f" for parents {config}" if config else "")
             )
         for p in parents:
             self._check_no_cycle_through(p, child)

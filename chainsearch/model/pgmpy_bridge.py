@@ -155,4 +155,6 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
         raise FormatError(f"{path}: no such BIF file") from None
     except Exception as exc:  # pyparsing and pgmpy raise assorted errors on bad files
         raise FormatError(f"{path}: not a readable BIF file ({type(exc).__name__}: {exc})") from None
+    if not model.nodes():
+        raise FormatError(f"{path}: not a readable BIF file (no variable could be read)")
     return from_pgmpy(model)

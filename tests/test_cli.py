@@ -1,0 +1,27 @@
+import chainsearch as cs
+from chainsearch._datasets import dataset_path
+from chainsearch.cli import main
+
+
+def test_marginals_command_prints_posteriors(capsys):
+    path = dataset_path("models", "two-viewpoints.yaml")
+    assert main(["marginals", str(path), "-e", "O[toothbrush,1]=yes", "-v", "V1", "V2"]) == 0
+    out = capsys.readouterr().out
+    g = cs.load_model(path)
+    m = cs.exact_marginals(g, evidence={"O[toothbrush,1]": "yes"})
+    assert f"bathroom={m['V1'][1]:.4f}" in out
+    assert out.count("\n") == 4  # header, evidence, two variables
+
+
+def test_demo_prints_marginals(capsys):
+    assert main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert "V1" in out and "bathroom=" in out
+
+
+def test_errors_are_reported_without_a_traceback(capsys, tmp_path):
+    path = dataset_path("models", "two-viewpoints.yaml")
+    assert main(["marginals", str(path), "-e", "V1=garage"]) == 2
+    err = capsys.readouterr().err
+    assert "chainsearch: error: evidence V1='garage': unknown state" in err
+    assert main(["marginals", str(tmp_path / "none.json")]) == 2
