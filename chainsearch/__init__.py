@@ -13,10 +13,14 @@ from chainsearch.exceptions import (
     NotFittedError,
 )
 from chainsearch.inference import (
+    SampleResult,
     exact_joint,
     exact_marginals,
     log_probability_of_evidence,
     probability_of_evidence,
+    register_sampler,
+    sample,
+    samplers,
 )
 from chainsearch.model import (
     ChainGraph,
@@ -53,5 +57,9 @@ __all__ = [
     "exact_joint",
     "probability_of_evidence",
     "log_probability_of_evidence",
+    "sample",
+    "samplers",
+    "register_sampler",
+    "SampleResult",
     "__version__",
 ]

@@ -1,10 +1,23 @@
-"""Inference: exact variable elimination (and, as they land, the samplers)."""
+"""Inference: exact variable elimination, the MCMC run loop, its kernels and diagnostics."""
 
+from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.exact import (
     exact_joint,
     exact_marginals,
     log_probability_of_evidence,
     probability_of_evidence,
 )
+from chainsearch.inference.sampling import SampleResult, register_sampler, sample, samplers
 
-__all__ = ["exact_marginals", "exact_joint", "probability_of_evidence", "log_probability_of_evidence"]
+__all__ = [
+    "exact_marginals",
+    "exact_joint",
+    "probability_of_evidence",
+    "log_probability_of_evidence",
+    "sample",
+    "samplers",
+    "register_sampler",
+    "SampleResult",
+    "compile_model",
+    "CompiledModel",
+]

@@ -62,6 +62,8 @@ def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
         out.extend((i, f) for f in fs)
         if len(comp) == 1 and len(fs) == 1 and n_cpds[i] == 1:
             continue  # a lone CPD is normalised already
+        if not pa:
+            continue  # a constant normaliser only rescales the joint; results are renormalised
         z, log_scale = eliminate(fs, pa, cards, max_factor_size=max_factor_size)
         if (z <= 0).any():
             idx = tuple(int(j) for j in np.argwhere(z <= 0)[0])
@@ -86,10 +88,11 @@ def check_evidence(g: ChainGraph, evidence: Mapping[str, Hashable] | None) -> di
     if not isinstance(evidence, Mapping):
         raise EvidenceError(f"evidence: expected a mapping {{variable: state}}, got {type(evidence).__name__}")
     out = {}
+    all_states = g._states  # read directly: evidence can name thousands of variables
     for name, state in evidence.items():
-        if name not in g:
+        states = all_states.get(name) if isinstance(name, str) else None
+        if states is None:
             raise EvidenceError(f"evidence names unknown variable {name!r}")
-        states = g.states(name)
         try:
             out[name] = states.index(state)
         except ValueError:

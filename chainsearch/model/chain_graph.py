@@ -101,6 +101,7 @@ class ChainGraph:
 
     def __init__(self) -> None:
         self._states: dict[str, tuple[Hashable, ...]] = {}
+        self._position: dict[str, int] = {}  # insertion index of each variable
         self._factors: list[Factor] = []
         self._cpd_of: dict[str, int] = {}
         self._graph = nx.DiGraph()
@@ -141,6 +142,7 @@ class ChainGraph:
             dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
             raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
         self._states[name] = states
+        self._position[name] = len(self._position)
         self._graph.add_node(name, states=states)
         self._components.add(name)
         self._version += 1
@@ -399,7 +401,7 @@ class ChainGraph:
         ModelError
             If the components do not form a DAG.
         """
-        order = {v: i for i, v in enumerate(self._states)}
+        order = self._position
         groups: dict[str, list[str]] = {}
         for v in self._states:
             groups.setdefault(self._components.find(v), []).append(v)
@@ -421,9 +423,8 @@ class ChainGraph:
     def component_parents(self, component: Iterable[str]) -> tuple[str, ...]:
         """Parents of a chain component: tails of directed edges into it from outside."""
         comp = set(component)
-        order = {v: i for i, v in enumerate(self._states)}
         out: dict[str, None] = {}
-        for v in sorted(comp, key=order.__getitem__):
+        for v in sorted(comp, key=self._position.__getitem__):
             for p in self.parents(v):
                 if p not in comp:
                     out[p] = None
@@ -434,6 +435,7 @@ class ChainGraph:
         """An independent copy (tables are immutable and shared)."""
         new = ChainGraph()
         new._states = dict(self._states)
+        new._position = dict(self._position)
         new._factors = list(self._factors)
         new._cpd_of = dict(self._cpd_of)
         new._graph = self._graph.copy()

@@ -1,0 +1,513 @@
+"""Compile a chain graph and its evidence into flat arrays for the MCMC kernels.
+
+Two things happen before any sampling:
+
+1. **Exact summing-out.** A variable is *absorbed* when it is a chain component of its own, has
+   a CPD with at most one parent, no potential, and only absorbed children. Absorbed variables
+   form trees hanging below sampled ("kept") variables: the leaves ``E`` and ``O`` of the search
+   model are the typical case. Each tree is summed out exactly, bottom up, into a unary factor on
+   its kept parent (an observed leaf contributes its likelihood, an unobserved one nothing), and
+   its posterior is recovered after sampling by Rao-Blackwellisation: the tables ``q[x_parent,
+   state]`` computed here, averaged over the sampled parent.
+2. **Flattening.** The kept, unobserved variables' factors (potentials, CPDs, LWF normalisers,
+   absorbed messages), reduced by the evidence on kept variables and merged by scope, become
+   log-tables laid out once per (variable, factor) incidence with that variable's axis last, so a
+   kernel reads a full conditional as a few contiguous slices. A greedy colouring of the
+   interaction graph orders the updates (variables of one colour are conditionally independent).
+
+The structural part is cached on the model (keyed by its version and by which variables are
+observed), so repeated calls with new evidence values on the same variables only redo step 1's
+messages.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
+from chainsearch.inference.exact import _lwf, check_evidence
+from chainsearch.model.chain_graph import ChainGraph
+
+__all__ = ["CompiledModel", "compile_model"]
+
+
+@dataclass(frozen=True)
+class _AbsorbedGroup:
+    """Absorbed variables of one level with the same (parent card, card), stacked."""
+
+    members: np.ndarray  # (N,) indices into CompiledModel.absorbed
+    cpd: np.ndarray  # (N, parent_card, card); parent_card is 1 for a root
+    parent_slot: np.ndarray  # (N,) absorbed index of the parent, or kept index, or -1
+    parent_kept: np.ndarray  # (N,) bool: the parent is a kept variable
+    card: int
+
+
+@dataclass
+class CompiledModel:
+    """A chain graph with evidence, as flat arrays for the kernels.
+
+    Attributes
+    ----------
+    variables : tuple of str
+        All variables of the model, in model order.
+    kept : ndarray of int, shape (K,)
+        Indices (into ``variables``) of the sampled variables, in kernel order.
+    cards : ndarray of int, shape (K,)
+    unary : ndarray of float, shape (K, P)
+        Log unary terms of the kept variables; ``P`` is the padded row length (padding ``-inf``).
+    pair_ptr, pair_var, pair_off, pair_tables, pair_log_tables
+        Pairwise incidences: for kept variable ``i`` and ``k`` in ``pair_ptr[i]:pair_ptr[i+1]``,
+        the weights of ``i``'s states are the row ``pair_tables[pair_off[k] + x[pair_var[k]] * P :][:P]``
+        (linear, each block scaled to a maximum of 1; ``pair_log_tables`` holds the logs).
+    inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables
+        Incidences of factors over three or more variables: the weight of state ``s`` is
+        ``tables[inc_off[k] + sum(x[oth_var[j]] * oth_stride[j] for j in oth_ptr[k]:oth_ptr[k+1]) + s]``.
+    colours : list of ndarray
+        Kept indices grouped by colour, in update order.
+    evidence : dict
+        ``{variable index: state index}`` of all observed variables.
+    absorbed : ndarray of int
+        Indices (into ``variables``) of the absorbed variables.
+    """
+
+    variables: tuple[str, ...]
+    kept: np.ndarray
+    cards: np.ndarray
+    unary: np.ndarray
+    pair_ptr: np.ndarray
+    pair_var: np.ndarray
+    pair_off: np.ndarray
+    pair_tables: np.ndarray
+    pair_log_tables: np.ndarray
+    inc_ptr: np.ndarray
+    inc_off: np.ndarray
+    oth_ptr: np.ndarray
+    oth_var: np.ndarray
+    oth_stride: np.ndarray
+    tables: np.ndarray
+    log_tables: np.ndarray
+    colours: list[np.ndarray]
+    evidence: dict[int, int]
+    absorbed: np.ndarray
+    all_cards: np.ndarray
+    # Absorbed variable a's parent: an absorbed index, a kept index (``ab_parent_kept``), or
+    # negative for none or an observed parent.
+    ab_parent: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    ab_parent_kept: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    #: posteriors of absorbed variables: ``posteriors.rao_blackwell(a)``, ``posteriors.conditional(a)``
+    posteriors: Any = None
+
+    @property
+    def lin_unary(self) -> np.ndarray:
+        """``exp(unary)``, each row scaled to a maximum of 1 (zero where the row is all -inf)."""
+        return _scaled_exp(self.unary)
+
+    @property
+    def n_kept(self) -> int:
+        return int(self.kept.size)
+
+    @property
+    def order(self) -> np.ndarray:
+        """Kept indices in update order (colour by colour)."""
+        return np.concatenate(self.colours) if self.colours else np.zeros(0, dtype=np.int64)
+
+
+def _scaled_exp(log_table: np.ndarray, axis: int = -1) -> np.ndarray:
+    peak = log_table.max(axis=axis, keepdims=True, initial=-np.inf)
+    safe = np.where(np.isfinite(peak), peak, 0.0)
+    return np.exp(log_table - safe)
+
+
+@dataclass
+class _Structure:
+    """Evidence-value-independent part of a compilation."""
+
+    absorbed: list[int]
+    kept: list[int]
+    groups_up: list[_AbsorbedGroup]  # levels from the leaves up
+    ab_parent: np.ndarray
+    ab_parent_kept: np.ndarray
+    ab_cards: np.ndarray
+    base: "_Flat"  # the kept model's factors, before evidence
+    ab_pos: dict[int, int] = field(default_factory=dict)  # variable index -> absorbed index
+    all_cards: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+
+
+def _absorbable(g: ChainGraph) -> list[str]:
+    """Variables that can be summed out exactly, children before parents."""
+    # Reads the model's internals directly: this runs over every variable of large models.
+    cpd_of = {f.child: f for f in g.cpds}
+    succ = g._graph.succ
+    eligible = {
+        v: (v in cpd_of and len(cpd_of[v].variables) <= 2 and not any(d["undirected"] for d in succ[v].values()))
+        for v in g.variables
+    }
+    done: set[str] = set()
+    out: list[str] = []
+    dag = nx.DiGraph()
+    dag.add_nodes_from(g.variables)
+    dag.add_edges_from((p, f.child) for f in cpd_of.values() for p in f.parents)
+    for v in reversed(list(nx.topological_sort(dag))):  # children before parents
+        if not eligible[v]:
+            continue
+        if all(k in done and cpd_of[k].parents == (v,) for k in dag.succ[v]):
+            done.add(v)
+            out.append(v)
+    return out
+
+
+def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size: int) -> _Structure:
+    names = g.variables
+    index = g._position
+    absorbed_names, ab_set = _absorbable_cached(g)
+    ab_index = {v: i for i, v in enumerate(absorbed_names)}
+    kept = [index[v] for v in names if v not in ab_set and v not in observed_kept_key]
+    kslot = {vi: k for k, vi in enumerate(kept)}
+    all_cards = np.array([g.cardinality(v) for v in names], dtype=np.int64)
+
+    # --- absorbed trees: parents, levels, stacked CPDs
+    n_ab = len(absorbed_names)
+    ab_parent = np.full(n_ab, -1, dtype=np.int64)
+    ab_parent_kept = np.zeros(n_ab, dtype=bool)
+    ab_cards = np.array([all_cards[index[v]] for v in absorbed_names], dtype=np.int64)
+    level = np.zeros(n_ab, dtype=np.int64)
+    for a, v in enumerate(absorbed_names):  # children come first
+        pa = g.cpd(v).parents
+        if pa:
+            p = pa[0]
+            if p in ab_set:
+                ab_parent[a] = ab_index[p]
+            elif p in observed_kept_key:
+                ab_parent[a] = -2 - index[p]  # observed kept parent: resolved with the evidence
+            else:
+                ab_parent[a] = kslot[index[p]]
+                ab_parent_kept[a] = True
+    for a in range(n_ab):
+        p = ab_parent[a]
+        if p >= 0 and not ab_parent_kept[a]:
+            level[p] = max(level[p], level[a] + 1)
+    groups: list[_AbsorbedGroup] = []
+    for lev in range(int(level.max(initial=-1)) + 1):
+        at = np.flatnonzero(level == lev)
+        keyed: dict[tuple[int, int], list[int]] = {}
+        for a in at:
+            v = absorbed_names[a]
+            t = g.cpd(v).table
+            pc = t.shape[0] if t.ndim == 2 else 1
+            keyed.setdefault((pc, int(ab_cards[a])), []).append(int(a))
+        for (pc, c), members in keyed.items():
+            cpd = np.stack([g.cpd(absorbed_names[a]).table.reshape(pc, c) for a in members])
+            m = np.array(members, dtype=np.int64)
+            groups.append(_AbsorbedGroup(m, cpd, ab_parent[m], ab_parent_kept[m], c))
+
+    # The kept variables' factors (absorbed variables appear only in their own CPDs).
+    lwf = _lwf(g, max_factor_size)
+    factors = [(tuple(sc), t) for _, (sc, t) in lwf.factors if not (set(sc) & ab_set)]
+    cards = np.array([all_cards[i] for i in kept], dtype=np.int64)
+    base = _Flat(kept, cards, factors, index)
+    absorbed = [index[v] for v in absorbed_names]
+    return _Structure(absorbed, kept, groups, ab_parent, ab_parent_kept, ab_cards, base,
+                      {vi: a for a, vi in enumerate(absorbed)}, all_cards)
+
+
+@dataclass
+class _Flat:
+    """The kept factors before evidence on kept variables is applied (see ``_finish``)."""
+
+    kept: list[int]
+    cards: np.ndarray
+    factors: list[tuple[tuple[str, ...], np.ndarray]]
+    index: dict[str, int]
+
+
+def _padded_card(max_card: int) -> int:
+    # Rows of a multiple of 4 entries let the compiler vectorise the state loop.
+    return max_card if max_card <= 2 else -(-max_card // 4) * 4
+
+
+def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str, Any]:
+    """Reduce, merge and lay out the kept factors; returns the flat arrays and the colouring."""
+    kept, cards, index = flat.kept, flat.cards, flat.index
+    kslot = {vi: k for k, vi in enumerate(kept)}
+    K = len(kept)
+    kp = _padded_card(int(cards.max(initial=1)))
+    unary = np.full((K, kp), -np.inf)
+    for k in range(K):
+        unary[k, : cards[k]] = 0.0
+    merged: dict[tuple[int, ...], np.ndarray] = {}
+    with np.errstate(divide="ignore"):
+        for scope, table in flat.factors:
+            if any(v in ev_kept for v in scope):
+                sl = tuple(ev_kept[v] if v in ev_kept else slice(None) for v in scope)
+                table = table[sl]
+                scope = tuple(v for v in scope if v not in ev_kept)
+            if not scope:
+                continue  # a constant
+            slots = [kslot[index[v]] for v in scope]
+            perm = np.argsort(slots)
+            key = tuple(int(slots[p]) for p in perm)
+            lt = np.log(np.transpose(table, perm))
+            if len(key) == 1:
+                unary[key[0], : cards[key[0]]] += lt
+            elif key in merged:
+                merged[key] = merged[key] + lt
+            else:
+                merged[key] = lt
+    # Pairwise incidences: for variable i and neighbour j, a (card_j, kp) block whose row x_j
+    # holds the log weights of i's states (padding -inf).
+    pair_rows: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(K)]
+    high: list[list[tuple[tuple[int, ...], int]]] = [[] for _ in range(K)]
+    for key, lt in merged.items():
+        if len(key) == 2:
+            a, b = key
+            pair_rows[a].append((b, lt.T))  # (card_b, card_a)
+            pair_rows[b].append((a, lt))  # (card_a, card_b)
+        else:
+            for pos, k in enumerate(key):
+                high[k].append((key, pos))
+    pair_ptr = np.zeros(K + 1, dtype=np.int64)
+    pair_var: list[int] = []
+    pair_off: list[int] = []
+    blocks: list[np.ndarray] = []
+    offset = 0
+    for k in range(K):
+        for other, block in pair_rows[k]:
+            padded = np.full((block.shape[0], kp), -np.inf)
+            padded[:, : block.shape[1]] = block
+            pair_var.append(other)
+            pair_off.append(offset)
+            blocks.append(padded.ravel())
+            offset += padded.size
+        pair_ptr[k + 1] = len(pair_var)
+    inc_ptr = np.zeros(K + 1, dtype=np.int64)
+    inc_off, oth_ptr, oth_var, oth_stride, chunks = [], [0], [], [], []
+    offset = 0
+    for k in range(K):
+        for key, pos in high[k]:
+            axes = [a for a in range(len(key)) if a != pos] + [pos]
+            relaid = np.ascontiguousarray(np.transpose(merged[key], axes))
+            strides = np.cumprod((relaid.shape[1:] + (1,))[::-1])[::-1]  # element strides, C order
+            for a_i, a in enumerate(axes[:-1]):
+                oth_var.append(key[a])
+                oth_stride.append(int(strides[a_i]))
+            oth_ptr.append(len(oth_var))
+            inc_off.append(offset)
+            chunks.append(relaid.ravel())
+            offset += relaid.size
+        inc_ptr[k + 1] = len(inc_off)
+    pair_log = np.concatenate(blocks) if blocks else np.zeros(0)
+    high_log = np.concatenate(chunks) if chunks else np.zeros(0)
+    # Linear tables: each (variable, factor) block scaled to a maximum of 1.
+    pair_lin = np.zeros_like(pair_log)
+    for k, off in enumerate(pair_off):
+        end = pair_off[k + 1] if k + 1 < len(pair_off) else pair_log.size
+        pair_lin[off:end] = _scaled_exp(pair_log[off:end], axis=0)
+    high_lin = np.zeros_like(high_log)
+    for k, off in enumerate(inc_off):
+        end = inc_off[k + 1] if k + 1 < len(inc_off) else high_log.size
+        high_lin[off:end] = _scaled_exp(high_log[off:end], axis=0)
+    # colouring of the interaction graph
+    graph = nx.Graph()
+    graph.add_nodes_from(range(K))
+    for key in merged:
+        for i, a in enumerate(key):
+            for b in key[i + 1 :]:
+                graph.add_edge(a, b)
+    colour = nx.greedy_color(graph, strategy="largest_first") if K else {}
+    n_col = max(colour.values(), default=-1) + 1
+    colours = [np.array(sorted(k for k, c in colour.items() if c == col), dtype=np.int64) for col in range(n_col)]
+    return dict(
+        unary=unary,
+        pair_ptr=pair_ptr,
+        pair_var=np.array(pair_var, dtype=np.int64),
+        pair_off=np.array(pair_off, dtype=np.int64),
+        pair_tables=pair_lin,
+        pair_log_tables=pair_log,
+        inc_ptr=inc_ptr,
+        inc_off=np.array(inc_off, dtype=np.int64),
+        oth_ptr=np.array(oth_ptr, dtype=np.int64),
+        oth_var=np.array(oth_var, dtype=np.int64),
+        oth_stride=np.array(oth_stride, dtype=np.int64),
+        tables=high_lin,
+        log_tables=high_log,
+        colours=colours,
+    )
+
+
+def compile_model(
+    g: ChainGraph,
+    evidence: Mapping[str, Hashable] | None = None,
+    *,
+    max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
+) -> CompiledModel:
+    """Compile ``g`` with ``evidence`` for the samplers (see the module docstring).
+
+    Raises
+    ------
+    EvidenceError
+        Unknown variables or states in the evidence.
+    """
+    ev_names = check_evidence(g, evidence)
+    names = g.variables
+    index = g._position
+    absorbed_names = _absorbable_cached(g)[1]
+    observed_kept = frozenset(v for v in ev_names if v not in absorbed_names)
+    key = (g._version, observed_kept, max_factor_size)
+    cache = getattr(g, "_compile_cache", None)
+    if cache is not None and cache[0] == key:
+        st, finished = cache[1], cache[2]
+    else:
+        st = _structure(g, observed_kept, max_factor_size)
+        finished = None
+    ev_kept = {v: i for v, i in ev_names.items() if v in observed_kept}
+    ev_kept_key = tuple(sorted(ev_kept.items()))
+    if finished is None or finished[0] != ev_kept_key:
+        finished = (ev_kept_key, _finish(g, st.base, ev_kept))
+    g._compile_cache = (key, st, finished)  # type: ignore[attr-defined]
+    arrays = dict(finished[1])
+    unary = arrays.pop("unary").copy()
+    kept = np.array(st.kept, dtype=np.int64)
+    cards = st.base.cards
+
+    # --- absorbed messages, bottom up (log domain), only where evidence lies below
+    n_ab = len(st.absorbed)
+    ca = int(st.ab_cards.max(initial=1))
+    loglam = np.zeros((n_ab, ca))
+    informative = np.zeros(n_ab, dtype=bool)
+    ev_ab = [(st.ab_pos[index[v]], s) for v, s in ev_names.items() if index[v] in st.ab_pos]
+    if ev_ab:
+        rows, states = np.array(ev_ab, dtype=np.int64).T
+        loglam[rows] = -np.inf
+        loglam[rows, states] = 0.0
+        informative[rows] = True
+    ev_state = np.full(len(names), -1, dtype=np.int64)
+    for v, s in ev_names.items():
+        ev_state[index[v]] = s
+    absorbed = _Absorbed(st, loglam, ev_state, int(cards.max(initial=1)))
+    for grp in st.groups_up:
+        sel = informative[grp.members]
+        if not sel.any():
+            continue  # no evidence below: the message is all ones (CPD rows sum to one)
+        joint, safe = absorbed.joint(grp, sel)
+        tot = joint.sum(axis=2)
+        with np.errstate(divide="ignore"):
+            msg = np.log(tot) + safe  # (n, pc)
+        pc = joint.shape[1]
+        slot = grp.parent_slot[sel]
+        kept_p = grp.parent_kept[sel]
+        if kept_p.any():
+            np.add.at(unary, (slot[kept_p][:, None], np.arange(pc)[None, :]), msg[kept_p])
+        ab_p = (slot >= 0) & ~kept_p
+        if ab_p.any():
+            np.add.at(loglam, (slot[ab_p][:, None], np.arange(pc)[None, :]), msg[ab_p])
+            informative[slot[ab_p]] = True
+        # roots and children of observed variables send a constant: nothing to add
+    return CompiledModel(
+        variables=names,
+        kept=kept,
+        cards=cards,
+        unary=unary,
+        evidence={index[v]: s for v, s in ev_names.items()},
+        absorbed=np.array(st.absorbed, dtype=np.int64),
+        all_cards=st.all_cards,
+        ab_parent=st.ab_parent,
+        ab_parent_kept=st.ab_parent_kept,
+        posteriors=absorbed,
+        **arrays,
+    )
+
+
+class _Absorbed:
+    """Posteriors of absorbed variables given the kept ones, computed on demand and memoised.
+
+    ``rao_blackwell(a)`` gives, for absorbed indices ``a``, the kept anchor of each (or -1) and
+    the table ``[x_anchor, x_a]`` of its posterior (row 0 when there is no anchor);
+    ``conditional(a)`` gives ``P(x_a | x_parent, evidence below)`` as ``[x_parent, x_a]``.
+    """
+
+    def __init__(self, st: _Structure, loglam: np.ndarray, ev_state: np.ndarray, anchor_card: int) -> None:
+        self.st = st
+        self.loglam = loglam
+        self.ev_state = ev_state
+        n_ab, ca = loglam.shape
+        pa = max((grp.cpd.shape[1] for grp in st.groups_up), default=1)
+        self.cond = np.zeros((n_ab, pa, ca))
+        self.rb = np.zeros((n_ab, anchor_card, ca))
+        self.anchor = np.full(n_ab, -1, dtype=np.int64)
+        self.done = np.zeros(n_ab, dtype=bool)
+
+    def joint(self, grp: _AbsorbedGroup, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unnormalised ``P(x | parent) * lambda(x)`` for the selected members: (n, pc, c)."""
+        lam = self.loglam[grp.members[sel], : grp.card]
+        peak = lam.max(axis=1, keepdims=True)
+        safe = np.where(np.isfinite(peak), peak, 0.0)
+        cpd = grp.cpd[sel]
+        slot = grp.parent_slot[sel]
+        observed_parent = slot <= -2
+        if observed_parent.any():  # an observed kept parent fixes the CPD's row
+            j = np.flatnonzero(observed_parent)
+            cpd = cpd.copy()
+            cpd[j] = cpd[j, self.ev_state[-2 - slot[j]]][:, None, :]
+        return cpd * np.exp(lam - safe)[:, None, :], safe
+
+    def _fill(self, members: np.ndarray) -> None:
+        st = self.st
+        need = np.zeros(self.done.size, dtype=bool)
+        need[members] = True
+        for grp in st.groups_up:  # ancestors sit at higher levels
+            sel = need[grp.members]
+            p = grp.parent_slot[sel]
+            up = p[(p >= 0) & ~grp.parent_kept[sel]]
+            need[up] = True
+        need &= ~self.done
+        for grp in reversed(st.groups_up):  # parents before children
+            sel = need[grp.members]
+            if not sel.any():
+                continue
+            m, c = grp.members[sel], grp.card
+            joint, _ = self.joint(grp, sel)
+            tot = joint.sum(axis=2, keepdims=True)
+            cn = np.where(tot > 0, joint / np.where(tot > 0, tot, 1.0), 1.0 / c)
+            pc = cn.shape[1]
+            self.cond[m, :pc, :c] = cn
+            slot = grp.parent_slot[sel]
+            kept_p = grp.parent_kept[sel]
+            ab_p = (slot >= 0) & ~kept_p
+            const = slot < 0
+            if kept_p.any():
+                self.rb[m[kept_p], :pc, :c] = cn[kept_p]
+                self.anchor[m[kept_p]] = slot[kept_p]
+            if ab_p.any():
+                parents = slot[ab_p]
+                self.rb[m[ab_p], :, :c] = np.matmul(self.rb[parents, :, :pc], cn[ab_p])
+                self.anchor[m[ab_p]] = self.anchor[parents]
+            if const.any():  # a root, or a child of an observed variable: every row is the same
+                self.rb[m[const], 0, :c] = cn[const, 0]
+            self.done[m] = True
+
+    def rao_blackwell(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        members = np.asarray(members, dtype=np.int64)
+        if not self.done[members].all():
+            self._fill(members)
+        return self.anchor[members], self.rb[members]
+
+    def conditional(self, members: np.ndarray) -> np.ndarray:
+        members = np.asarray(members, dtype=np.int64)
+        if not self.done[members].all():
+            self._fill(members)
+        return self.cond[members]
+
+
+def _absorbable_cached(g: ChainGraph) -> tuple[list[str], frozenset[str]]:
+    cache = getattr(g, "_absorb_cache", None)
+    if cache is not None and cache[0] == g._version:
+        return cache[1]
+    out = _absorbable(g)
+    result = (out, frozenset(out))
+    g._absorb_cache = (g._version, result)  # type: ignore[attr-defined]
+    return result
