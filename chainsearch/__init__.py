@@ -14,6 +14,8 @@ from chainsearch.exceptions import (
 )
 from chainsearch.inference import (
     SampleResult,
+    compare_samplers,
+    plot_sampler_comparison,
     exact_joint,
     exact_marginals,
     log_probability_of_evidence,
@@ -61,5 +63,7 @@ __all__ = [
     "samplers",
     "register_sampler",
     "SampleResult",
+    "compare_samplers",
+    "plot_sampler_comparison",
     "__version__",
 ]

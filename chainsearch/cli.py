@@ -61,6 +61,37 @@ def _cmd_marginals(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare_samplers(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from chainsearch.inference.compare import compare_samplers
+    from chainsearch.model.document import load_model
+
+    g = load_model(args.model)
+    evidence = _coerce_evidence(g, _parse_evidence(args.evidence))
+    if args.n_samples is None and args.budget is None:
+        args.n_samples = 2000
+    df = compare_samplers(
+        g,
+        args.samplers,
+        evidence=evidence,
+        n_samples=args.n_samples,
+        budget_seconds=args.budget,
+        n_chains=args.chains,
+        seed=args.seed,
+    )
+    print(f"model: {args.model}  ({g!r})")
+    print(f"evidence: {evidence or 'none'}")
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(df.to_string(float_format=lambda x: f"{x:.4g}"))
+    if args.plot:
+        from chainsearch.inference.plots import plot_sampler_comparison
+
+        plot_sampler_comparison(df.attrs["results"], variable=args.variable, path=args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
 
@@ -84,6 +115,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
     p.add_argument("-v", "--variables", nargs="*", default=None, metavar="VAR", help="only these variables")
     p.set_defaults(func=_cmd_marginals)
+
+    p = sub.add_parser("compare-samplers", help="run several MCMC samplers on a model file and tabulate them")
+    p.add_argument("model", help="model document (.json, .yaml)")
+    p.add_argument("-s", "--samplers", nargs="*", default=None, help="sampler names (default: all registered)")
+    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("-n", "--n-samples", type=int, default=None, help="draws per chain (default 2000)")
+    group.add_argument("-b", "--budget", type=float, default=None, metavar="SECONDS", help="sampling time per sampler")
+    p.add_argument("--chains", type=int, default=4)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="trace and autocorrelation plots")
+    p.add_argument("--variable", default=None, help="the variable to plot (default: the most uncertain)")
+    p.set_defaults(func=_cmd_compare_samplers)
 
     p = sub.add_parser("demo", help="the main job on shipped data")
     p.set_defaults(func=_cmd_demo)

@@ -8,6 +8,8 @@ from chainsearch.inference.exact import (
     probability_of_evidence,
 )
 from chainsearch.inference.sampling import SampleResult, register_sampler, sample, samplers
+from chainsearch.inference.compare import compare_samplers
+from chainsearch.inference.plots import plot_sampler_comparison
 
 __all__ = [
     "exact_marginals",
@@ -20,4 +22,6 @@ __all__ = [
     "SampleResult",
     "compile_model",
     "CompiledModel",
+    "compare_samplers",
+    "plot_sampler_comparison",
 ]

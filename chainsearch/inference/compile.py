@@ -2,8 +2,9 @@
 
 Two things happen before any sampling:
 
-1. **Exact summing-out.** A variable is *absorbed* when it is a chain component of its own, has
-   a CPD with at most one parent, no potential, and only absorbed children. Absorbed variables
+1. **Exact summing-out.** A variable is *absorbed* when it has a CPD with at most one parent,
+   is in no potential (so it is a chain component of its own), and has only absorbed children,
+   each with it as their only parent. Absorbed variables
    form trees hanging below sampled ("kept") variables: the leaves ``E`` and ``O`` of the search
    model are the typical case. Each tree is summed out exactly, bottom up, into a unary factor on
    its kept parent (an observed leaf contributes its likelihood, an unobserved one nothing), and
@@ -101,6 +102,9 @@ class CompiledModel:
     ab_parent_kept: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     #: posteriors of absorbed variables: ``posteriors.rao_blackwell(a)``, ``posteriors.conditional(a)``
     posteriors: Any = None
+    index: dict[str, int] = field(default_factory=dict)  # variable name -> index into ``variables``
+    kept_pos: dict[int, int] = field(default_factory=dict)  # variable index -> kept index
+    ab_pos: dict[int, int] = field(default_factory=dict)  # variable index -> absorbed index
 
     @property
     def lin_unary(self) -> np.ndarray:
@@ -136,17 +140,18 @@ class _Structure:
     base: "_Flat"  # the kept model's factors, before evidence
     ab_pos: dict[int, int] = field(default_factory=dict)  # variable index -> absorbed index
     all_cards: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    names: tuple[str, ...] = ()
+    index: dict[str, int] = field(default_factory=dict)  # a snapshot of the model's variable order
+    kept_pos: dict[int, int] = field(default_factory=dict)  # variable index -> kept index
+    ab_of_var: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # -1 if kept
 
 
 def _absorbable(g: ChainGraph) -> list[str]:
     """Variables that can be summed out exactly, children before parents."""
     # Reads the model's internals directly: this runs over every variable of large models.
     cpd_of = {f.child: f for f in g.cpds}
-    succ = g._graph.succ
-    eligible = {
-        v: (v in cpd_of and len(cpd_of[v].variables) <= 2 and not any(d["undirected"] for d in succ[v].values()))
-        for v in g.variables
-    }
+    in_potential = {v for f in g.potentials for v in f.variables}
+    eligible = {v: v in cpd_of and len(cpd_of[v].variables) <= 2 and v not in in_potential for v in g.variables}
     done: set[str] = set()
     out: list[str] = []
     dag = nx.DiGraph()
@@ -211,8 +216,11 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
     cards = np.array([all_cards[i] for i in kept], dtype=np.int64)
     base = _Flat(kept, cards, factors, index)
     absorbed = [index[v] for v in absorbed_names]
+    ab_of_var = np.full(len(names), -1, dtype=np.int64)
+    ab_of_var[absorbed] = np.arange(len(absorbed))
     return _Structure(absorbed, kept, groups, ab_parent, ab_parent_kept, ab_cards, base,
-                      {vi: a for a, vi in enumerate(absorbed)}, all_cards)
+                      {vi: a for a, vi in enumerate(absorbed)}, all_cards, tuple(names), dict(index),
+                      {vi: k for k, vi in enumerate(kept)}, ab_of_var)
 
 
 @dataclass
@@ -353,10 +361,9 @@ def compile_model(
         Unknown variables or states in the evidence.
     """
     ev_names = check_evidence(g, evidence)
-    names = g.variables
     index = g._position
     absorbed_names = _absorbable_cached(g)[1]
-    observed_kept = frozenset(v for v in ev_names if v not in absorbed_names)
+    observed_kept = frozenset(ev_names.keys() - absorbed_names)
     key = (g._version, observed_kept, max_factor_size)
     cache = getattr(g, "_compile_cache", None)
     if cache is not None and cache[0] == key:
@@ -364,7 +371,8 @@ def compile_model(
     else:
         st = _structure(g, observed_kept, max_factor_size)
         finished = None
-    ev_kept = {v: i for v, i in ev_names.items() if v in observed_kept}
+    names = st.names
+    ev_kept = {v: ev_names[v] for v in observed_kept}
     ev_kept_key = tuple(sorted(ev_kept.items()))
     if finished is None or finished[0] != ev_kept_key:
         finished = (ev_kept_key, _finish(g, st.base, ev_kept))
@@ -379,15 +387,16 @@ def compile_model(
     ca = int(st.ab_cards.max(initial=1))
     loglam = np.zeros((n_ab, ca))
     informative = np.zeros(n_ab, dtype=bool)
-    ev_ab = [(st.ab_pos[index[v]], s) for v, s in ev_names.items() if index[v] in st.ab_pos]
-    if ev_ab:
-        rows, states = np.array(ev_ab, dtype=np.int64).T
-        loglam[rows] = -np.inf
-        loglam[rows, states] = 0.0
-        informative[rows] = True
+    ev_vars = np.fromiter((index[v] for v in ev_names), dtype=np.int64, count=len(ev_names))
+    ev_states = np.fromiter(ev_names.values(), dtype=np.int64, count=len(ev_names))
     ev_state = np.full(len(names), -1, dtype=np.int64)
-    for v, s in ev_names.items():
-        ev_state[index[v]] = s
+    ev_state[ev_vars] = ev_states
+    rows = st.ab_of_var[ev_vars]
+    on_ab = rows >= 0
+    if on_ab.any():
+        loglam[rows[on_ab]] = -np.inf
+        loglam[rows[on_ab], ev_states[on_ab]] = 0.0
+        informative[rows[on_ab]] = True
     absorbed = _Absorbed(st, loglam, ev_state, int(cards.max(initial=1)))
     for grp in st.groups_up:
         sel = informative[grp.members]
@@ -412,12 +421,15 @@ def compile_model(
         kept=kept,
         cards=cards,
         unary=unary,
-        evidence={index[v]: s for v, s in ev_names.items()},
+        evidence=dict(zip(ev_vars.tolist(), ev_states.tolist())),
         absorbed=np.array(st.absorbed, dtype=np.int64),
         all_cards=st.all_cards,
         ab_parent=st.ab_parent,
         ab_parent_kept=st.ab_parent_kept,
         posteriors=absorbed,
+        index=st.index,
+        kept_pos=st.kept_pos,
+        ab_pos=st.ab_pos,
         **arrays,
     )
 

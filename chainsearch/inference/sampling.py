@@ -171,9 +171,10 @@ class SampleResult:
         if wanted:
             anchors, tables = m.posteriors.rao_blackwell(np.array(wanted))
             kc = freq.shape[1]
-            anchored = np.where(anchors >= 0, anchors, 0)
-            est = np.einsum("nk,nkc->nc", freq[anchored], tables[:, :kc])
-            est[anchors < 0] = tables[anchors < 0, 0]
+            est = tables[:, 0].copy()  # no anchor: the posterior sits in row 0
+            has = anchors >= 0
+            if has.any():
+                est[has] = np.einsum("nk,nkc->nc", freq[anchors[has]], tables[has, :kc])
             ab_est = dict(zip(wanted, est))
         out = {}
         for v in names:
@@ -190,18 +191,10 @@ class SampleResult:
         return out
 
     def _index(self) -> dict[str, int]:
-        if not hasattr(self, "_index_cache"):
-            self._index_cache = {v: i for i, v in enumerate(self.variables)}
-        return self._index_cache
+        return self.model.index
 
     def _positions(self) -> tuple[dict[int, int], dict[int, int]]:
-        if not hasattr(self, "_pos_cache"):
-            m = self.model
-            self._pos_cache = (
-                {int(vi): k for k, vi in enumerate(m.kept)},
-                {int(vi): a for a, vi in enumerate(m.absorbed)},
-            )
-        return self._pos_cache
+        return self.model.kept_pos, self.model.ab_pos
 
     def _kept_frequencies(self) -> np.ndarray:
         """(n_kept, max_card): the estimate of each sampled variable's marginal."""

@@ -76,7 +76,7 @@ def _log_conditional(x, c, i, card, log_unary, pair_ptr, pair_var, pair_off, pai
         w[s] = np.exp(w[s] - peak)
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True)
 def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pair_tables, pair_log,
           inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, cond, record):
     """One sweep of all chains in place; ``u[c, t]`` is the uniform of chain c's t-th update.
@@ -138,6 +138,49 @@ def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pa
 
 
 @nb.njit(cache=True)
+def _initial_sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pair_tables, pair_log,
+                   inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, scratch):
+    """Draw each variable in ``order`` given only the variables drawn before it (heat bath).
+
+    Factors that touch a variable not yet drawn are left out, so the draw is a sequential
+    approximation of the joint: a start close to the posterior's bulk.
+    """
+    n_chains, n = x.shape
+    seen = np.zeros(n, dtype=np.bool_)
+    kp = unary.shape[1]
+    w = np.empty(kp)
+    for t in range(order.shape[0]):
+        i = order[t]
+        card = cards[i]
+        for c in range(n_chains):
+            for s in range(card):
+                w[s] = log_unary[i, s]
+            for k in range(pair_ptr[i], pair_ptr[i + 1]):
+                if seen[pair_var[k]]:
+                    base = pair_off[k] + x[c, pair_var[k]] * kp
+                    for s in range(card):
+                        w[s] += pair_log[base + s]
+            for k in range(inc_ptr[i], inc_ptr[i + 1]):
+                ok = True
+                base = inc_off[k]
+                for j in range(oth_ptr[k], oth_ptr[k + 1]):
+                    if not seen[oth_var[j]]:
+                        ok = False
+                    base += x[c, oth_var[j]] * oth_stride[j]
+                if ok:
+                    for s in range(card):
+                        w[s] += log_tables[base + s]
+            peak = w[0]
+            for s in range(1, card):
+                if w[s] > peak:
+                    peak = w[s]
+            for s in range(card):
+                w[s] = np.exp(w[s] - peak) if peak > -np.inf else 1.0
+            x[c, i] = gibbs.select(w, card, x[c, i], u[c, t])
+        seen[i] = True
+
+
+@nb.njit(cache=True)
 def _run(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pair_tables, pair_log,
          inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, thin, out, cond_out, d0,
          record):
@@ -186,14 +229,26 @@ class SweepKernel:
         )
 
     def init(self, rng: np.random.Generator, n_chains: int) -> SweepState:
-        """Independent starting states: each variable drawn from its own unary term."""
+        """Starting states: each variable drawn from its own unary term, then one sweep in
+        which every variable is drawn given only the variables drawn before it.
+
+        The second pass starts the chains near the posterior's bulk rather than at random.
+        """
         m = self.model
-        x = np.zeros((n_chains, m.n_kept), dtype=np.int64)
-        for k in range(m.n_kept):
-            card = int(m.cards[k])
-            lw = m.unary[k, :card]
-            p = np.exp(lw - lw.max()) if np.isfinite(lw.max()) else np.ones(card)
-            x[:, k] = rng.choice(card, size=n_chains, p=p / p.sum())
+        w = m.lin_unary  # (K, P), zero beyond each card
+        total = w.sum(axis=1, keepdims=True)
+        p = np.where(total > 0, w / np.where(total > 0, total, 1.0), 0.0)
+        flat = np.where((total > 0)[:, 0], 0, 1)  # rows with no mass: uniform
+        cum = np.cumsum(p, axis=1)
+        u = rng.random((n_chains, m.n_kept))
+        x = (u[..., None] >= cum[None]).sum(axis=2).astype(np.int64)
+        x = np.minimum(x, (m.cards - 1)[None, :])
+        if flat.any():
+            x[:, flat == 1] = (u[:, flat == 1] * m.cards[flat == 1]).astype(np.int64)
+        if m.n_kept:
+            u2 = rng.random((n_chains, self._order.size))
+            scratch = np.zeros((1, 1, 1), dtype=np.float32)
+            _initial_sweep(x, u2, self._order, *self._args, self.rule, scratch)
         return SweepState(x)
 
     def step(self, rng: np.random.Generator, state: SweepState) -> tuple[SweepState, SweepInfo]:

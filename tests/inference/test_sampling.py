@@ -1,0 +1,170 @@
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import chainsearch as cs
+from chainsearch.inference import suwa_todo
+from chainsearch.inference.compile import compile_model
+from tests.strategies import chain_graphs, evidence_for
+
+
+def two_views() -> cs.ChainGraph:
+    from chainsearch._datasets import dataset_path
+
+    return cs.load_model(dataset_path("models", "two-viewpoints.yaml"))
+
+
+@pytest.mark.parametrize("sampler", cs.samplers())
+@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_every_sampler_agrees_with_exact_inference(sampler, data):
+    g = data.draw(chain_graphs(max_variables=6, max_states=3))
+    ev = data.draw(evidence_for(g, max_size=2))
+    exact = cs.exact_marginals(g, evidence=ev)
+    r = cs.sample(g, evidence=ev, sampler=sampler, n_samples=10000, n_chains=4, burn_in=500, seed=0)
+    got = r.marginals()
+    se = r.mcse()
+    for v in g.variables:
+        err = np.abs(got[v] - exact[v])
+        assert err.max() <= 0.02, (v, got[v], exact[v])
+        tol = 4 * np.nan_to_num(se[v], nan=0.0) + 1e-9
+        assert (err <= np.maximum(tol, 2e-3)).all(), (v, err, se[v])
+        assert got[v].sum() == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("sampler", cs.samplers())
+def test_same_seed_gives_identical_draws(sampler):
+    g = two_views()
+    ev = {"O[toothbrush,1]": "yes"}
+    a = cs.sample(g, evidence=ev, sampler=sampler, n_samples=200, seed=7)
+    b = cs.sample(g, evidence=ev, sampler=sampler, n_samples=200, seed=7)
+    c = cs.sample(g, evidence=ev, sampler=sampler, n_samples=200, seed=8)
+    np.testing.assert_array_equal(a.draws, b.draws)
+    assert a.draws.shape == (4, 200, len(g.variables))
+    assert not np.array_equal(a.kept_draws, c.kept_draws)
+
+
+def test_draws_hold_evidence_and_are_joint_draws():
+    g = two_views()
+    ev = {"O[toothbrush,1]": "yes", "O[mug,1]": "no"}
+    r = cs.sample(g, evidence=ev, n_samples=4000, seed=1)
+    d = r.draws
+    names = list(g.variables)
+    assert (d[:, :, names.index("O[toothbrush,1]")] == 1).all()
+    exact = cs.exact_marginals(g, evidence=ev)
+    # frequencies of the ancestrally drawn absorbed variables match too
+    for v in ("E[mug,2]", "O[toothbrush,2]"):
+        freq = np.bincount(d[:, :, names.index(v)].ravel(), minlength=2) / d[:, :, 0].size
+        np.testing.assert_allclose(freq, exact[v], atol=0.02)
+
+
+def test_leaves_with_observed_children_are_summed_out():
+    g = two_views()
+    m = compile_model(g, {"O[mug,1]": "yes"})
+    kept = {g.variables[i] for i in m.kept}
+    assert kept == {"V1", "V2"}  # E and O are absorbed into unary factors on V
+
+
+def test_evidence_on_a_sampled_variable_is_applied_by_reduction():
+    g = two_views()
+    r = cs.sample(g, evidence={"V1": "kitchen"}, n_samples=3000, seed=0)
+    assert r.kept_variables == ("V2",)
+    exact = cs.exact_marginals(g, evidence={"V1": "kitchen"})
+    np.testing.assert_allclose(r.marginals()["E[mug,2]"], exact["E[mug,2]"], atol=0.01)
+
+
+def test_diagnostics_table():
+    r = cs.sample(two_views(), evidence={"O[mug,1]": "yes"}, sampler="gibbs", n_samples=1000, seed=0)
+    d = r.diagnostics(["V1", "V2", "E[mug,1]", "O[mug,1]"])
+    assert list(d.columns) == ["ess_bulk", "rhat", "tau_int", "mcse"]
+    assert d.loc["V1", "rhat"] < 1.05 and d.loc["V1", "ess_bulk"] > 100
+    assert np.isnan(d.loc["O[mug,1]", "tau_int"])  # observed: never varies
+    assert 0 < r.flip_rate < 1 and r.n_updates == 4 * 2 * 1200
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"sampler": "hamiltonian"}, "expected one of"),
+        ({"n_samples": 0}, "n_samples: expected an integer >= 1, got 0"),
+        ({"burn_in": -1}, "burn_in"),
+        ({"thin": 1.5}, "thin"),
+    ],
+)
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(cs.InferenceError, match=match):
+        cs.sample(two_views(), **kwargs)
+    with pytest.raises(cs.EvidenceError):
+        cs.sample(two_views(), evidence={"V9": "x"})
+
+
+def test_register_a_third_party_kernel():
+    class Independent:
+        """Draws every kept variable from its unary term, ignoring neighbours (wrong on purpose)."""
+
+        def __init__(self, model):
+            self.model = model
+
+        def init(self, rng, n_chains):
+            from chainsearch.inference.sweep import SweepState
+
+            return SweepState(np.zeros((n_chains, self.model.n_kept), dtype=np.int64))
+
+        def step(self, rng, state):
+            from chainsearch.inference.sweep import SweepInfo, SweepState
+
+            x = (rng.random(state.x.shape) < 0.5).astype(np.int64)
+            return SweepState(x), SweepInfo(x.size, int((x != state.x).sum()))
+
+    cs.register_sampler("coin", Independent)
+    try:
+        assert "coin" in cs.samplers()
+        with pytest.raises(cs.InferenceError, match="already registered"):
+            cs.register_sampler("coin", Independent)
+        g = cs.ChainGraph()
+        g.add_variable("a", [0, 1])
+        r = cs.sample(g, sampler="coin", n_samples=2000, seed=0)
+        assert r.kept_conditionals is None
+        np.testing.assert_allclose(r.marginals()["a"], [0.5, 0.5], atol=0.03)
+    finally:
+        from chainsearch.inference.sampling import _REGISTRY
+
+        _REGISTRY.pop("coin", None)
+
+
+weights = st.lists(st.floats(0.01, 10.0), min_size=1, max_size=8).map(np.array)
+
+
+@settings(max_examples=200, deadline=None)
+@given(w=weights)
+def test_suwa_todo_transition_matrix_balance_and_rejection(w):
+    P = suwa_todo.transition_matrix(w)
+    S = w.sum()
+    np.testing.assert_allclose(P.sum(axis=1), 1.0, atol=1e-12)
+    assert (P >= -1e-15).all()
+    np.testing.assert_allclose(w @ P, w, atol=1e-12 * S)  # global balance
+    stay = (w * np.diag(P)).sum() / S
+    assert stay == pytest.approx(max(0.0, 2 * w.max() - S) / S, abs=1e-12)
+
+
+@settings(max_examples=100, deadline=None)
+@given(w=weights)
+def test_suwa_todo_kernel_realises_the_transition_matrix(w):
+    P = suwa_todo.transition_matrix(w)
+    n = 4000
+    u = (np.arange(n) + 0.5) / n  # a fine grid: frequencies are exact up to 1/n
+    for cur in range(w.size):
+        picks = [suwa_todo.select(w, w.size, cur, x) for x in u]
+        freq = np.bincount(picks, minlength=w.size) / n
+        np.testing.assert_allclose(freq, P[cur], atol=2.0 / n + 1e-12)
+
+
+def test_suwa_todo_never_repeats_a_free_variable_when_no_weight_dominates():
+    g = cs.ChainGraph()
+    g.add_variable("x", list(range(5)))
+    g.add_potential(["x"], [1.0, 2.0, 3.0, 2.5, 1.5])  # w_max = 3 <= S/2 = 5
+    r = cs.sample(g, sampler="suwa-todo", n_samples=2000, n_chains=2, burn_in=0, seed=0)
+    d = r.kept_draws[:, :, 0]
+    assert (d[:, 1:] != d[:, :-1]).all()
+    np.testing.assert_allclose(r.marginals()["x"], np.array([1.0, 2.0, 3.0, 2.5, 1.5]) / 10, atol=1e-6)
