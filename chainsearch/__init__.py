@@ -24,6 +24,14 @@ from chainsearch.inference import (
     sample,
     samplers,
 )
+from chainsearch.learning import (
+    SearchParameters,
+    fit_counts,
+    fit_search_parameters,
+    read_pairs,
+    validate_pairs,
+    write_pairs,
+)
 from chainsearch.model import (
     ChainGraph,
     Factor,
@@ -65,5 +73,11 @@ __all__ = [
     "SampleResult",
     "compare_samplers",
     "plot_sampler_comparison",
+    "SearchParameters",
+    "fit_search_parameters",
+    "fit_counts",
+    "read_pairs",
+    "write_pairs",
+    "validate_pairs",
     "__version__",
 ]

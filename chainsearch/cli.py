@@ -92,6 +92,32 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fit(args: argparse.Namespace) -> int:
+    from chainsearch.learning.search_parameters import SearchParameters, fit_search_parameters
+
+    params = None
+    for path in args.pairs:
+        part = fit_search_parameters(path, pseudocount=args.pseudocount)
+        params = part if params is None else params.merge(part)
+    assert params is not None
+    print(f"fitted {len(args.pairs)} file(s): {', '.join(args.pairs)}")
+    print(params.summary(k=5))
+    params.save(args.output)
+    # read back what was written, so a bad write cannot pass unnoticed
+    SearchParameters.load(args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from chainsearch.learning.search_parameters import SearchParameters
+
+    params = SearchParameters.load(args.params)
+    print(f"{args.params}:")
+    print(params.summary(k=args.top))
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
 
@@ -128,6 +154,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, metavar="FILE.png", help="trace and autocorrelation plots")
     p.add_argument("--variable", default=None, help="the variable to plot (default: the most uncertain)")
     p.set_defaults(func=_cmd_compare_samplers)
+
+    p = sub.add_parser("fit", help="fit search-model parameters by counting labelled image pairs")
+    p.add_argument("pairs", nargs="+", help="labelled-pair files (.csv, .parquet); several are merged")
+    p.add_argument("-o", "--output", required=True, help="parameter file to write (.json)")
+    p.add_argument("--pseudocount", type=float, default=1.0)
+    p.set_defaults(func=_cmd_fit)
+
+    p = sub.add_parser("show", help="print a parameter file readably")
+    p.add_argument("params", help="parameter file (.json)")
+    p.add_argument("--top", type=int, default=5, help="objects listed per room")
+    p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("demo", help="the main job on shipped data")
     p.set_defaults(func=_cmd_demo)

@@ -1,0 +1,16 @@
+"""Parameter learning by counting: labelled image pairs for the search model, and any chain graph."""
+
+from chainsearch.learning.counting import fit_counts
+from chainsearch.learning.pairs import LIST_COLUMNS, PAIR_COLUMNS, read_pairs, validate_pairs, write_pairs
+from chainsearch.learning.search_parameters import SearchParameters, fit_search_parameters
+
+__all__ = [
+    "fit_counts",
+    "fit_search_parameters",
+    "SearchParameters",
+    "read_pairs",
+    "write_pairs",
+    "validate_pairs",
+    "PAIR_COLUMNS",
+    "LIST_COLUMNS",
+]
