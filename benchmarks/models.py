@@ -88,3 +88,25 @@ def search_shape_model(
         return {f"O[{c},{vps[i]}]": int(r.random() < 0.05) for i in seen for c in range(n_cat)}
 
     return g, vps, evidence_for
+
+
+def viewpoint_instance(seed: int = 0, n_nodes: int = 60, per_node: int = 8, k: int = 16):
+    """A search-path instance: ``n_nodes * per_node`` viewpoints in a 22 m x 14.5 m house.
+
+    Times follow the paper's motion model (1 m/s, 45 deg/s); each viewpoint's neighbours are its
+    ``k`` quickest; values are small everywhere with ten valuable viewpoints.
+    """
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n_nodes, 2)) * np.array([22.0, 14.5])
+    node = np.repeat(np.arange(n_nodes), per_node)
+    yaw = np.tile(np.arange(per_node) * 2 * np.pi / per_node, n_nodes)
+    p = xy[node]
+    dist = np.linalg.norm(p[:, None] - p[None], axis=-1)
+    dyaw = np.abs((yaw[:, None] - yaw[None] + np.pi) % (2 * np.pi) - np.pi)
+    times = dist / 1.0 + dyaw / (np.pi / 4)
+    np.fill_diagonal(times, 0)
+    neighbours = [np.argsort(times[i], kind="stable")[1 : k + 1] for i in range(len(times))]
+    values = rng.random(len(times)) ** 4 * 0.2
+    hot = rng.choice(len(times), 10, replace=False)
+    values[hot] += rng.random(10)
+    return values, times, neighbours

@@ -7,6 +7,8 @@ working for callers who do not know this package.
 
 from __future__ import annotations
 
+from abc import ABCMeta
+
 __all__ = [
     "ChainsearchError",
     "ModelError",
@@ -18,8 +20,12 @@ __all__ = [
 ]
 
 
-class ChainsearchError(Exception):
-    """Root of all errors raised by chainsearch."""
+class ChainsearchError(Exception, metaclass=ABCMeta):
+    """Root of all errors raised by chainsearch.
+
+    The standalone ant colony package defines its own ``ACOError(ValueError)`` (it imports
+    nothing from chainsearch); it is registered here, so ``except ChainsearchError`` catches it.
+    """
 
 
 class ModelError(ChainsearchError, ValueError):
@@ -47,3 +53,12 @@ class DataError(ChainsearchError, ValueError):
 
 class NotFittedError(ChainsearchError, ValueError, AttributeError):
     """A learner was used before ``fit`` was called."""
+
+
+def _register_standalone_errors() -> None:
+    from chainsearch.aco._common import ACOError
+
+    ChainsearchError.register(ACOError)
+
+
+_register_standalone_errors()

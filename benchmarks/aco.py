@@ -1,0 +1,67 @@
+"""The ant colony on TSPLIB instances and on search paths.
+
+TSPLIB (../shared/data/real/tsplib, optima in optimal.txt): mean and best excess over the optimum
+over 5 seeds, without local search (5 s per run) and with 2-opt (2 s per run).
+Search paths: 480 viewpoints with 16 neighbours each; the median time of one plan of 30 moves and
+its quality against the best of a 20x longer run, for each objective.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from chainsearch import aco  # noqa: E402
+from models import viewpoint_instance  # noqa: E402
+
+TSPLIB = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "tsplib"
+
+
+def tsplib_part() -> None:
+    if not TSPLIB.is_dir():
+        print("TSPLIB: ../shared/data absent, skipped")
+        return
+    optima = {k.strip(): int(v) for k, v in (l.split(":") for l in (TSPLIB / "optimal.txt").read_text().splitlines() if ":" in l)}
+    runs = [("kroA100", None, 5.0), ("kroA100", "2-opt", 2.0), ("lin318", "2-opt", 2.0), ("a280", "2-opt", 2.0),
+            ("ch150", "2-opt", 2.0)]
+    print(f"{'instance':<10}{'local search':<14}{'limit s':>8}{'mean excess %':>15}{'best excess %':>15}{'median s to best':>18}")
+    for name, ls, limit in runs:
+        _, d = aco.read_tsplib(TSPLIB / f"{name}.tsp")
+        aco.solve_tsp(d, seed=0, iterations=2, local_search=ls)  # load the compiled kernels
+        excess, when = [], []
+        for seed in range(5):
+            r = aco.solve_tsp(d, seed=seed, time_limit=limit, local_search=ls, target=optima[name])
+            excess.append(100 * (r.length / optima[name] - 1))
+            when.append(r.history[-1][1])
+        print(f"{name:<10}{str(ls):<14}{limit:>8.1f}{statistics.mean(excess):>15.3f}{min(excess):>15.3f}"
+              f"{statistics.median(when):>18.2f}")
+
+
+def path_part() -> None:
+    print("\nsearch paths: 480 viewpoints, 16 neighbours each, 30 moves; quality / best of 20x longer runs")
+    print(f"{'instance':>9} {'objective':<15}{'iterations':>11}{'median ms':>11}{'worst ratio':>13}{'median ratio':>14}")
+    for inst in range(3):
+        values, times, nb = viewpoint_instance(seed=inst)
+        for objective in ("ratio", "best-prefix", "expected-time"):
+            kw = dict(start=0, neighbours=nb, max_steps=30, objective=objective)
+            aco.plan_search_path(values, times, seed=0, iterations=2, **kw)
+            its = 40
+            ref = max(aco.plan_search_path(values, times, seed=100 + r, iterations=20 * its, **kw).quality for r in range(2))
+            ts, qs = [], []
+            for seed in range(5):
+                t0 = time.perf_counter()
+                plan = aco.plan_search_path(values, times, seed=seed, iterations=its, **kw)
+                ts.append(time.perf_counter() - t0)
+                qs.append(plan.quality / ref)
+            print(f"{inst:>9} {objective:<15}{its:>11}{statistics.median(ts) * 1e3:>11.1f}{min(qs):>13.4f}{statistics.median(qs):>14.4f}")
+
+
+if __name__ == "__main__":
+    tsplib_part()
+    path_part()

@@ -1,0 +1,505 @@
+"""Compiled inner loops of the max-min ant system: construction, pheromone update, local search.
+
+Random numbers come in as arrays drawn from a ``numpy.random.Generator`` by the caller, so no
+global random state is touched and a seed reproduces a run exactly.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+__all__ = [
+    "construct_tours",
+    "tour_lengths",
+    "deposit_tour",
+    "choice_info",
+    "two_opt",
+    "or_opt",
+    "construct_paths",
+    "branching_factor",
+]
+
+
+@nb.njit(cache=True)
+def choice_info(tau, eta_beta, alpha):
+    """``tau ** alpha * eta ** beta`` for every edge (``eta_beta`` already raised to beta)."""
+    n = tau.shape[0]
+    out = np.empty_like(tau)
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = (tau[i, j] ** alpha if alpha != 1.0 else tau[i, j]) * eta_beta[i, j]
+    return out
+
+
+@nb.njit(cache=True)
+def construct_tours(total, nn_list, starts, u):
+    """Build one closed tour per ant (rows of the result, length n + 1, ending at the start).
+
+    Each step picks among the unvisited candidates of the current city with probability
+    proportional to ``total``; when every candidate is visited it takes the unvisited city of
+    largest ``total`` (as ACOTSP's ``choose_best_next``). ``u`` is (ants, n) uniforms.
+    """
+    m = starts.shape[0]
+    n = total.shape[0]
+    nn = nn_list.shape[1]
+    tours = np.empty((m, n + 1), dtype=np.int64)
+    visited = np.zeros(n, dtype=np.bool_)
+    probs = np.empty(nn)
+    for a in range(m):
+        visited[:] = False
+        cur = starts[a]
+        tours[a, 0] = cur
+        visited[cur] = True
+        for step in range(1, n):
+            s = 0.0
+            for k in range(nn):
+                j = nn_list[cur, k]
+                if visited[j]:
+                    probs[k] = 0.0
+                else:
+                    probs[k] = total[cur, j]
+                    s += probs[k]
+            nxt = -1
+            if s > 0.0:
+                r = u[a, step] * s
+                acc = 0.0
+                for k in range(nn):
+                    acc += probs[k]
+                    if probs[k] > 0.0 and r < acc:
+                        nxt = nn_list[cur, k]
+                        break
+                if nxt < 0:  # rounding at the end of the wheel
+                    for k in range(nn - 1, -1, -1):
+                        if probs[k] > 0.0:
+                            nxt = nn_list[cur, k]
+                            break
+            else:
+                best = -1.0
+                for j in range(n):
+                    if not visited[j] and total[cur, j] > best:
+                        best = total[cur, j]
+                        nxt = j
+            tours[a, step] = nxt
+            visited[nxt] = True
+            cur = nxt
+        tours[a, n] = tours[a, 0]
+    return tours
+
+
+@nb.njit(cache=True)
+def tour_lengths(tours, dist):
+    m = tours.shape[0]
+    out = np.empty(m, dtype=dist.dtype)
+    for a in range(m):
+        s = dist.dtype.type(0)
+        for k in range(tours.shape[1] - 1):
+            s += dist[tours[a, k], tours[a, k + 1]]
+        out[a] = s
+    return out
+
+
+@nb.njit(cache=True)
+def deposit_tour(tau, tour, amount, rho, tau_min, tau_max):
+    """Evaporate every trail by ``rho``, add ``amount`` along ``tour`` (both ways), clamp."""
+    n = tau.shape[0]
+    for i in range(n):
+        for j in range(n):
+            tau[i, j] *= 1.0 - rho
+    for k in range(tour.shape[0] - 1):
+        i, j = tour[k], tour[k + 1]
+        tau[i, j] += amount
+        tau[j, i] = tau[i, j]
+    for i in range(n):
+        for j in range(n):
+            if tau[i, j] < tau_min:
+                tau[i, j] = tau_min
+            elif tau[i, j] > tau_max:
+                tau[i, j] = tau_max
+
+
+@nb.njit(cache=True)
+def branching_factor(tau, nn_list, lam):
+    """Mean lambda-branching factor over the candidate lists (stagnation when near 1)."""
+    n, nn = nn_list.shape
+    total = 0.0
+    for i in range(n):
+        lo = tau[i, nn_list[i, 0]]
+        hi = lo
+        for k in range(1, nn):
+            t = tau[i, nn_list[i, k]]
+            if t < lo:
+                lo = t
+            if t > hi:
+                hi = t
+        cut = lo + lam * (hi - lo)
+        for k in range(nn):
+            if tau[i, nn_list[i, k]] >= cut:
+                total += 1.0
+    return total / n
+
+
+@nb.njit(cache=True)
+def _reverse(tour, pos, i, j, n):
+    # Reverse the cyclic segment tour[pos i .. pos j] (inclusive), choosing the shorter side.
+    inside = (j - i) % n + 1
+    if inside * 2 > n:  # reverse the complement instead: same cycle, fewer swaps
+        i, j = (j + 1) % n, (i - 1) % n
+        inside = n - inside
+    for _ in range(inside // 2):
+        a, b = tour[i], tour[j]
+        tour[i], tour[j] = b, a
+        pos[b], pos[a] = i, j
+        i = (i + 1) % n
+        j = (j - 1) % n
+
+
+@nb.njit(cache=True)
+def two_opt(tour, dist, nn_list):
+    """2-opt with candidate lists and don't-look bits on an open-array tour (length n), in place.
+
+    Returns the number of improving moves made.
+    """
+    n = tour.shape[0]
+    pos = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        pos[tour[k]] = k
+    dlb = np.zeros(n, dtype=np.bool_)
+    moves = 0
+    improved = True
+    while improved:
+        improved = False
+        for start in range(n):
+            c1 = tour[start]
+            if dlb[c1]:
+                continue
+            found = False
+            for direction in range(2):
+                p1 = pos[c1]
+                if direction == 0:
+                    s1 = tour[(p1 + 1) % n]  # successor
+                else:
+                    s1 = tour[(p1 - 1) % n]  # predecessor
+                d1 = dist[c1, s1]
+                for k in range(nn_list.shape[1]):
+                    c2 = nn_list[c1, k]
+                    g1 = dist[c1, c2]
+                    if g1 >= d1:
+                        break
+                    p2 = pos[c2]
+                    if direction == 0:
+                        s2 = tour[(p2 + 1) % n]
+                    else:
+                        s2 = tour[(p2 - 1) % n]
+                    if s2 == c1 or c2 == s1:
+                        continue
+                    gain = d1 + dist[c2, s2] - g1 - dist[s1, s2]
+                    if gain > 0:
+                        if direction == 0:  # edges (c1,s1),(c2,s2) -> (c1,c2),(s1,s2)
+                            _reverse(tour, pos, (pos[c1] + 1) % n, pos[c2], n)
+                        else:  # edges (s1,c1),(s2,c2) -> (c2,c1),(s2,s1)
+                            _reverse(tour, pos, pos[c2], (pos[c1] - 1) % n, n)
+                        dlb[c1] = dlb[s1] = dlb[c2] = dlb[s2] = False
+                        moves += 1
+                        improved = True
+                        found = True
+                        break
+                if found:
+                    break
+            if not found:
+                dlb[c1] = True
+    return moves
+
+
+@nb.njit(cache=True)
+def or_opt(tour, dist, nn_list, max_segment):
+    """Or-opt: move segments of 1..max_segment cities next to a candidate neighbour, in place.
+
+    Segments may be inserted reversed. Returns the number of improving moves.
+    """
+    n = tour.shape[0]
+    moves = 0
+    improved = True
+    buf = np.empty(n, dtype=np.int64)
+    while improved:
+        improved = False
+        for seg in range(1, max_segment + 1):
+            if seg >= n - 2:
+                break
+            i = 0
+            while i < n:
+                # segment tour[i .. i+seg-1] (cyclic), between prev and nxt
+                a = tour[(i - 1) % n]
+                s0 = tour[i]
+                s1 = tour[(i + seg - 1) % n]
+                b = tour[(i + seg) % n]
+                remove_gain = dist[a, s0] + dist[s1, b] - dist[a, b]
+                best_gain = 0
+                best_j = -1
+                best_rev = False
+                for end in range(2):
+                    c = s0 if end == 0 else s1
+                    for k in range(nn_list.shape[1]):
+                        t = nn_list[c, k]
+                        # t must be outside the segment
+                        inside = False
+                        for q in range(seg):
+                            if tour[(i + q) % n] == t:
+                                inside = True
+                                break
+                        if inside:
+                            continue
+                        if dist[c, t] >= remove_gain:
+                            break
+                        # find t's position, try inserting between t and its successor / predecessor
+                        pt = 0
+                        for q in range(n):
+                            if tour[q] == t:
+                                pt = q
+                                break
+                        for side in range(2):
+                            u = tour[(pt + 1) % n] if side == 0 else tour[(pt - 1) % n]
+                            if u == s0 or u == s1:
+                                continue
+                            inside_u = False
+                            for q in range(seg):
+                                if tour[(i + q) % n] == u:
+                                    inside_u = True
+                                    break
+                            if inside_u:
+                                continue
+                            # the segment goes between t and u, with c next to t
+                            other = s1 if c == s0 else s0
+                            add = dist[t, c] + dist[other, u] - dist[t, u]
+                            gain = remove_gain - add
+                            if gain > best_gain:
+                                best_gain = gain
+                                best_j = pt if side == 0 else (pt - 1) % n  # insert after position best_j
+                                # orientation: after tour[best_j] comes t-side or u-side
+                                first_after = tour[best_j]
+                                best_rev = (first_after == t) != (c == s0)
+                if best_j >= 0:
+                    # rebuild the tour: remove the segment, insert after city tour[best_j]
+                    anchor = tour[best_j]
+                    segment = np.empty(seg, dtype=np.int64)
+                    for q in range(seg):
+                        segment[q] = tour[(i + q) % n]
+                    if best_rev:
+                        segment = segment[::-1].copy()
+                    m = 0
+                    for q in range(n):
+                        city = tour[(i + seg + q) % n]
+                        if q >= n - seg:
+                            break
+                        buf[m] = city
+                        m += 1
+                        if city == anchor:
+                            for r in range(seg):
+                                buf[m] = segment[r]
+                                m += 1
+                    for q in range(n):
+                        tour[q] = buf[q]
+                    moves += 1
+                    improved = True
+                i += 1
+    return moves
+
+
+@nb.njit(cache=True)
+def construct_paths(values, times, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, visited_init):
+    """Open search paths from ``start``, one per ant: (ants, max_steps + 1), -1 padded.
+
+    Candidates of viewpoint ``i`` are ``cand[cand_ptr[i]:cand_ptr[i+1]]``; the attractiveness of a
+    move is ``tau[i, j] ** alpha * (values[j] / times[i, j]) ** beta`` (paper eq. 3 and 4).
+    Viewpoints already visited are not candidates. A path stops early when no candidate is left.
+    """
+    m = u.shape[0]
+    n = values.shape[0]
+    paths = np.full((m, max_steps + 1), -1, dtype=np.int64)
+    visited = np.zeros(n, dtype=np.bool_)
+    width = 0
+    for i in range(n):
+        w = cand_ptr[i + 1] - cand_ptr[i]
+        if w > width:
+            width = w
+    probs = np.empty(max(width, 1))
+    for a in range(m):
+        for i in range(n):
+            visited[i] = visited_init[i]
+        cur = start
+        paths[a, 0] = cur
+        visited[cur] = True
+        for step in range(1, max_steps + 1):
+            lo, hi = cand_ptr[cur], cand_ptr[cur + 1]
+            s = 0.0
+            for k in range(lo, hi):
+                j = cand[k]
+                p = 0.0
+                if not visited[j]:
+                    t = times[cur, j]
+                    eta = values[j] / t if t > 0 else values[j] * 1e9
+                    if eta > 0:
+                        p = (tau[cur, j] ** alpha) * (eta ** beta)
+                    else:
+                        p = 1e-300  # a worthless viewpoint may still be passed through
+                probs[k - lo] = p
+                s += p
+            if s <= 0.0:
+                break
+            r = u[a, step - 1] * s
+            acc = 0.0
+            nxt = -1
+            for k in range(lo, hi):
+                acc += probs[k - lo]
+                if probs[k - lo] > 0 and r < acc:
+                    nxt = cand[k]
+                    break
+            if nxt < 0:
+                for k in range(hi - 1, lo - 1, -1):
+                    if probs[k - lo] > 0:
+                        nxt = cand[k]
+                        break
+            paths[a, step] = nxt
+            visited[nxt] = True
+            cur = nxt
+    return paths
+
+
+@nb.njit(cache=True)
+def path_score(path, length, values, times, objective, include_start, mass):
+    """Score of ``path[:length]`` (higher is better): 0 eq. 6 ratio, 1 best prefix, 2 1 / E[time]."""
+    if length < 2:
+        return -np.inf
+    v = values[path[0]] if include_start else 0.0
+    t = 0.0
+    best = -np.inf
+    expected = 0.0
+    seen_p = (values[path[0]] / mass) if include_start else 0.0
+    for k in range(1, length):
+        t += times[path[k - 1], path[k]]
+        v += values[path[k]]
+        if objective == 1:
+            r = v / t if t > 0 else np.inf
+            if r > best:
+                best = r
+        elif objective == 2:
+            p = values[path[k]] / mass
+            expected += p * t
+            seen_p += p
+    if objective == 0:
+        return v / t if t > 0 else np.inf
+    if objective == 1:
+        return best
+    expected += (1.0 - seen_p) * t
+    return 1.0 / expected if expected > 0 else np.inf
+
+
+@nb.njit(cache=True)
+def improve_path(path, length, values, times, allowed, blocked, objective, include_start, mass, max_rounds):
+    """Local search on one path, in place: replace a viewpoint by an unused one, swap two, or
+    reverse a segment.
+
+    ``allowed[i, j]`` says whether the move i -> j is possible; ``blocked`` marks viewpoints
+    that may not be used. Position 0 (the start) never changes. Returns the final score.
+    """
+    n = values.shape[0]
+    used = np.zeros(n, dtype=np.bool_)
+    for k in range(length):
+        used[path[k]] = True
+    best = path_score(path, length, values, times, objective, include_start, mass)
+    for _ in range(max_rounds):
+        improved = False
+        # replacements
+        for i in range(1, length):
+            prev = path[i - 1]
+            nxt = path[i + 1] if i + 1 < length else -1
+            old = path[i]
+            for j in range(n):
+                if used[j] or blocked[j] or not allowed[prev, j]:
+                    continue
+                if nxt >= 0 and not allowed[j, nxt]:
+                    continue
+                path[i] = j
+                s = path_score(path, length, values, times, objective, include_start, mass)
+                if s > best + 1e-12:
+                    best = s
+                    used[old] = False
+                    used[j] = True
+                    old = j
+                    improved = True
+                else:
+                    path[i] = old
+        # swaps
+        for i in range(1, length):
+            for j in range(i + 1, length):
+                a, b = path[i], path[j]
+                path[i], path[j] = b, a
+                ok = True
+                for k in (i, j):
+                    if not allowed[path[k - 1], path[k]]:
+                        ok = False
+                    if k + 1 < length and not allowed[path[k], path[k + 1]]:
+                        ok = False
+                s = path_score(path, length, values, times, objective, include_start, mass) if ok else -np.inf
+                if s > best + 1e-12:
+                    best = s
+                    improved = True
+                else:
+                    path[i], path[j] = a, b
+        # reversals of a segment (2-opt on an open path)
+        for i in range(1, length - 1):
+            for j in range(i + 1, length):
+                _flip(path, i, j)
+                ok = allowed[path[i - 1], path[i]] and (j + 1 >= length or allowed[path[j], path[j + 1]])
+                if ok:
+                    for k in range(i, j):
+                        if not allowed[path[k], path[k + 1]]:
+                            ok = False
+                            break
+                s = path_score(path, length, values, times, objective, include_start, mass) if ok else -np.inf
+                if s > best + 1e-12:
+                    best = s
+                    improved = True
+                else:
+                    _flip(path, i, j)
+        if not improved:
+            break
+    return best
+
+
+@nb.njit(cache=True)
+def _flip(path, i, j):
+    while i < j:
+        path[i], path[j] = path[j], path[i]
+        i += 1
+        j -= 1
+
+
+@nb.njit(cache=True)
+def perturb_path(path, length, allowed, blocked, u):
+    """Replace up to two viewpoints of ``path[1:length]`` by random unused, allowed ones, in place."""
+    n = allowed.shape[0]
+    used = np.zeros(n, dtype=np.bool_)
+    for k in range(length):
+        used[path[k]] = True
+    for r in range(2):
+        i = 1 + int(u[2 * r] * (length - 1))
+        if i >= length:
+            i = length - 1
+        prev = path[i - 1]
+        nxt = path[i + 1] if i + 1 < length else -1
+        count = 0
+        for j in range(n):
+            if not used[j] and not blocked[j] and allowed[prev, j] and (nxt < 0 or allowed[j, nxt]):
+                count += 1
+        if count == 0:
+            continue
+        pick = int(u[2 * r + 1] * count)
+        for j in range(n):
+            if not used[j] and not blocked[j] and allowed[prev, j] and (nxt < 0 or allowed[j, nxt]):
+                if pick == 0:
+                    used[path[i]] = False
+                    path[i] = j
+                    used[j] = True
+                    break
+                pick -= 1

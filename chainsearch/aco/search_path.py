@@ -1,0 +1,311 @@
+"""Search paths: an open path over viewpoints that maximises value per unit time (paper eq. 3-6)."""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Sequence
+
+import numpy as np
+
+from chainsearch.aco import _kernels as K
+from chainsearch.aco._common import ACOError, check_seed
+
+__all__ = ["plan_search_path", "path_quality", "PathPlan"]
+
+
+class PathPlan(tuple):
+    """``(path, quality)``, unpackable as a pair, with the colony's state as attributes.
+
+    Attributes
+    ----------
+    path : ndarray of int
+        Viewpoints from ``start`` (included), each visited once.
+    quality : float
+        Eq. 6 of the best prefix: sum of the path's values over the sum of its move times.
+    pheromone : ndarray (n, n)
+        The final trails, to pass as ``warm_start`` to the next plan.
+    iterations : int
+    """
+
+    def __new__(cls, path, quality, pheromone, iterations):
+        obj = super().__new__(cls, (path, quality))
+        obj.path, obj.quality, obj.pheromone, obj.iterations = path, quality, pheromone, iterations
+        return obj
+
+
+def path_quality(path: Sequence[int], values, times, *, include_start: bool = True) -> float:
+    """Eq. 6: the sum of the path's values (each once) over the sum of its move times."""
+    p = np.asarray(path, dtype=np.int64)
+    v = np.asarray(values, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64)
+    if p.size < 2:
+        return 0.0
+    seen = p if include_start else p[1:]
+    total_time = float(t[p[:-1], p[1:]].sum())
+    value = float(v[np.unique(seen)].sum())
+    return value / total_time if total_time > 0 else np.inf
+
+
+OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
+
+
+def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool, objective: str):
+    """Each ant's score (higher is better) and the length of the path it stands for."""
+    if objective == "best-prefix":
+        return _best_prefixes(paths, values, times, include_start)
+    m, L = paths.shape
+    valid = paths >= 0
+    safe = np.where(valid, paths, 0)
+    vals = np.where(valid, values[safe], 0.0)
+    if not include_start:
+        vals[:, 0] = 0.0
+    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
+    cum_t = np.concatenate([np.zeros((m, 1)), np.cumsum(step_t, axis=1)], axis=1)
+    length = valid.sum(axis=1)
+    if objective == "ratio":
+        total_t = cum_t[np.arange(m), length - 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = np.where(total_t > 0, vals.sum(axis=1) / np.where(total_t > 0, total_t, 1.0), np.inf)
+        q = np.where(length > 1, q, -np.inf)
+        return q, length
+    if objective == "expected-time":
+        mass = max(float(values.sum()), 1e-300)
+        p = vals / mass
+        t_end = cum_t[np.arange(m), length - 1]
+        expected = (p * cum_t).sum(axis=1) + (1.0 - p.sum(axis=1)) * t_end
+        with np.errstate(divide="ignore"):
+            q = np.where(expected > 0, 1.0 / np.where(expected > 0, expected, 1.0), np.inf)
+        return np.where(length > 1, q, -np.inf), length
+    raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+
+
+def _best_prefixes(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool):
+    """For each ant's path: the best eq. 6 quality over its prefixes, and that prefix's length."""
+    m, L = paths.shape
+    valid = paths >= 0
+    safe = np.where(valid, paths, 0)
+    vals = np.where(valid, values[safe], 0.0)
+    if not include_start:
+        vals[:, 0] = 0.0
+    cum_v = np.cumsum(vals, axis=1)
+    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
+    cum_t = np.concatenate([np.zeros((m, 1)), np.cumsum(step_t, axis=1)], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(valid & (np.arange(L) > 0)[None, :], cum_v / np.where(cum_t > 0, cum_t, np.nan), -np.inf)
+    q = np.where(np.isnan(q), np.inf, q)  # zero-time moves with value: as good as it gets
+    k = np.argmax(q, axis=1)
+    return q[np.arange(m), k], k + 1
+
+
+def plan_search_path(
+    values,
+    times,
+    *,
+    start: int,
+    neighbours: Sequence[Sequence[int]] | None = None,
+    max_steps: int | None = None,
+    seed: int | np.random.Generator | None = None,
+    n_ants: int = 16,
+    iterations: int | None = None,
+    time_limit: float | None = None,
+    alpha: float = 1.0,
+    beta: float = 1.0,
+    rho: float = 0.1,
+    p_best: float = 0.05,
+    visited: Sequence[int] | None = None,
+    include_start: bool = True,
+    objective: str = "ratio",
+    local_search: bool = True,
+    ls_ants: int = 4,
+    warm_start=None,
+) -> PathPlan:
+    """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
+
+    The problem: among simple paths from ``start`` of ``max_steps`` moves (each move to a
+    neighbour, when ``neighbours`` is given; shorter only where no move is left), maximise eq. 6,
+    the sum of the visited viewpoints' values over the sum of the move times. Ants choose moves
+    with probability proportional to ``tau ** alpha * (value / time) ** beta`` (eq. 3, 4); the
+    iteration's best (and, every fifth iteration, the best so far) deposits pheromone in
+    proportion to its quality, with evaporation ``rho`` and trails clamped to ``[tau_min,
+    tau_max]`` (eq. 5).
+
+    Eq. 6 alone rewards short paths (one move to a valuable neighbour often beats any longer
+    path), which is why the horizon is fixed. Two other objectives are offered:
+    ``"best-prefix"`` scores every path by its best prefix (paths of 1 to ``max_steps`` moves
+    compete), and ``"expected-time"`` reads the values as the probabilities of finding the target
+    at each viewpoint and maximises ``1 / E[time to find]``, charging the mass left off the path
+    the path's full time.
+
+    Parameters
+    ----------
+    values : (n,) array_like
+        Non-negative viewpoint values.
+    times : (n, n) array_like
+        Non-negative travel times; ``times[i, j]`` for moving from ``i`` to ``j``.
+    start : int
+    neighbours : sequence of sequences of int, optional
+        Allowed moves from each viewpoint; by default any other viewpoint.
+    max_steps : int, optional
+        The horizon in moves; by default ``n - 1`` (a complete path).
+    seed : int, Generator or None
+    n_ants, iterations, time_limit, alpha, beta, rho, p_best
+        Colony settings; without ``iterations`` or ``time_limit``, 100 iterations. ``beta = 1``
+        (not the TSP's 2) measured best on search paths: eq. 4's value / time is a weaker
+        guide than 1 / distance is for tours.
+    visited : sequence of int, optional
+        Viewpoints already seen: they may not be revisited and add no value.
+    include_start : bool
+        Whether the start's own value counts in eq. 6 (the paper's sum runs over the whole path).
+    objective : {'ratio', 'best-prefix', 'expected-time'}
+    local_search : bool
+        Improve the iteration's ``ls_ants`` best paths by replacing a viewpoint with an unused
+        one, swapping two or reversing a segment, until no such move helps.
+    ls_ants : int
+    warm_start : PathPlan, (n, n) array or sequence of int, optional
+        The previous plan (its pheromone), a pheromone matrix, or a path to reinforce first.
+
+    Returns
+    -------
+    PathPlan
+        ``(path, quality)`` with ``.pheromone`` for the next call's ``warm_start``.
+
+    Raises
+    ------
+    ACOError
+        On a non-square or negative time matrix, NaN or negative values, a start out of range,
+        an empty problem, or malformed neighbour lists.
+
+    Examples
+    --------
+    >>> values = np.array([0.0, 1.0, 0.2, 3.0])
+    >>> times = np.array([[0, 1, 2, 2], [1, 0, 1, 3], [2, 1, 0, 1], [2, 3, 1, 0]], float)
+    >>> plan = plan_search_path(values, times, start=0, max_steps=2, seed=0)
+    >>> plan.path.tolist(), round(plan.quality, 3)
+    ([0, 3, 2], 1.067)
+    >>> plan_search_path(values, times, start=0, max_steps=2, seed=0, objective="best-prefix").path.tolist()
+    [0, 3]
+    """
+    v = np.asarray(values, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64)
+    if v.ndim != 1 or v.size == 0:
+        raise ACOError(f"values: expected a non-empty 1-d array, got shape {v.shape}")
+    n = v.size
+    if not np.isfinite(v).all():
+        raise ACOError("values: expected finite numbers, got NaN or infinity")
+    if (v < 0).any():
+        raise ACOError(f"values: expected non-negative values, got {v.min()}")
+    if t.shape != (n, n):
+        raise ACOError(f"times: expected a square ({n}, {n}) matrix matching values, got shape {t.shape}")
+    if not np.isfinite(t).all() or (t < 0).any():
+        raise ACOError("times: expected finite, non-negative times")
+    if objective not in OBJECTIVES:
+        raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
+        raise ACOError(f"start: expected an index in [0, {n}), got {start!r}")
+    if n == 1:
+        return PathPlan(np.array([start]), 0.0, np.zeros((1, 1)), 0)
+    max_steps = n - 1 if max_steps is None else int(max_steps)
+    if not 1 <= max_steps:
+        raise ACOError(f"max_steps: expected at least 1, got {max_steps}")
+    max_steps = min(max_steps, n - 1)
+    # candidate lists
+    if neighbours is None:
+        cand_ptr = np.arange(n + 1, dtype=np.int64) * (n - 1)
+        cand = np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64)
+    else:
+        if len(neighbours) != n:
+            raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")
+        lists = []
+        for i, nb in enumerate(neighbours):
+            arr = np.asarray(list(nb), dtype=np.int64)
+            if arr.size and (arr.min() < 0 or arr.max() >= n):
+                raise ACOError(f"neighbours[{i}]: expected indices in [0, {n}), got {arr.tolist()}")
+            lists.append(arr[arr != i])
+        cand_ptr = np.concatenate([[0], np.cumsum([a.size for a in lists])]).astype(np.int64)
+        cand = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
+    seen0 = np.zeros(n, dtype=np.bool_)
+    value = v.copy()
+    if visited is not None:
+        idx = np.asarray(list(visited), dtype=np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= n):
+            raise ACOError(f"visited: expected indices in [0, {n})")
+        value[idx] = 0.0
+        seen0[idx] = True
+        seen0[start] = False
+    rng = check_seed(seed)
+    if iterations is None and time_limit is None:
+        iterations = 100
+    p_x = np.exp(np.log(p_best) / max(2, max_steps))
+    avg = max(1.0, (np.diff(cand_ptr).mean() + 1) / 2)
+
+    def bounds(q):
+        t_max = max(q, 1e-12) / rho
+        return t_max * (1 - p_x) / (p_x * avg), t_max
+
+    # initial best: the greedy path on value / time
+    greedy = K.construct_paths(value, t, cand_ptr, cand, np.ones((n, n)), 0.0, 8.0, start, max_steps,
+                               np.zeros((1, max_steps)), seen0)
+    gq, gk = _score(greedy, value, t, include_start, objective)
+    best_q, best_path = float(gq[0]), greedy[0, : gk[0]].copy()
+    tau_min, tau_max = bounds(best_q)
+    if isinstance(warm_start, PathPlan):
+        warm_start = warm_start.pheromone
+    if warm_start is not None and np.ndim(warm_start) == 2:
+        tau = np.clip(np.array(warm_start, dtype=np.float64), tau_min, tau_max)
+        if tau.shape != (n, n):
+            raise ACOError(f"warm_start: expected a ({n}, {n}) pheromone matrix, got {tau.shape}")
+    else:
+        tau = np.full((n, n), tau_max)
+        if warm_start is not None:
+            wp = np.asarray(warm_start, dtype=np.int64)
+            if wp.size >= 2 and wp[0] == start and wp.max() < n and wp.min() >= 0:
+                padded = np.full((1, max_steps + 1), -1, dtype=np.int64)
+                padded[0, : min(wp.size, max_steps + 1)] = wp[: max_steps + 1]
+                q = float(_score(padded, value, t, include_start, objective)[0][0])
+                if q > best_q:
+                    best_q, best_path = q, wp.copy()
+    code = OBJECTIVES.index(objective)
+    mass = max(float(value.sum()), 1e-300)
+    allowed = np.zeros((n, n), dtype=np.bool_)
+    allowed[np.repeat(np.arange(n), np.diff(cand_ptr)), cand] = True
+    if local_search and best_path.size > 1:
+        padded = np.full(max_steps + 1, -1, dtype=np.int64)
+        padded[: best_path.size] = best_path
+        best_q = float(K.improve_path(padded, best_path.size, value, t, allowed, seen0, code, include_start, mass, 50))
+        best_path = padded[: best_path.size].copy()
+        tau_min, tau_max = bounds(best_q)
+    t0 = _time.perf_counter()
+    it = 0
+    while True:
+        if iterations is not None and it >= iterations:
+            break
+        if time_limit is not None and _time.perf_counter() - t0 >= time_limit:
+            break
+        it += 1
+        u = rng.random((n_ants, max_steps))
+        paths = K.construct_paths(value, t, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, seen0)
+        q, k = _score(paths, value, t, include_start, objective)
+        if local_search:
+            for a in np.argsort(-q)[:ls_ants]:
+                if k[a] > 1:
+                    q[a] = K.improve_path(paths[a], int(k[a]), value, t, allowed, seen0, code, include_start, mass, 50)
+        ib = int(np.argmax(q))
+        if local_search and best_path.size > 2:
+            # one iterated-local-search kick of the best path: replace two random viewpoints
+            # by random allowed ones, re-optimise, keep it if it is better
+            trial = np.full(max_steps + 1, -1, dtype=np.int64)
+            trial[: best_path.size] = best_path
+            K.perturb_path(trial, best_path.size, allowed, seen0, rng.random(8))
+            tq = K.improve_path(trial, best_path.size, value, t, allowed, seen0, code, include_start, mass, 50)
+            if tq > best_q + 1e-15:
+                best_q, best_path = float(tq), trial[: best_path.size].copy()
+                tau_min, tau_max = bounds(best_q)
+        if q[ib] > best_q + 1e-15:
+            best_q, best_path = float(q[ib]), paths[ib, : k[ib]].copy()
+            tau_min, tau_max = bounds(best_q)
+        dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
+        dep_q = best_q if it % 5 == 0 else float(q[ib])
+        tau *= 1.0 - rho
+        tau[dep[:-1], dep[1:]] += dep_q
+        np.clip(tau, tau_min, tau_max, out=tau)
+    return PathPlan(best_path, best_q, tau, it)
