@@ -133,6 +133,13 @@ def _joint(g, variables, ev, max_factor_size) -> tuple[np.ndarray, float]:
     table, log_scale = eliminate(factors, free, cards, max_factor_size=max_factor_size)
     total = table.sum()
     if not total > 0:
+        if ev:
+            prior, _ = eliminate(_relevant_factors(g, lwf, list(ev), {}), [], cards, max_factor_size=max_factor_size)
+        if not ev or not float(prior) > 0:
+            raise ModelError(
+                "the model's factors have total weight zero (the potentials of a chain component "
+                "multiply to zero for every configuration), so it defines no distribution"
+            )
         raise EvidenceError(f"evidence {_labels(g, ev)} has probability zero under the model")
     return table / total, log_scale + float(np.log(total))
 
@@ -188,8 +195,7 @@ def exact_marginals(
     for v in names:
         if v not in g:
             raise EvidenceError(f"variables: unknown variable {v!r}")
-    if ev:
-        _joint(g, [], ev, max_factor_size)  # raises on impossible evidence, once
+    _joint(g, [], ev, max_factor_size)  # raises once on impossible evidence or an empty model
     free = [v for v in names if v not in ev]
     if len(free) > 2:
         lwf = _lwf(g, max_factor_size)

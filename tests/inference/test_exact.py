@@ -35,7 +35,13 @@ def test_marginals_equal_brute_force(data):
 def test_zero_probability_evidence_is_an_evidence_error(data):
     g = data.draw(chain_graphs(max_variables=6, zeros=True))
     ev = data.draw(evidence_for(g, max_size=4))
-    expected, p_e = brute_force_marginals(g, ev)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        joint = brute_force_joint(g)
+        expected, p_e = brute_force_marginals(g, ev)
+    if np.isnan(joint).any():  # a component with zero total weight: no distribution at all
+        with pytest.raises(cs.ModelError, match="total weight zero"):
+            cs.exact_marginals(g, evidence=ev)
+        return
     if p_e > 1e-300:
         got = cs.exact_marginals(g, evidence=ev)
         for v in g.variables:
