@@ -9,6 +9,7 @@ from chainsearch.exceptions import (
     EvidenceError,
     FormatError,
     InferenceError,
+    MapError,
     ModelError,
     NotFittedError,
 )
@@ -32,6 +33,7 @@ from chainsearch.learning import (
     validate_pairs,
     write_pairs,
 )
+from chainsearch.maps import OccupancyGrid, Viewpoints, build_node_map, plot_node_map, viewpoints
 from chainsearch.model import (
     ChainGraph,
     Factor,
@@ -79,5 +81,11 @@ __all__ = [
     "read_pairs",
     "write_pairs",
     "validate_pairs",
+    "OccupancyGrid",
+    "build_node_map",
+    "plot_node_map",
+    "viewpoints",
+    "Viewpoints",
+    "MapError",
     "__version__",
 ]

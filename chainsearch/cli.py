@@ -118,6 +118,24 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_nodemap(args: argparse.Namespace) -> int:
+    from collections import Counter
+
+    from chainsearch.maps import OccupancyGrid, build_node_map, plot_node_map
+
+    grid = OccupancyGrid.from_ros(args.map)
+    nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing)
+    kinds = Counter(k for _, k in nm.nodes(data="kind"))
+    frontier = sum(1 for _, f in nm.nodes(data="frontier") if f)
+    print(f"{args.map}: {grid!r}")
+    print(f"node map: {nm.number_of_nodes()} nodes ({', '.join(f'{v} {k}' for k, v in sorted(kinds.items()))}), "
+          f"{nm.number_of_edges()} edges, {frontier} frontier nodes")
+    if args.output:
+        plot_node_map(grid, nm, path=args.output)
+        print(f"wrote {args.output}")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
 
@@ -165,6 +183,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("params", help="parameter file (.json)")
     p.add_argument("--top", type=int, default=5, help="objects listed per room")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("nodemap", help="build the node map of a ROS map file and draw it")
+    p.add_argument("map", help="ROS map_server YAML file")
+    p.add_argument("-o", "--output", default=None, metavar="FILE.png")
+    p.add_argument("--robot-radius", type=float, default=0.2, help="metres (default 0.2)")
+    p.add_argument("--spacing", type=float, default=1.5, help="waypoint spacing in metres (default 1.5)")
+    p.set_defaults(func=_cmd_nodemap)
 
     p = sub.add_parser("demo", help="the main job on shipped data")
     p.set_defaults(func=_cmd_demo)

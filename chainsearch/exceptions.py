@@ -17,6 +17,7 @@ __all__ = [
     "FormatError",
     "DataError",
     "NotFittedError",
+    "MapError",
 ]
 
 
@@ -49,6 +50,10 @@ class FormatError(ChainsearchError, ValueError):
 
 class DataError(ChainsearchError, ValueError):
     """Tabular input data (labelled pairs, observations) does not follow its schema."""
+
+
+class MapError(ChainsearchError, ValueError):
+    """An occupancy grid or node map is invalid, or cannot yield what was asked."""
 
 
 class NotFittedError(ChainsearchError, ValueError, AttributeError):

@@ -1,0 +1,73 @@
+"""Node-map construction time on the real SLAM map, and on a larger synthetic grid.
+
+Prints the median build time after warm-up (skan compiles with numba on first use), node and
+edge counts, and the time of the scikit-image steps alone (inflation + skeletonization) as the
+reference the rest of the pipeline is measured against.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from chainsearch.maps import OccupancyGrid, build_node_map, safe_space
+
+HOUSE = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "aws_small_house" / "map.yaml"
+
+
+def timed(fn, repeats=7):
+    fn()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
+    """A 50 m x 35 m floor of rooms at 5 cm: walls on a grid of rooms with doors."""
+    rng = np.random.default_rng(seed)
+    d = np.zeros((h, w), dtype=np.int8)
+    d[:4, :] = d[-4:, :] = d[:, :4] = d[:, -4:] = 100
+    for x in range(120, w - 60, 120):
+        d[:, x : x + 3] = 100
+        for y0 in range(0, h, 140):
+            y = y0 + int(rng.integers(20, 100))
+            d[y : y + 20, x : x + 3] = 0
+    for y in range(140, h - 60, 140):
+        d[y : y + 3, :] = 100
+        for x0 in range(0, w, 120):
+            x = x0 + int(rng.integers(20, 80))
+            d[y : y + 3, x : x + 20] = 0
+    for _ in range(60):  # furniture
+        y, x = int(rng.integers(10, h - 30)), int(rng.integers(10, w - 30))
+        d[y : y + 12, x : x + 16] = 100
+    return OccupancyGrid(d, 0.05)
+
+
+def report(label: str, grid: OccupancyGrid) -> None:
+    from skimage.morphology import skeletonize
+
+    t_build, nm = timed(lambda: build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5))
+    t_ref, _ = timed(lambda: skeletonize(safe_space(grid, 0.2), method="lee"))
+    kinds = Counter(k for _, k in nm.nodes(data="kind"))
+    print(f"{label:<34}{grid.shape[1]:>5} x {grid.shape[0]:<5}{t_build * 1e3:>10.1f} ms{t_ref * 1e3:>12.1f} ms"
+          f"{nm.number_of_nodes():>7}{nm.number_of_edges():>7}   {dict(sorted(kinds.items()))}")
+
+
+def main() -> None:
+    print(f"{'grid':<34}{'cells':>13}{'build':>13}{'skimage only':>15}{'nodes':>7}{'edges':>7}")
+    if HOUSE.exists():
+        report("aws_small_house (real SLAM map)", OccupancyGrid.from_ros(HOUSE))
+    else:
+        print("aws_small_house: ../shared/data absent, skipped")
+    report("synthetic rooms", synthetic_grid())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,20 @@
+"""Occupancy grids, ROS map files, skeleton node maps and their viewpoints."""
+
+from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from chainsearch.maps.nodemap import build_node_map, node_id, safe_space
+from chainsearch.maps.plot import plot_grid, plot_node_map
+from chainsearch.maps.viewpoints import Viewpoints, viewpoints
+
+__all__ = [
+    "OccupancyGrid",
+    "FREE",
+    "OCCUPIED",
+    "UNKNOWN",
+    "build_node_map",
+    "node_id",
+    "safe_space",
+    "plot_grid",
+    "plot_node_map",
+    "Viewpoints",
+    "viewpoints",
+]

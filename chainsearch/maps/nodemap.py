@@ -1,0 +1,389 @@
+"""Skeleton node maps: the paper's search-space reduction (section 3).
+
+1. Inflate the occupied cells by the robot's radius (``skimage.morphology.isotropic_dilation``);
+   what is left of the known free space is where the robot's centre can be.
+2. Skeletonize that space (``skimage.morphology.skeletonize``): thinning keeps its topology, so
+   it is never split and its loops stay loops.
+3. Trace the skeleton into a graph with skan, merge the clusters of junction pixels that skan keeps
+   as several nodes, prune spurs shorter than ``min_spur`` (repeatedly, as pruning can expose new
+   spurs), and dissolve the degree-2 nodes left behind.
+4. Keep end points and branch points as nodes, and add waypoints along every edge longer than
+   ``waypoint_spacing``, evenly spaced along the skeleton.
+
+Nodes are keyed by their position (``"x_mm:y_mm"`` in the map frame), so rebuilding the map as the
+grid grows keeps the identity of every node that did not move.
+"""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+
+from chainsearch.exceptions import MapError
+from chainsearch.maps.grid import OccupancyGrid
+
+__all__ = ["build_node_map", "node_id", "safe_space"]
+
+
+def node_id(xy) -> str:
+    """The stable key of a node at ``xy`` (metres): millimetres, ``"x:y"``."""
+    return f"{int(round(xy[0] * 1000))}:{int(round(xy[1] * 1000))}"
+
+
+def safe_space(grid: OccupancyGrid, robot_radius: float, *, free_threshold: int = 25, occupied_threshold: int = 65) -> np.ndarray:
+    """Cells where the robot's centre may be: known free, farther than ``robot_radius`` from any
+    occupied cell (bool array of the grid's shape)."""
+    from skimage.morphology import isotropic_dilation
+
+    occupied = grid.occupied(occupied_threshold)
+    radius = robot_radius / grid.resolution
+    inflated = isotropic_dilation(occupied, radius) if radius > 0 and occupied.any() else occupied
+    return grid.free(free_threshold) & ~inflated
+
+
+def _polyline_length(pts: np.ndarray) -> float:
+    if len(pts) < 2:
+        return 0.0
+    return float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
+
+
+def _trace(skel: np.ndarray) -> tuple[nx.MultiGraph, dict]:
+    """skan's branches as a multigraph on pixel nodes; returns it and each node's pixel."""
+    from skan import Skeleton
+
+    sk = Skeleton(skel)
+    coords = sk.coordinates.astype(np.int64)
+    g = nx.MultiGraph()
+    pix = {}
+    for i in range(sk.n_paths):
+        path = sk.path(i)
+        pts = coords[path]
+        u, v = int(path[0]), int(path[-1])
+        pix[u], pix[v] = tuple(pts[0]), tuple(pts[-1])
+        g.add_edge(u, v, pts=pts.astype(np.float64), length=_polyline_length(pts.astype(np.float64)))
+    return g, pix
+
+
+def _merge_junctions(g: nx.MultiGraph, pix: dict, max_gap: float) -> None:
+    """Contract edges of at most ``max_gap`` pixels between junction pixels into one node."""
+    while True:
+        short = [
+            (u, v, k)
+            for u, v, k, d in g.edges(keys=True, data=True)
+            if u != v and d["length"] <= max_gap and g.degree(u) >= 3 and g.degree(v) >= 3
+        ]
+        if not short:
+            return
+        u, v, k = short[0]
+        g.remove_edge(u, v, k)
+        # move v's edges to u; extend their polylines to u's pixel
+        for _, w, kk, d in list(g.edges(v, keys=True, data=True)):
+            pts = d["pts"]
+            pts = pts if np.array_equal(pts[0], pix[v]) else pts[::-1]
+            pts = np.vstack([np.asarray(pix[u], dtype=np.float64)[None], pts])
+            g.remove_edge(v, w, kk)
+            g.add_edge(u, u if w == v else w, pts=pts, length=_polyline_length(pts))
+        g.remove_node(v)
+
+
+def _dissolve(g: nx.MultiGraph, pix: dict, node) -> bool:
+    """Join the two edges of a degree-2 node into one; False if it sits on a bare loop."""
+    edges = list(g.edges(node, keys=True, data=True))
+    if len(edges) != 2:
+        return False
+    (_, a, ka, da), (_, b, kb, db) = edges
+    if a == node or b == node:
+        return False  # a self-loop: keep the node so the loop has a vertex
+    pa = da["pts"] if np.array_equal(da["pts"][-1], pix[node]) else da["pts"][::-1]  # ends at node
+    pb = db["pts"] if np.array_equal(db["pts"][0], pix[node]) else db["pts"][::-1]  # starts at node
+    pts = np.vstack([pa, pb[1:]])
+    g.remove_node(node)
+    g.add_edge(a, b, pts=pts, length=_polyline_length(pts))
+    return True
+
+
+def _prune_spurs(g: nx.MultiGraph, pix: dict, min_len: float) -> None:
+    changed = True
+    while changed:
+        changed = False
+        for u, v, k, d in list(g.edges(keys=True, data=True)):
+            if not g.has_edge(u, v, k):
+                continue
+            if u == v:  # small loops left by merged junctions are noise, as spurs are
+                if d["length"] < min_len and g.degree(u) > 2:
+                    g.remove_edge(u, v, k)
+                    changed = True
+                continue
+            du, dv = g.degree(u), g.degree(v)
+            leaf = v if dv == 1 and du >= 3 else u if du == 1 and dv >= 3 else None
+            if leaf is not None and d["length"] < min_len:
+                other = u if leaf == v else v
+                g.remove_edge(u, v, k)
+                g.remove_node(leaf)
+                if g.degree(other) == 2:
+                    _dissolve(g, pix, other)
+                changed = True
+        for n in [n for n in list(g.nodes) if g.has_node(n) and g.degree(n) == 2]:
+            changed |= _dissolve(g, pix, n)
+
+
+def build_node_map(
+    grid: OccupancyGrid,
+    *,
+    robot_radius: float,
+    waypoint_spacing: float,
+    min_spur: float | None = None,
+    min_region_area: float = 1.0,
+    frontier_distance: float = 1.0,
+    coverage_radius: float | None = 2.0,
+    method: str = "lee",
+    free_threshold: int = 25,
+    occupied_threshold: int = 65,
+) -> nx.Graph:
+    """The node map of an occupancy grid: key positions and the connections between them.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    robot_radius : float
+        Metres; obstacles are inflated by this much.
+    waypoint_spacing : float
+        Metres; edges longer than this get evenly spaced waypoints at most this far apart.
+    min_spur : float, optional
+        Metres; end branches shorter than this are pruned (default ``2 * robot_radius``, at least
+        two cells).
+    min_region_area : float
+        Square metres; free regions smaller than this (after inflation) are ignored.
+    frontier_distance : float
+        Metres; a node is a frontier node when a free cell bordering unknown space lies this close.
+    coverage_radius : float or None
+        Metres; while some reachable cell lies farther than this from every node, a waypoint is
+        added on the skeleton point nearest to the farthest such cell (None: no such waypoints).
+    method : {'lee', 'zhang'}
+        scikit-image's skeletonization method.
+    free_threshold, occupied_threshold : int
+        Cells below ``free_threshold`` percent are free, at or above ``occupied_threshold`` occupied.
+
+    Returns
+    -------
+    networkx.Graph
+        Nodes keyed by :func:`node_id`, with ``xy`` (metres, map frame), ``kind`` (``"end"``,
+        ``"branch"`` or ``"waypoint"``), ``frontier`` (bool), ``cell`` (row, col) and ``region``
+        (index of the free region, largest first). Edges carry ``length`` (metres along the
+        skeleton) and ``polyline`` ((k, 2) metres). ``graph.graph`` holds the inputs.
+
+    Raises
+    ------
+    MapError
+        On non-positive sizes, a grid with no free space wide enough for the robot, or an unknown
+        method.
+
+    Examples
+    --------
+    >>> data = np.full((20, 60), 100, dtype=np.int8)
+    >>> data[5:15, 2:58] = 0                       # a 2.8 m x 0.5 m corridor at 5 cm cells
+    >>> nm = build_node_map(OccupancyGrid(data, 0.05), robot_radius=0.1, waypoint_spacing=1.0)
+    >>> sorted(k for _, k in nm.nodes(data="kind"))
+    ['end', 'end', 'waypoint', 'waypoint']
+    """
+    from skimage.measure import label
+    from skimage.morphology import skeletonize
+
+    if not isinstance(grid, OccupancyGrid):
+        raise MapError(f"build_node_map: expected an OccupancyGrid, got {type(grid).__name__}")
+    if not (robot_radius >= 0 and math.isfinite(robot_radius)):
+        raise MapError(f"robot_radius: expected metres >= 0, got {robot_radius!r}")
+    if not (waypoint_spacing > 0 and math.isfinite(waypoint_spacing)):
+        raise MapError(f"waypoint_spacing: expected metres > 0, got {waypoint_spacing!r}")
+    if method not in ("lee", "zhang"):
+        raise MapError(f'method: expected "lee" or "zhang", got {method!r}')
+    res = grid.resolution
+    if not grid.free(free_threshold).any():
+        raise MapError("build_node_map: the grid has no free cell (all occupied or unknown)")
+    # Work on the bounding box of the known cells only (SLAM maps are mostly unknown).
+    r0, c0, h, w = _known_box(grid, margin=int(math.ceil(max(robot_radius, frontier_distance) / res)) + 2)
+    grid = _crop(grid, r0, c0, h, w)
+    safe = safe_space(grid, robot_radius, free_threshold=free_threshold, occupied_threshold=occupied_threshold)
+    regions = label(safe, connectivity=2)
+    areas = np.bincount(regions.ravel())[1:] * res * res
+    keep = np.flatnonzero(areas >= min_region_area) + 1
+    if keep.size == 0:
+        raise MapError(
+            f"build_node_map: no free region of at least {min_region_area} m^2 is left after inflating "
+            f"obstacles by robot_radius={robot_radius} m (the largest is {areas.max(initial=0):.2f} m^2)"
+        )
+    rank = {int(r): i for i, r in enumerate(keep[np.argsort(-areas[keep - 1], kind="stable")])}
+    mask = np.isin(regions, keep)
+    skel = skeletonize(mask, method=method).astype(bool)
+    min_spur_px = max(2.0, (2 * robot_radius if min_spur is None else min_spur) / res)
+
+    g, pix = _trace(skel)
+    _merge_junctions(g, pix, max_gap=2.5)
+    _prune_spurs(g, pix, min_spur_px)
+    out = nx.Graph(robot_radius=robot_radius, waypoint_spacing=waypoint_spacing, resolution=res)
+
+    def add_node(px, kind):
+        px = (int(round(px[0])), int(round(px[1])))
+        if not mask[px]:  # a merged junction may sit a pixel off the skeleton: snap to it
+            rr, cc = np.nonzero(skel[max(0, px[0] - 3): px[0] + 4, max(0, px[1] - 3): px[1] + 4])
+            if rr.size:
+                j = int(np.argmin((rr - 3) ** 2 + (cc - 3) ** 2))
+                px = (max(0, px[0] - 3) + int(rr[j]), max(0, px[1] - 3) + int(cc[j]))
+        xy = grid.cell_to_world([px])[0]
+        key = node_id(xy)
+        if key not in out:
+            out.add_node(key, xy=(float(xy[0]), float(xy[1])), kind=kind, cell=px, region=rank[int(regions[px])])
+        return key
+
+    keys = {}
+    for n in g.nodes:
+        deg = g.degree(n)
+        keys[n] = add_node(pix[n], "end" if deg <= 1 else "branch" if deg >= 3 else "waypoint")
+    spacing_px = waypoint_spacing / res
+    for u, v, k, d in g.edges(keys=True, data=True):
+        pts = d["pts"] if np.array_equal(d["pts"][0], pix[u]) else d["pts"][::-1]
+        length = d["length"]
+        parallel = g.number_of_edges(u, v) > 1
+        pieces = max(1, math.ceil(length / spacing_px - 1e-9))
+        if u == v:
+            pieces = max(pieces, 3)  # a loop needs two waypoints to be a simple cycle
+        elif parallel:
+            pieces = max(pieces, 2)
+        cum = np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)))])
+        cuts = [0] + [int(np.searchsorted(cum, length * i / pieces)) for i in range(1, pieces)] + [len(pts) - 1]
+        prev = keys[u]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            end = keys[v] if b == cuts[-1] else add_node(pts[b], "waypoint")
+            seg = pts[a : b + 1]
+            if end != prev:
+                world = grid.cell_to_world(seg)
+                if out.has_edge(prev, end):
+                    if out.edges[prev, end]["length"] <= _polyline_length(world):
+                        prev = end
+                        continue
+                out.add_edge(prev, end, length=_polyline_length(world), polyline=world)
+            prev = end
+    # a region whose skeleton is a single pixel (skan traces no path there) still gets a node
+    for r in keep:
+        if not any(d["region"] == rank[int(r)] for _, d in out.nodes(data=True)):
+            rr, cc = np.nonzero(skel & (regions == r))
+            if rr.size == 0:
+                rr, cc = np.nonzero(regions == r)
+            add_node((int(rr[len(rr) // 2]), int(cc[len(cc) // 2])), "end")
+    if coverage_radius is not None:
+        _ensure_coverage(grid, out, mask, coverage_radius, add_node)
+    _mark_frontiers(grid, out, frontier_distance, free_threshold)
+    for _, d in out.nodes(data=True):  # cells of the whole grid, not of the cropped box
+        d["cell"] = (d["cell"][0] + r0, d["cell"][1] + c0)
+    return out
+
+
+def _known_box(grid: OccupancyGrid, margin: int) -> tuple[int, int, int, int]:
+    """``(row, col, height, width)`` of the known cells' bounding box grown by ``margin``."""
+    rows, cols = np.nonzero(grid.data >= 0)
+    h, w = grid.shape
+    r0, c0 = max(0, int(rows.min()) - margin), max(0, int(cols.min()) - margin)
+    return r0, c0, min(h, int(rows.max()) + margin + 1) - r0, min(w, int(cols.max()) + margin + 1) - c0
+
+
+def _crop(grid: OccupancyGrid, r0: int, c0: int, h: int, w: int) -> OccupancyGrid:
+    """The sub-grid of rows ``r0:r0+h`` and columns ``c0:c0+w``, in the same map frame."""
+    if (r0, c0, h, w) == (0, 0, *grid.shape):
+        return grid
+    ox, oy, yaw = grid.origin
+    dx, dy = c0 * grid.resolution, r0 * grid.resolution
+    c, s = math.cos(yaw), math.sin(yaw)
+    origin = (ox + c * dx - s * dy, oy + s * dx + c * dy, yaw)
+    return OccupancyGrid(grid.data[r0 : r0 + h, c0 : c0 + w], grid.resolution, origin)
+
+
+def _ensure_coverage(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, radius: float, add_node) -> None:
+    """Add waypoints until every cell of ``mask`` is within ``radius`` (straight line) of a node.
+
+    The farthest cell is covered by splitting the edge whose skeleton passes nearest to it, when
+    that point is within ``radius``; otherwise by a node on the cell itself, joined by a straight
+    edge to the nearest node it can see through free space.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    if not nm.number_of_nodes():
+        return
+    seeds = np.zeros(grid.shape, dtype=bool)
+    for _, d in nm.nodes(data=True):
+        seeds[d["cell"]] = True
+    dist = distance_transform_edt(~seeds) * grid.resolution
+    dist[~mask] = 0.0
+    cells = np.argwhere(dist > radius)
+    if not len(cells):
+        return
+    xy = grid.cell_to_world(cells)
+    dist = dist[dist > radius]
+    for _ in range(len(xy)):
+        far = int(np.argmax(dist))
+        if dist[far] <= radius:
+            return
+        target = xy[far]
+        edges = list(nm.edges(data=True))
+        pts = np.vstack([d["polyline"] for *_, d in edges]) if edges else np.zeros((0, 2))
+        owner = np.repeat(np.arange(len(edges)), [len(d["polyline"]) for *_, d in edges])
+        offset = np.concatenate([[0], np.cumsum([len(d["polyline"]) for *_, d in edges])])
+        new = None
+        if len(pts):
+            j = int(np.argmin(((pts - target) ** 2).sum(axis=1)))
+            e = int(owner[j])
+            u, v, d = edges[e]
+            k = j - int(offset[e])
+            line = d["polyline"]
+            if 0 < k < len(line) - 1 and np.sqrt(((line[k] - target) ** 2).sum()) <= radius:
+                first = line if np.allclose(line[0], nm.nodes[u]["xy"]) else line[::-1]
+                k = k if first is line else len(line) - 1 - k
+                new = add_node(grid.world_to_cell([first[k]])[0], "waypoint")
+                if new not in (u, v):
+                    nm.remove_edge(u, v)
+                    nm.add_edge(u, new, length=_polyline_length(first[: k + 1]), polyline=first[: k + 1])
+                    nm.add_edge(new, v, length=_polyline_length(first[k:]), polyline=first[k:])
+                else:
+                    new = None
+        if new is None:
+            new = _spur(grid, nm, mask, cells[far], add_node)
+        if new is None:
+            dist[far] = 0.0  # nothing can reach it: give up on this cell
+            continue
+        dist = np.minimum(dist, np.sqrt(((xy - nm.nodes[new]["xy"]) ** 2).sum(axis=1)))
+
+
+def _spur(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, cell, add_node):
+    """A node on ``cell`` joined to the nearest node it sees through ``mask``; None if none."""
+    target = grid.cell_to_world([cell])[0]
+    names = list(nm.nodes)
+    xy = np.array([nm.nodes[n]["xy"] for n in names])
+    for i in np.argsort(((xy - target) ** 2).sum(axis=1)):
+        start = xy[i]
+        steps = max(2, int(np.ceil(np.linalg.norm(target - start) / (grid.resolution / 2))))
+        line = start + (target - start) * np.linspace(0.0, 1.0, steps)[:, None]
+        rc = grid.world_to_cell(line)
+        if grid.contains(rc).all() and mask[rc[:, 0], rc[:, 1]].all():
+            new = add_node(cell, "waypoint")
+            if new == names[i]:
+                return None
+            seg = np.array([start, nm.nodes[new]["xy"]])
+            nm.add_edge(names[i], new, length=_polyline_length(seg), polyline=seg)
+            return new
+    return None
+
+
+def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_threshold: int) -> None:
+    from scipy.ndimage import binary_dilation, distance_transform_edt
+
+    unknown = grid.unknown()
+    free = grid.free(free_threshold)
+    frontier_cells = free & binary_dilation(unknown, structure=np.ones((3, 3), bool))
+    if not frontier_cells.any():
+        for n in nm.nodes:
+            nm.nodes[n]["frontier"] = False
+        return
+    dist = distance_transform_edt(~frontier_cells) * grid.resolution
+    for n, d in nm.nodes(data=True):
+        d["frontier"] = bool(dist[d["cell"]] <= distance)

@@ -1,0 +1,142 @@
+"""Viewpoints on a node map: poses, the links the model and the planner need, and travel times."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from chainsearch.exceptions import MapError
+
+__all__ = ["Viewpoints", "viewpoints"]
+
+
+@dataclass(frozen=True)
+class Viewpoints:
+    """``n`` viewpoints per node of a node map, one every ``2 pi / n`` radians.
+
+    Attributes
+    ----------
+    ids : tuple of str
+        ``"<node>#<k>"`` for the k-th heading of a node.
+    nodes : tuple of str
+        The node of each viewpoint.
+    poses : (N, 3) ndarray
+        ``x, y, yaw`` (metres, radians) in the map frame.
+    per_node : int
+    node_map : networkx.Graph
+    """
+
+    ids: tuple[str, ...]
+    nodes: tuple[str, ...]
+    poses: np.ndarray
+    per_node: int
+    node_map: nx.Graph = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @property
+    def index(self) -> dict[str, int]:
+        return {v: i for i, v in enumerate(self.ids)}
+
+    def links(self, mode: str = "all") -> list[tuple[int, int]]:
+        """Pairs of viewpoints (i < j) whose room categories the model ties together.
+
+        ``"all"``: every two viewpoints of one node, and every viewpoint of a node with every
+        viewpoint of a connected node (the paper's structure). ``"aligned"``: neighbouring
+        headings of one node, and viewpoints of connected nodes whose headings differ by at most
+        one step (they look at much the same part of the house); about a third of the links.
+        """
+        if mode not in ("all", "aligned"):
+            raise MapError(f'links mode: expected "all" or "aligned", got {mode!r}')
+        n = self.per_node
+        first = {}
+        for i, node in enumerate(self.nodes):
+            first.setdefault(node, i)
+        out = []
+        for node, base in first.items():
+            for a in range(n):
+                for b in range(a + 1, n):
+                    if mode == "all" or (b - a) in (1, n - 1):
+                        out.append((base + a, base + b))
+        for u, v in self.node_map.edges:
+            bu, bv = first[u], first[v]
+            for a in range(n):
+                for b in range(n):
+                    if mode == "all" or min((a - b) % n, (b - a) % n) <= 1:
+                        i, j = bu + a, bv + b
+                        out.append((min(i, j), max(i, j)))
+        return sorted(set(out))
+
+    def neighbours(self, mode: str = "all") -> list[np.ndarray]:
+        """Adjacency lists over viewpoints, from :meth:`links`."""
+        adj: list[list[int]] = [[] for _ in self.ids]
+        for i, j in self.links(mode):
+            adj[i].append(j)
+            adj[j].append(i)
+        return [np.array(sorted(a), dtype=np.int64) for a in adj]
+
+    def travel_distances(self) -> np.ndarray:
+        """(N, N) metres along the node map between the viewpoints' nodes (inf if unreachable)."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import shortest_path
+
+        names = list(dict.fromkeys(self.nodes))
+        idx = {n: i for i, n in enumerate(names)}
+        rows, cols, w = [], [], []
+        for u, v, d in self.node_map.edges(data=True):
+            rows += [idx[u], idx[v]]
+            cols += [idx[v], idx[u]]
+            w += [d["length"], d["length"]]
+        m = len(names)
+        graph = coo_matrix((w, (rows, cols)), shape=(m, m)).tocsr()
+        node_dist = shortest_path(graph, method="D", directed=False)
+        which = np.array([idx[n] for n in self.nodes])
+        return node_dist[np.ix_(which, which)]
+
+    def travel_times(self, *, linear_speed: float = 1.0, angular_speed: float = math.radians(45)) -> np.ndarray:
+        """(N, N) seconds between viewpoints: path length / linear speed + heading change / angular speed.
+
+        This is the paper's model (45 degrees and 2 m at 45 deg/s and 1 m/s take 3 s): driving
+        and turning are charged separately and the turns along the way are not.
+
+        Examples
+        --------
+        >>> g = nx.Graph()
+        >>> g.add_node("a", xy=(0.0, 0.0)); g.add_node("b", xy=(2.0, 0.0))
+        >>> g.add_edge("a", "b", length=2.0)
+        >>> vp = viewpoints(g, n=8)
+        >>> float(vp.travel_times()[vp.index["a#0"], vp.index["b#1"]])
+        3.0
+        """
+        if not (linear_speed > 0 and angular_speed > 0):
+            raise MapError(f"speeds must be positive, got linear {linear_speed!r} m/s and angular {angular_speed!r} rad/s")
+        dist = self.travel_distances()
+        yaw = self.poses[:, 2]
+        turn = np.abs((yaw[:, None] - yaw[None, :] + math.pi) % (2 * math.pi) - math.pi)
+        return dist / linear_speed + turn / angular_speed
+
+
+def viewpoints(node_map: nx.Graph, n: int = 8) -> Viewpoints:
+    """``n`` viewpoints on every node of ``node_map`` (headings ``2 pi k / n``), in node order.
+
+    Raises
+    ------
+    MapError
+        If ``n`` is not a positive integer or a node has no ``xy``.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise MapError(f"viewpoints n: expected a positive integer, got {n!r}")
+    ids, nodes, poses = [], [], []
+    for node, d in node_map.nodes(data=True):
+        if "xy" not in d:
+            raise MapError(f"viewpoints: node {node!r} has no 'xy' attribute")
+        x, y = d["xy"]
+        for k in range(n):
+            ids.append(f"{node}#{k}")
+            nodes.append(node)
+            poses.append((x, y, 2 * math.pi * k / n))
+    return Viewpoints(tuple(ids), tuple(nodes), np.array(poses, dtype=np.float64).reshape(-1, 3), int(n), node_map)
