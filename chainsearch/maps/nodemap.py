@@ -135,7 +135,7 @@ def build_node_map(
     robot_radius: float,
     waypoint_spacing: float,
     min_spur: float | None = None,
-    min_region_area: float = 1.0,
+    min_region_area: float = 0.2,
     frontier_distance: float = 1.0,
     coverage_radius: float | None = 2.0,
     method: str = "lee",
