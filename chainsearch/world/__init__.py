@@ -1,0 +1,26 @@
+"""A lightweight ray-cast world: houses, lidar, an occluding logical camera, robot motion."""
+
+from chainsearch.world.geometry import World
+from chainsearch.world.house import ROOMS, STRUCTURES, Door, House, Room, WorldObject, generate_house, object_table
+from chainsearch.world.robot import SPEEDS, Robot
+from chainsearch.world.sensors import Camera, Detection, Lidar, empty_grid, render_labels, seen_floor
+
+__all__ = [
+    "House",
+    "Room",
+    "Door",
+    "WorldObject",
+    "generate_house",
+    "object_table",
+    "ROOMS",
+    "STRUCTURES",
+    "World",
+    "Lidar",
+    "Camera",
+    "Detection",
+    "render_labels",
+    "empty_grid",
+    "seen_floor",
+    "Robot",
+    "SPEEDS",
+]

@@ -1,0 +1,68 @@
+"""Pictures of houses: rooms by category, walls, doors, furniture and objects, and a robot's view."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+__all__ = ["plot_house", "ROOM_COLOURS"]
+
+ROOM_COLOURS = {
+    "kitchen": "#f6d8ae", "dining room": "#f3b6a0", "living room": "#c9e4ca", "dressing room": "#e2cfea",
+    "bedroom": "#bcd4e6", "study": "#f2efb6", "bathroom": "#b8e0e0",
+}
+
+
+def plot_house(house, ax=None, *, labels: bool = True, poses=None, camera=None, path=None, title: str | None = None):
+    """Draw ``house``: rooms coloured by category, walls, doors, furniture (hatched) and objects.
+
+    ``poses`` ((k, 3) x, y, yaw) are drawn as arrows; with ``camera`` their view fans too.
+    Saved atomically to ``path`` (PNG) when given. Returns the Axes.
+    """
+    import matplotlib
+
+    if path is not None and ax is None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as Patch
+
+    if ax is None:
+        xmin, ymin, xmax, ymax = house.bounds()
+        _, ax = plt.subplots(figsize=(max(6, (xmax - xmin) * 0.8), max(4, (ymax - ymin) * 0.8)))
+    for r in house.rooms:
+        ax.add_patch(Patch(r.polygon, closed=True, fc=ROOM_COLOURS.get(r.category, "#eeeeee"), ec="none", zorder=0))
+        if labels:
+            c = r.shape.representative_point()
+            ax.text(c.x, c.y, r.category, ha="center", va="center", fontsize=8, color="#555555", zorder=5)
+    for w in house.walls:
+        ax.add_patch(Patch(w, closed=True, fc="#333333", ec="none", zorder=2))
+    for d in house.doors:
+        ax.plot([d.a[0], d.b[0]], [d.a[1], d.b[1]], color="#a0522d", lw=3, zorder=3)
+    for o in house.objects:
+        fp = np.asarray(o.footprint().exterior.coords)
+        if o.kind == "furniture":
+            ax.add_patch(Patch(fp, closed=True, fc="#d9d9d9", ec="#777777", hatch="//", lw=0.6, zorder=1))
+        else:
+            ax.add_patch(Patch(fp, closed=True, fc="#1f77b4", ec="k", lw=0.3, zorder=4))
+    if poses is not None:
+        for x, y, yaw in np.asarray(poses, dtype=float).reshape(-1, 3):
+            ax.arrow(x, y, 0.4 * np.cos(yaw), 0.4 * np.sin(yaw), width=0.05, color="crimson", zorder=6)
+            if camera is not None:
+                poly = camera.floor_polygon(house.world, (x, y, yaw))
+                for part in getattr(poly, "geoms", [poly]):
+                    ax.add_patch(Patch(np.asarray(part.exterior.coords), closed=True, fc="crimson", alpha=0.15, zorder=5))
+    xmin, ymin, xmax, ymax = house.bounds()
+    ax.set_xlim(xmin - 0.3, xmax + 0.3)
+    ax.set_ylim(ymin - 0.3, ymax + 0.3)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title or repr(house).strip("<>"))
+    if path is not None:
+        from chainsearch._utils import atomic_write_bytes
+
+        buf = io.BytesIO()
+        ax.figure.savefig(buf, format="png", dpi=100, bbox_inches="tight")
+        atomic_write_bytes(path, buf.getvalue())
+    return ax

@@ -1,0 +1,87 @@
+"""The robot: a pose, motion along node-map paths with its time cost, and optional odometry noise."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from chainsearch._utils import check_random_state
+
+__all__ = ["Robot", "SPEEDS"]
+
+#: (linear m/s, angular rad/s): the paper's example and its real robot.
+SPEEDS = {"simulation": (1.0, math.radians(45)), "real": (0.15, math.radians(20))}
+
+
+def _turn(a: float, b: float) -> float:
+    return abs((b - a + math.pi) % (2 * math.pi) - math.pi)
+
+
+@dataclass
+class Robot:
+    """A differential-drive robot in the plane.
+
+    Parameters
+    ----------
+    pose : (x, y, yaw)
+    linear_speed, angular_speed : float
+        m/s and rad/s (defaults: the paper's 1 m/s and 45 deg/s; ``Robot.real(...)`` for 0.15 m/s
+        and 20 deg/s).
+    odometry_noise : float
+        Standard deviation (metres) of the position error after each move (the paper: 0.05).
+    seed : int, Generator or None
+    """
+
+    pose: tuple[float, float, float]
+    linear_speed: float = 1.0
+    angular_speed: float = math.radians(45)
+    odometry_noise: float = 0.0
+    seed: object = None
+    time_s: float = 0.0
+    path_length_m: float = 0.0
+    trajectory: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._rng = check_random_state(self.seed)
+        self.pose = tuple(float(v) for v in self.pose)
+        self.trajectory = [self.pose]
+
+    @classmethod
+    def real(cls, pose, **kw) -> "Robot":
+        lin, ang = SPEEDS["real"]
+        return cls(pose, linear_speed=lin, angular_speed=ang, **kw)
+
+    def move_time(self, waypoints, yaw: float) -> tuple[float, float]:
+        """(seconds, metres) to drive through ``waypoints`` ((k, 2) metres) and end facing ``yaw``.
+
+        As in the paper, the path length at the linear speed plus the heading change at the
+        angular speed.
+        """
+        pts = np.vstack([np.asarray(self.pose[:2])[None], np.asarray(waypoints, dtype=float).reshape(-1, 2)])
+        length = float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
+        return length / self.linear_speed + _turn(self.pose[2], yaw) / self.angular_speed, length
+
+    def move(self, waypoints, yaw: float, *, is_free=None) -> float:
+        """Drive through ``waypoints`` to face ``yaw``; returns the seconds it took.
+
+        With odometry noise the pose reached is off by a Gaussian error, unless ``is_free``
+        (a callable on (x, y)) rejects that position, in which case the planned one is kept.
+        """
+        seconds, length = self.move_time(waypoints, yaw)
+        pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+        x, y = (pts[-1] if len(pts) else self.pose[:2])
+        if self.odometry_noise > 0 and length > 0:
+            nx_, ny_ = np.array([x, y]) + self._rng.normal(0.0, self.odometry_noise, 2)
+            if is_free is None or is_free(nx_, ny_):
+                x, y = nx_, ny_
+        self.pose = (float(x), float(y), float(yaw))
+        self.time_s += seconds
+        self.path_length_m += length
+        self.trajectory.append(self.pose)
+        return seconds
+
+    def turn(self, yaw: float) -> float:
+        """Turn in place to ``yaw``; returns the seconds it took."""
+        return self.move(np.zeros((0, 2)), yaw)

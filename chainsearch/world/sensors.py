@@ -1,0 +1,202 @@
+"""Sensors: a 2D lidar that maps as it goes, a logical camera that sees through occlusion, label images."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from chainsearch._utils import check_random_state
+from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+
+__all__ = ["Lidar", "Camera", "Detection", "render_labels", "empty_grid", "seen_floor"]
+
+
+def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> OccupancyGrid:
+    """An all-unknown grid covering ``house`` with ``margin`` metres around it."""
+    xmin, ymin, xmax, ymax = house.bounds()
+    w = int(math.ceil((xmax - xmin + 2 * margin) / resolution))
+    h = int(math.ceil((ymax - ymin + 2 * margin) / resolution))
+    return OccupancyGrid(np.full((h, w), UNKNOWN, dtype=np.int8), resolution, (xmin - margin, ymin - margin, 0.0))
+
+
+@dataclass(frozen=True)
+class Lidar:
+    """A planar laser scanner at ``height`` metres: ``beams`` rays over 360 degrees to ``range_m``."""
+
+    beams: int = 360
+    range_m: float = 8.0
+    height: float = 0.25
+
+    def scan(self, world, pose) -> np.ndarray:
+        """Ranges (metres, inf for no return within range) of the beams from ``pose`` (x, y, yaw)."""
+        x, y, yaw = pose
+        ang = yaw + np.linspace(0, 2 * np.pi, self.beams, endpoint=False)
+        dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1)
+        orig = np.tile([x, y, self.height], (self.beams, 1))
+        dist, _ = world.first_hits(orig, dirs)
+        return np.where(dist <= self.range_m, dist, np.inf)
+
+    def update(self, grid: OccupancyGrid, pose, ranges: np.ndarray) -> OccupancyGrid:
+        """Mark cells free along each beam and occupied at each return, in place; returns ``grid``."""
+        x, y, yaw = pose
+        ang = yaw + np.linspace(0, 2 * np.pi, self.beams, endpoint=False)
+        reach = np.where(np.isfinite(ranges), ranges, self.range_m)
+        step = grid.resolution / 2
+        n = int(math.ceil(self.range_m / step))
+        t = np.arange(n) * step
+        along = t[None, :] < (reach[:, None] - step)  # free up to half a cell before the hit
+        px = x + np.cos(ang)[:, None] * t[None, :]
+        py = y + np.sin(ang)[:, None] * t[None, :]
+        cells = grid.world_to_cell(np.stack([px[along], py[along]], axis=1))
+        inside = grid.contains(cells)
+        cells = cells[inside]
+        data = grid.data
+        hit = np.isfinite(ranges)
+        hits = grid.world_to_cell(np.stack([x + np.cos(ang[hit]) * ranges[hit], y + np.sin(ang[hit]) * ranges[hit]], axis=1))
+        hits = hits[grid.contains(hits)]
+        data[cells[:, 0], cells[:, 1]] = FREE
+        data[hits[:, 0], hits[:, 1]] = OCCUPIED
+        return grid
+
+
+@dataclass(frozen=True)
+class Detection:
+    """What the camera reported from one pose: categories, and the objects truly visible."""
+
+    categories: frozenset[str]
+    visible: tuple[int, ...]  # indices into house.objects
+    visible_categories: frozenset[str]
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A logical camera: reports object categories in its field of view, occlusion-aware.
+
+    Parameters
+    ----------
+    fov : float
+        Horizontal field of view, radians (default 45 degrees).
+    range_m : float
+        Objects farther than this are not reported.
+    height : float
+        Camera height, metres.
+    vertical : (float, float)
+        Lowest and highest elevation seen, radians from the horizontal.
+    false_negative, false_positive : float
+        Probability of missing a visible category, and of reporting an invisible one.
+    """
+
+    fov: float = math.radians(45)
+    range_m: float = 4.0
+    height: float = 1.1
+    vertical: tuple[float, float] = (math.radians(-50), math.radians(25))
+    false_negative: float = 0.05
+    false_positive: float = 0.01
+
+    def visible_objects(self, world, pose) -> np.ndarray:
+        """Indices of the house's objects with a point in view that no other surface hides."""
+        house = world.house
+        if not house.objects:
+            return np.zeros(0, dtype=np.int64)
+        x, y, yaw = pose
+        eye = np.array([x, y, self.height])
+        objs = house.objects
+        centre = np.array([[o.x, o.y, o.z + o.size[2] / 2] for o in objs])
+        dxy = centre[:, :2] - eye[:2]
+        near = np.hypot(dxy[:, 0], dxy[:, 1]) <= self.range_m + 0.5 * max(max(o.size[:2]) for o in objs)
+        idx = np.flatnonzero(near)
+        if not idx.size:
+            return idx
+        # sample points of each candidate box: centre, top centre and four top corners pulled in
+        pts, owner = [], []
+        for i in idx:
+            o = objs[i]
+            sx, sy, sz = (0.4 * s for s in o.size)
+            c, s = math.cos(o.yaw), math.sin(o.yaw)
+            local = [(0, 0, 0.5), (0, 0, 0.95), (sx, sy, 0.9), (-sx, sy, 0.9), (sx, -sy, 0.9), (-sx, -sy, 0.9),
+                     (sx, 0, 0.5), (-sx, 0, 0.5), (0, sy, 0.5), (0, -sy, 0.5)]
+            for lx, ly, fz in local:
+                pts.append((o.x + c * lx - s * ly, o.y + s * lx + c * ly, o.z + fz * o.size[2]))
+                owner.append(i)
+        pts = np.array(pts)
+        owner = np.array(owner)
+        d = pts - eye
+        dist = np.linalg.norm(d, axis=1)
+        bearing = np.arctan2(d[:, 1], d[:, 0])
+        off = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
+        elev = np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1]))
+        ok = (off <= self.fov / 2) & (dist <= self.range_m) & (elev >= self.vertical[0]) & (elev <= self.vertical[1])
+        if not ok.any():
+            return np.zeros(0, dtype=np.int64)
+        hit_d, hit_i = world.first_hits(np.tile(eye, (int(ok.sum()), 1)), d[ok])
+        mine = hit_i == world.object_instance[owner[ok]]
+        unblocked = hit_d >= dist[ok] - 1e-3
+        seen = owner[ok][mine | unblocked]
+        return np.unique(seen)
+
+    def detect(self, world, pose, *, seed=None, categories=None) -> Detection:
+        """Categories reported from ``pose``: the visible ones, each missed with ``false_negative``,
+        and every other category of ``categories`` (default: the house's) reported with
+        ``false_positive``. The same seed gives the same report."""
+        rng = check_random_state(seed)
+        vis = self.visible_objects(world, pose)
+        objs = world.house.objects
+        visible_cats = frozenset(objs[i].category for i in vis)
+        vocab = sorted(set(categories) if categories is not None else set(world.house.categories) | visible_cats)
+        u = rng.random(len(vocab))
+        reported = {c for c, r in zip(vocab, u) if (r >= self.false_negative if c in visible_cats else r < self.false_positive)}
+        return Detection(frozenset(reported), tuple(int(i) for i in vis), visible_cats)
+
+    def floor_polygon(self, world, pose, *, rays: int = 46):
+        """The floor area in view (a shapely polygon): a fan of rays at camera height, cut at walls
+        and tall furniture and at the range."""
+        from shapely.geometry import Polygon
+
+        x, y, yaw = pose
+        ang = yaw + np.linspace(-self.fov / 2, self.fov / 2, rays)
+        dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1)
+        dist, _ = world.first_hits(np.tile([x, y, self.height], (rays, 1)), dirs)
+        r = np.minimum(dist, self.range_m)
+        ring = [(x, y)] + [(x + math.cos(a) * d, y + math.sin(a) * d) for a, d in zip(ang, r)]
+        return Polygon(ring).buffer(0)
+
+
+def seen_floor(world, pose, camera: Camera, grid_shape_like: OccupancyGrid, seen: np.ndarray) -> np.ndarray:
+    """Mark in ``seen`` (bool, grid-shaped) the floor cells inside the camera's view fan; returns it."""
+    from skimage.draw import polygon as draw_polygon
+
+    poly = camera.floor_polygon(world, pose)
+    if poly.is_empty:
+        return seen
+    for part in getattr(poly, "geoms", [poly]):
+        xy = np.asarray(part.exterior.coords)
+        rc = grid_shape_like.world_to_cell(xy)
+        rr, cc = draw_polygon(rc[:, 0], rc[:, 1], shape=seen.shape)
+        seen[rr, cc] = True
+    return seen
+
+
+def render_labels(world, pose, width: int = 64, height: int = 48, *, camera: Camera | None = None) -> np.ndarray:
+    """An instance-id image from ``pose`` (pinhole, the camera's horizontal field of view).
+
+    Returns an int array (height, width): ``world.instances[id]`` tells what each pixel shows
+    (-1 for nothing). Row 0 is the top of the image.
+    """
+    cam = camera or Camera()
+    x, y, yaw = pose
+    fx = (width / 2) / math.tan(cam.fov / 2)
+    u = (np.arange(width) + 0.5 - width / 2) / fx
+    v = (np.arange(height) + 0.5 - height / 2) / fx
+    uu, vv = np.meshgrid(u, v)
+    pitch = (cam.vertical[0] + cam.vertical[1]) / 2
+    # camera frame: forward x, left y, up z; pixel (u, v) looks at (1, -u, -v), pitched
+    fwd = np.stack([np.ones_like(uu), -uu, -vv], axis=-1).reshape(-1, 3)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    pitched = np.stack([fwd[:, 0] * cp - fwd[:, 2] * sp, fwd[:, 1], fwd[:, 0] * sp + fwd[:, 2] * cp], axis=1)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    world_dirs = np.stack([pitched[:, 0] * cy - pitched[:, 1] * sy, pitched[:, 0] * sy + pitched[:, 1] * cy, pitched[:, 2]], axis=1)
+    dist, inst = world.first_hits(np.tile([x, y, cam.height], (len(world_dirs), 1)), world_dirs)
+    inst = np.where(dist <= cam.range_m * 2, inst, -1)
+    return inst.reshape(height, width)
