@@ -25,3 +25,18 @@ def test_errors_are_reported_without_a_traceback(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "chainsearch: error: evidence V1='garage': unknown state" in err
     assert main(["marginals", str(tmp_path / "none.json")]) == 2
+
+
+def test_atomic_writes_leave_ordinary_permissions_and_no_temporary_files(tmp_path):
+    import os
+
+    from chainsearch._utils import atomic_write_text
+
+    path = atomic_write_text(tmp_path / "a.txt", "one")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~umask
+    os.chmod(path, 0o600)
+    atomic_write_text(path, "two")
+    assert os.stat(path).st_mode & 0o777 == 0o600 and path.read_text() == "two"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]

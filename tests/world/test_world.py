@@ -1,0 +1,226 @@
+import math
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+import chainsearch as cs
+from chainsearch._datasets import dataset_path
+from chainsearch.maps import OccupancyGrid
+from chainsearch.world import Camera, House, Lidar, Robot, Room, WorldObject, empty_grid, generate_house, render_labels
+from chainsearch.world.geometry import World
+from chainsearch.world.house import object_table
+
+HOUSE_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "aws_small_house"
+needs_aws = pytest.mark.skipif(not (HOUSE_DIR / "map.yaml").exists(), reason="../shared/data/real/aws_small_house is not available")
+
+
+def box_room(objects=(), inner_wall=None):
+    """A 6 m x 4 m room; optionally a wall segment inside it."""
+    rooms = [Room("living room", ((0, 0), (6, 0), (6, 4), (0, 4)))]
+    t = 0.05
+    walls = [((-t, -t), (6 + t, -t), (6 + t, t), (-t, t)), ((-t, 4 - t), (6 + t, 4 - t), (6 + t, 4 + t), (-t, 4 + t)),
+             ((-t, -t), (t, -t), (t, 4 + t), (-t, 4 + t)), ((6 - t, -t), (6 + t, -t), (6 + t, 4 + t), (6 - t, 4 + t))]
+    if inner_wall is not None:
+        walls.append(inner_wall)
+    return House("box", rooms, walls, [], list(objects))
+
+
+MUG = WorldObject("mug_1", "mug", "object", 0, 4.0, 2.0, 0.0, (0.1, 0.1, 0.12))
+
+
+def test_camera_never_sees_an_object_behind_a_wall():
+    wall = ((3.0, 1.0), (3.1, 1.0), (3.1, 3.0), (3.0, 3.0))
+    house = box_room([MUG], inner_wall=wall)
+    cam = Camera(false_negative=0.0, false_positive=0.0, range_m=5.0)
+    for seed in range(20):
+        det = cam.detect(house.world, (1.0, 2.0, 0.0), seed=seed)
+        assert "mug" not in det.categories and det.visible == ()
+    assert "mug" in Camera(false_negative=0.0, false_positive=0.0).detect(box_room([MUG]).world, (1.0, 2.0, 0.0)).categories
+
+
+def test_camera_does_not_see_through_a_cabinet():
+    cabinet = WorldObject("wardrobe_1", "wardrobe", "furniture", 0, 3.0, 2.0, 0.0, (0.6, 1.2, 2.0))
+    house = box_room([MUG, cabinet])
+    assert Camera().visible_objects(house.world, (1.0, 2.0, 0.0)).tolist() == [1]  # the wardrobe only
+
+
+@pytest.mark.parametrize("bearing_deg, seen", [(0, True), (21, True), (24, False), (-21, True), (-24, False), (180, False)])
+def test_field_of_view_edges(bearing_deg, seen):
+    r = 2.5
+    b = math.radians(bearing_deg)
+    mug = WorldObject("mug_1", "mug", "object", 0, 3.0 + r * math.cos(b), 2.0 + r * math.sin(b) if abs(bearing_deg) < 90 else 2.0, 0.0, (0.02, 0.02, 0.12))
+    if bearing_deg == 180:
+        mug = WorldObject("mug_1", "mug", "object", 0, 1.0, 2.0, 0.0, (0.02, 0.02, 0.12))
+    house = box_room([mug])
+    vis = Camera(range_m=5.0).visible_objects(house.world, (3.0, 2.0, 0.0))
+    assert (len(vis) == 1) == seen
+
+
+def test_range_limit_and_noise_rates():
+    house = box_room([MUG])
+    assert not Camera(range_m=2.0).visible_objects(house.world, (1.0, 2.0, 0.0)).size
+    cam = Camera(false_negative=0.3, false_positive=0.2)
+    vocab = ["mug", "sofa", "bed", "toilet", "pen"]
+    hits = [cam.detect(house.world, (1.0, 2.0, 0.0), seed=s, categories=vocab) for s in range(2000)]
+    miss = np.mean(["mug" not in h.categories for h in hits])
+    false = np.mean([len(h.categories - {"mug"}) / 4 for h in hits])
+    assert miss == pytest.approx(0.3, abs=0.04) and false == pytest.approx(0.2, abs=0.03)
+    a = cam.detect(house.world, (1.0, 2.0, 0.0), seed=5, categories=vocab)
+    assert a == cam.detect(house.world, (1.0, 2.0, 0.0), seed=5, categories=vocab)
+
+
+def test_lidar_on_a_box_room_gives_the_right_grid():
+    house = box_room()
+    grid = empty_grid(house, resolution=0.05, margin=0.5)
+    lidar = Lidar(beams=720, range_m=10.0)
+    pose = (3.0, 2.0, 0.3)
+    ranges = lidar.scan(house.world, pose)
+    # distances to the walls' inner faces
+    ang = 0.3 + np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    with np.errstate(divide="ignore"):
+        tx = np.where(np.cos(ang) > 0, (5.95 - 3.0) / np.cos(ang), (0.05 - 3.0) / np.cos(ang))
+        ty = np.where(np.sin(ang) > 0, (3.95 - 2.0) / np.sin(ang), (0.05 - 2.0) / np.sin(ang))
+    np.testing.assert_allclose(ranges, np.minimum(np.abs(tx), np.abs(ty)), atol=1e-6)
+    lidar.update(grid, pose, ranges)
+    inside = grid.world_to_cell([[0.5, 0.5], [5.5, 3.5], [3.0, 2.0]])
+    assert (grid.data[inside[:, 0], inside[:, 1]] == 0).all()
+    walls = grid.world_to_cell([[3.0, 3.97], [5.97, 2.0], [0.03, 1.0]])
+    assert (grid.data[walls[:, 0], walls[:, 1]] == 100).all()
+    outside = grid.world_to_cell([[3.0, 4.3], [-0.3, 2.0]])
+    assert (grid.data[outside[:, 0], outside[:, 1]] == -1).all()
+    nm = cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
+    assert nx.is_connected(nm)
+
+
+def test_embree_and_numpy_backends_agree():
+    house = generate_house(0, seed=3)
+    rng = np.random.default_rng(0)
+    origins = np.column_stack([rng.uniform(0.5, 13, 300), rng.uniform(0.5, 8.5, 300), rng.uniform(0.1, 2.0, 300)])
+    dirs = rng.normal(size=(300, 3))
+    a = World(house, backend="embree").first_hits(origins, dirs)
+    b = World(house, backend="numpy").first_hits(origins, dirs)
+    assert (np.isfinite(a[0]) == np.isfinite(b[0])).mean() > 0.99  # rays up leave through the open top
+    both = np.isfinite(a[0]) & np.isfinite(b[0])
+    assert both.sum() > 150
+    np.testing.assert_allclose(a[0][both], b[0][both], atol=1e-4)
+    assert (a[1][both] == b[1][both]).mean() > 0.99  # ties on shared edges may differ
+
+
+@pytest.mark.parametrize("structure", range(5))
+def test_generated_houses_are_valid(structure):
+    house = generate_house(structure, seed=11)
+    assert nx.is_connected(house.room_graph())
+    wall_polys = [Polygon(w) for w in house.walls]
+    for o in house.objects:
+        fp = o.footprint()
+        assert house.rooms[o.room].shape.contains(fp), o
+        assert not any(fp.intersects(w) for w in wall_polys), o
+    xmin, ymin, xmax, ymax = house.bounds()
+    size = (xmax - xmin, ymax - ymin)
+    assert size == ((22.0, 14.5) if structure == 4 else (13.5, 9.0))
+
+
+def test_same_seed_same_house_detections_and_images(tmp_path):
+    a, b = generate_house(2, seed=7), generate_house(2, seed=7)
+    assert a.to_dict() == b.to_dict() and a.to_dict() != generate_house(2, seed=8).to_dict()
+    path = a.save(tmp_path / "h.json")
+    c = House.load(path)
+    assert c.to_dict() == a.to_dict()
+    pose = (3.0, 6.0, 0.0)
+    assert Camera().detect(a.world, pose, seed=1) == Camera().detect(c.world, pose, seed=1)
+    np.testing.assert_array_equal(render_labels(a.world, pose, 32, 24), render_labels(c.world, pose, 32, 24))
+
+
+def test_shipped_evaluation_houses_cover_every_category():
+    folder = dataset_path("houses", "eval")
+    houses = sorted(folder.glob("*.json"))
+    assert len(houses) == 60
+    cats = set()
+    for p in houses:
+        cats |= {o["category"] for o in __import__("json").loads(p.read_text())["objects"]}
+    assert cats == set(object_table()["category"])
+    assert len(sorted(dataset_path("houses", "train").glob("*.json"))) == 20
+
+
+def test_label_images_show_rooms_and_objects():
+    house = box_room([MUG])
+    labels = render_labels(house.world, (1.0, 2.0, 0.0), 64, 48)
+    kinds = {house.world.instances[i].kind for i in np.unique(labels) if i >= 0}
+    assert {"floor", "wall", "object"} <= kinds
+
+
+def test_robot_time_follows_the_papers_example_and_noise_is_seeded():
+    r = Robot((0.0, 0.0, 0.0))
+    assert r.move([(2.0, 0.0)], math.radians(45)) == pytest.approx(3.0)
+    assert r.time_s == pytest.approx(3.0) and r.path_length_m == pytest.approx(2.0)
+    slow = Robot.real((0.0, 0.0, 0.0))
+    assert slow.move([(0.15, 0.0)], math.radians(20)) == pytest.approx(2.0)
+    a = Robot((0, 0, 0), odometry_noise=0.05, seed=3)
+    b = Robot((0, 0, 0), odometry_noise=0.05, seed=3)
+    a.move([(1, 0)], 0.0)
+    b.move([(1, 0)], 0.0)
+    assert a.pose == b.pose and a.pose != (1.0, 0.0, 0.0)
+
+
+def test_bad_structure_and_bad_spec(tmp_path):
+    with pytest.raises(cs.MapError, match="structure"):
+        generate_house(9, seed=0)
+    (tmp_path / "h.json").write_text('{"format": "chainsearch-house", "version": 1, "rooms": 3}')
+    with pytest.raises(cs.FormatError, match="malformed house spec"):
+        House.load(tmp_path / "h.json")
+
+
+@needs_aws
+def test_house_from_a_real_ros_map():
+    import pandas as pd
+
+    objects = pd.read_csv(HOUSE_DIR / "objects.csv")
+    structural = objects["model"].str.contains("Wall|Floor|Window|Door|Light|Ceiling|Curtain|Ground", case=False)
+    objects = objects[~structural].rename(columns={"model": "category"})
+    rooms = [("living room", [(-9.5, -5.5), (0.0, -5.5), (0.0, 5.5), (-9.5, 5.5)]),
+             ("kitchen", [(0.0, -5.5), (9.5, -5.5), (9.5, 5.5), (0.0, 5.5)])]
+    house = House.from_ros_map(HOUSE_DIR / "map.yaml", rooms=rooms, objects=objects)
+    assert len(house.objects) == len(objects) and len(house.walls) > 50
+    grid = OccupancyGrid.from_ros(HOUSE_DIR / "map.yaml")
+    # a lidar scan from a free node of the real map hits where the map is occupied
+    nm = cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
+    x, y = next(d["xy"] for _, d in nm.nodes(data=True) if d["kind"] == "branch")
+    lidar = Lidar(range_m=25.0)
+    ranges = lidar.scan(house.world, (x, y, 0.0))
+    assert np.isfinite(ranges).mean() > 0.9
+    ang = np.linspace(0, 2 * np.pi, lidar.beams, endpoint=False)
+    ok = np.isfinite(ranges)
+    hits = grid.world_to_cell(np.column_stack([x + np.cos(ang[ok]) * (ranges[ok] + 0.02), y + np.sin(ang[ok]) * (ranges[ok] + 0.02)]))
+    from scipy.ndimage import binary_dilation
+
+    occ = binary_dilation(grid.occupied(), iterations=2)
+    assert occ[hits[:, 0], hits[:, 1]].mean() > 0.9
+    seen = set()
+    for _, d in list(nm.nodes(data=True))[::5]:
+        for k in range(8):
+            seen |= Camera().detect(house.world, (*d["xy"], k * math.pi / 4), seed=0).visible_categories
+    assert len(seen) >= 5
+
+
+def test_training_scripts_reproduce_the_shipped_tables_shape_and_vocabulary(tmp_path):
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    out = tmp_path / "pairs.csv"
+    subprocess.run([sys.executable, str(root / "training" / "collect_pairs.py"), "--houses-dir",
+                    str(root / "datasets" / "houses" / "train"), "--houses", "1", "--pairs", "15", "-o", str(out),
+                    "--images", str(tmp_path / "img")], check=True, capture_output=True)
+    params_path = tmp_path / "params.json"
+    subprocess.run([sys.executable, str(root / "training" / "fit.py"), str(out), "-o", str(params_path)],
+                   check=True, capture_output=True)
+    mine = cs.SearchParameters.load(params_path)
+    shipped = cs.SearchParameters.load(dataset_path("params", "default.json"))
+    assert mine.rooms == shipped.rooms and mine.categories == shipped.categories
+    assert mine.object_given_room.shape == shipped.object_given_room.shape == (7, 40)
+    assert shipped.n_pairs == 6000
+    pairs = cs.read_pairs(out)
+    assert pairs["image"].map(lambda p: Path(p).exists()).all()
