@@ -46,6 +46,8 @@ from chainsearch.model import (
     to_pgmpy,
 )
 
+from chainsearch import aco, search, world  # noqa: E402  (subpackages, as cs.world, cs.search, cs.aco)
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -87,5 +89,8 @@ __all__ = [
     "viewpoints",
     "Viewpoints",
     "MapError",
+    "aco",
+    "world",
+    "search",
     "__version__",
 ]

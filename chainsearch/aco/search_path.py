@@ -211,7 +211,8 @@ def plan_search_path(
     # candidate lists
     if neighbours is None:
         cand_ptr = np.arange(n + 1, dtype=np.int64) * (n - 1)
-        cand = np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64)
+        grid = np.broadcast_to(np.arange(n), (n, n))
+        cand = grid[~np.eye(n, dtype=bool)].astype(np.int64)  # row i: every j != i
     else:
         if len(neighbours) != n:
             raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")

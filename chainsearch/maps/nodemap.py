@@ -68,16 +68,20 @@ def _trace(skel: np.ndarray) -> tuple[nx.MultiGraph, dict]:
 
 def _merge_junctions(g: nx.MultiGraph, pix: dict, max_gap: float) -> None:
     """Contract edges of at most ``max_gap`` pixels between junction pixels into one node."""
-    while True:
-        short = [
-            (u, v, k)
-            for u, v, k, d in g.edges(keys=True, data=True)
-            if u != v and d["length"] <= max_gap and g.degree(u) >= 3 and g.degree(v) >= 3
-        ]
-        if not short:
-            return
-        u, v, k = short[0]
-        g.remove_edge(u, v, k)
+    short = [(d["length"], u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if u != v and d["length"] <= max_gap]
+    alias: dict = {}
+
+    def find(n):
+        while n in alias:
+            n = alias[n]
+        return n
+
+    for _, u0, v0, k in sorted(short, key=lambda t: t[0]):
+        u, v = find(u0), find(v0)
+        if u == v or not g.has_edge(u0, v0, k) or g.degree(u) < 3 or g.degree(v) < 3:
+            continue
+        g.remove_edge(u0, v0, k)
+        alias[v] = u
         # move v's edges to u; extend their polylines to u's pixel
         for _, w, kk, d in list(g.edges(v, keys=True, data=True)):
             pts = d["pts"]

@@ -55,11 +55,13 @@ class _Components:
     def __init__(self) -> None:
         self.parent: dict[str, str] = {}
         self.members: dict[str, list[str]] = {}
+        self.emits: set[str] = set()  # roots of components with a directed edge leaving a member
 
     def copy(self) -> "_Components":
         new = _Components()
         new.parent = dict(self.parent)
         new.members = {k: list(v) for k, v in self.members.items()}
+        new.emits = set(self.emits)
         return new
 
     def add(self, v: str) -> None:
@@ -82,6 +84,9 @@ class _Components:
             ra, rb = rb, ra
         self.parent[rb] = ra
         self.members[ra].extend(self.members.pop(rb))
+        if rb in self.emits:
+            self.emits.discard(rb)
+            self.emits.add(ra)
 
 
 class ChainGraph:
@@ -216,6 +221,7 @@ class ChainGraph:
             self._cpd_of[factor.child] = len(self._factors) - 1  # type: ignore[index]
             for p in factor.parents:
                 self._graph.add_edge(p, factor.child, undirected=False)
+                self._components.emits.add(self._components.find(p))
         else:
             vs = factor.variables
             for i, a in enumerate(vs):
@@ -292,6 +298,8 @@ class ChainGraph:
         roots = {self._components.find(v) for v in variables}
         if len(roots) < 2:
             return
+        if not any(r in self._components.emits for r in roots):
+            return  # no directed edge leaves these components, so merging them closes no cycle
         members: set[str] = set()
         for r in roots:
             members.update(self._components.members[r])

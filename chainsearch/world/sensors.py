@@ -21,6 +21,22 @@ def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> Occup
     return OccupancyGrid(np.full((h, w), UNKNOWN, dtype=np.int8), resolution, (xmin - margin, ymin - margin, 0.0))
 
 
+def _fill_polygon(data: np.ndarray, rc: np.ndarray, value: int) -> None:
+    """Set the cells inside the polygon of cell coordinates ``rc`` to ``value`` (PIL's scanline fill)."""
+    from PIL import Image, ImageDraw
+
+    lo = np.maximum(rc.min(axis=0), 0)
+    hi = np.minimum(rc.max(axis=0) + 1, data.shape)
+    if (hi <= lo).any():
+        return
+    h, w = hi - lo
+    img = Image.new("1", (int(w), int(h)), 0)
+    pts = [(float(c - lo[1]), float(r - lo[0])) for r, c in rc]
+    ImageDraw.Draw(img).polygon(pts, fill=1, outline=1)
+    mask = np.asarray(img, dtype=bool)
+    data[lo[0] : hi[0], lo[1] : hi[1]][mask] = value
+
+
 @dataclass(frozen=True)
 class Lidar:
     """A planar laser scanner at ``height`` metres: ``beams`` rays over 360 degrees to ``range_m``."""
@@ -39,24 +55,26 @@ class Lidar:
         return np.where(dist <= self.range_m, dist, np.inf)
 
     def update(self, grid: OccupancyGrid, pose, ranges: np.ndarray) -> OccupancyGrid:
-        """Mark cells free along each beam and occupied at each return, in place; returns ``grid``."""
+        """Mark the scanned area free and each return occupied, in place; returns ``grid``.
+
+        The free area is the polygon through the beams' end points (a beam with no return ends
+        at the range), filled as a whole, so the cells between neighbouring beams are covered
+        however far they are.
+        """
         x, y, yaw = pose
         ang = yaw + np.linspace(0, 2 * np.pi, self.beams, endpoint=False)
         reach = np.where(np.isfinite(ranges), ranges, self.range_m)
-        step = grid.resolution / 2
-        n = int(math.ceil(self.range_m / step))
-        t = np.arange(n) * step
-        along = t[None, :] < (reach[:, None] - step)  # free up to half a cell before the hit
-        px = x + np.cos(ang)[:, None] * t[None, :]
-        py = y + np.sin(ang)[:, None] * t[None, :]
-        cells = grid.world_to_cell(np.stack([px[along], py[along]], axis=1))
-        inside = grid.contains(cells)
-        cells = cells[inside]
+        # stop half a cell short of each return, so the wall cell itself is not freed
+        short = np.maximum(reach - grid.resolution / 2, 0.0)
+        ends = np.stack([x + np.cos(ang) * short, y + np.sin(ang) * short], axis=1)
         data = grid.data
+        _fill_polygon(data, grid.world_to_cell(ends), FREE)
+        here = grid.world_to_cell([[x, y]])
+        if grid.contains(here).all():
+            data[here[0, 0], here[0, 1]] = FREE
         hit = np.isfinite(ranges)
         hits = grid.world_to_cell(np.stack([x + np.cos(ang[hit]) * ranges[hit], y + np.sin(ang[hit]) * ranges[hit]], axis=1))
         hits = hits[grid.contains(hits)]
-        data[cells[:, 0], cells[:, 1]] = FREE
         data[hits[:, 0], hits[:, 1]] = OCCUPIED
         return grid
 

@@ -1,0 +1,376 @@
+"""The search: sense, map, model, value, plan, move, until the target is reported.
+
+Every method runs through :func:`run_trial` in the same simulation (lidar mapping, the logical
+camera, the paper's motion time). A report needs two frames in a row that name the target (a
+second look from the same pose), which makes a false report from the 1% false positives rare; a
+trial succeeds only if the target is truly in view when it is reported, and ends unsuccessfully
+at the time limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from chainsearch import aco
+from chainsearch._utils import check_random_state
+from chainsearch.exceptions import ChainsearchError, MapError
+from chainsearch.inference.sampling import sample
+from chainsearch.learning.search_parameters import SearchParameters
+from chainsearch.maps.nodemap import build_node_map
+from chainsearch.maps.viewpoints import viewpoints
+from chainsearch.search.model import detection_evidence, environment_model
+from chainsearch.search.value import viewpoint_values
+from chainsearch.world.robot import Robot
+from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
+from chainsearch.world.training import is_free, sample_free_pose
+
+__all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_parameters"]
+
+_METHODS: dict[str, Callable] = {}
+
+
+def register_method(name: str, fn: Callable) -> None:
+    """Register a search method: ``fn(sim, options)`` drives ``sim`` until it ends."""
+    _METHODS[name] = fn
+
+
+def methods() -> list[str]:
+    """Names of the search methods."""
+    return list(_METHODS)
+
+
+def default_parameters() -> SearchParameters:
+    """The shipped default parameters (fitted on the training houses)."""
+    from chainsearch._datasets import dataset_path
+
+    return SearchParameters.load(dataset_path("params", "default.json"))
+
+
+@dataclass
+class TrialResult:
+    """What one search trial did."""
+
+    method: str
+    target: str
+    start: tuple[float, float, float]
+    found: bool
+    reported: bool
+    time_s: float
+    area_m2: float
+    path_length_m: float
+    path: list = field(repr=False)
+    replans: int
+    compute_s: float
+    detections: list = field(repr=False, default_factory=list)
+    grid: object = field(repr=False, default=None)
+    node_map: object = field(repr=False, default=None)
+
+
+class _Sim:
+    """The simulated robot in a house: sensing, moving, reporting, the clock."""
+
+    def __init__(self, house, target, start, seed, time_limit, robot_radius, linear_speed, angular_speed, odometry_noise):
+        self.house, self.target, self.time_limit = house, target, time_limit
+        self.rng = check_random_state(seed)
+        self.world = house.world
+        self.lidar, self.camera = Lidar(), Camera()
+        self.grid = empty_grid(house)
+        self.seen = np.zeros(self.grid.shape, dtype=bool)
+        self.robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed,
+                           odometry_noise=odometry_noise, seed=self.rng)
+        self.robot_radius = robot_radius
+        self.vocab = sorted(house.categories)
+        self.observations: list[tuple[tuple[float, float, float], frozenset]] = []
+        self.done = False
+        self.found = False
+        self.reported = False
+        self.replans = 0
+
+    @property
+    def over(self) -> bool:
+        return self.done or self.robot.time_s >= self.time_limit
+
+    def look(self) -> frozenset:
+        """Scan, look, and report the target if two frames in a row name it."""
+        pose = self.robot.pose
+        self.lidar.update(self.grid, pose, self.lidar.scan(self.world, pose))
+        seen_floor(self.world, pose, self.camera, self.grid, self.seen)
+        det = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
+        self.observations.append((pose, det.categories))
+        if self.target in det.categories and not self.done:
+            again = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
+            if self.target in again.categories:
+                self.done = self.reported = True
+                self.found = self.target in det.visible_categories or self.target in again.visible_categories
+        return det.categories
+
+    def node_map(self):
+        nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
+        # keep the part the robot is in
+        here = np.array(self.robot.pose[:2])
+        nodes = list(nm.nodes)
+        xy = np.array([nm.nodes[n]["xy"] for n in nodes])
+        near = nodes[int(np.argmin(((xy - here) ** 2).sum(1)))]
+        return nm.subgraph(nx.node_connected_component(nm, near)).copy(), near
+
+    def go(self, nm, start_node, node, yaw) -> None:
+        """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
+        path = nx.shortest_path(nm, start_node, node, weight="length")
+        pts = [nm.nodes[n]["xy"] for n in path[1:]] if len(path) > 1 else [nm.nodes[node]["xy"]]
+        self.robot.move(np.array(pts), yaw, is_free=lambda x, y: is_free(self.house, x, y, 0.15))
+
+    def area(self) -> float:
+        return float(self.seen.sum()) * self.grid.resolution**2
+
+
+def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
+    """Each past look, attached to the viewpoint of the nearest node with the nearest heading."""
+    nodes = list(dict.fromkeys(vp.nodes))
+    xy = np.array([vp.node_map.nodes[n]["xy"] for n in nodes])
+    out: dict[str, frozenset] = {}
+    n_head = vp.per_node
+    for pose, cats in sim.observations:
+        d = ((xy - np.array(pose[:2])) ** 2).sum(1)
+        i = int(np.argmin(d))
+        if d[i] > 1.0:
+            continue
+        k = int(round(pose[2] / (2 * math.pi / n_head))) % n_head
+        out[f"{nodes[i]}#{k}"] = cats
+    return out
+
+
+def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
+    params: SearchParameters = opts["params"]
+    if sim.target not in params.categories:
+        raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
+    sim.look()
+    plan = None
+    while not sim.over:
+        t0 = _time.perf_counter()
+        nm, here = sim.node_map()
+        vp = viewpoints(nm, n=8)
+        links = vp.links(opts.get("links", "aligned"))
+        obs = _observed_viewpoints(sim, vp)
+        g = environment_model(vp.ids, links, params, target=sim.target, observed=list(obs),
+                              pairwise=opts.get("pairwise", "ratio"), strength=opts.get("strength", 1.0))
+        ev = detection_evidence(obs, params.categories)
+        r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
+                   n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng)
+        value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
+        times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
+        k = int(round(sim.robot.pose[2] / (math.pi / 4))) % 8
+        start = vp.index[f"{here}#{k}"]
+        # from the robot's own viewpoint every move costs at least a little
+        value[start] = 0.0
+        if use_aco:
+            k_nb = min(opts.get("candidates", 16), len(value) - 1)
+            order = np.argsort(times + np.diag(np.full(len(value), np.inf)), axis=1, kind="stable")[:, :k_nb]
+            # the planner's moves: the quickest viewpoints, and every valuable one from the start
+            nb = [row for row in order]
+            nb[start] = np.flatnonzero((value > 0) & (np.arange(len(value)) != start))
+            plan = aco.plan_search_path(value, times, start=start, neighbours=nb,
+                                        max_steps=min(opts.get("horizon", 12), len(value) - 1),
+                                        seed=sim.rng, iterations=opts.get("aco_iterations", 40),
+                                        objective=opts.get("objective", "expected-time"))
+            nxt = int(plan.path[1]) if len(plan.path) > 1 else start
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                score = np.where(times[start] > 0, value / times[start], 0.0)
+            score[start] = -1
+            nxt = int(np.argmax(score))
+        sim.compute += _time.perf_counter() - t0
+        sim.replans += 1
+        if nxt == start or value.max() <= 0:
+            # nothing worth a move: turn to the next heading
+            sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
+        else:
+            node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
+            sim.go(nm, here, node, yaw)
+        sim.last_node_map = nm
+        sim.look()
+
+
+def _coverage(sim: _Sim, opts: dict) -> None:
+    """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos)."""
+    visited: set[str] = set()
+    while not sim.over:
+        for _ in range(8):
+            sim.look()
+            if sim.over:
+                return
+            sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
+        t0 = _time.perf_counter()
+        nm, here = sim.node_map()
+        visited.add(here)
+        dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
+        frontier = [n for n, f in nm.nodes(data="frontier") if f and n not in visited]
+        pool = frontier or [n for n in nm.nodes if n not in visited]
+        sim.compute += _time.perf_counter() - t0
+        sim.replans += 1
+        if not pool:
+            visited.clear()
+            continue
+        goal = min(pool, key=lambda n: (dist.get(n, np.inf), n))
+        x0, y0 = nm.nodes[here]["xy"]
+        x1, y1 = nm.nodes[goal]["xy"]
+        sim.go(nm, here, goal, math.atan2(y1 - y0, x1 - x0))
+        sim.last_node_map = nm
+        visited.add(goal)
+
+
+def _random(sim: _Sim, opts: dict) -> None:
+    """Random turn-left / turn-right / forward actions, looking after each (the paper's baseline)."""
+    step = opts.get("step", 0.5)
+    sim.look()
+    while not sim.over:
+        a = int(sim.rng.integers(3))
+        x, y, yaw = sim.robot.pose
+        if a == 2:
+            nx_, ny_ = x + step * math.cos(yaw), y + step * math.sin(yaw)
+            if is_free(sim.house, nx_, ny_, 0.2):
+                sim.robot.move([(nx_, ny_)], yaw)
+            else:
+                sim.robot.turn(yaw + math.pi / 4)
+        else:
+            sim.robot.turn(yaw + (math.pi / 4 if a == 0 else -math.pi / 4))
+        sim.look()
+
+
+def _oracle(sim: _Sim, opts: dict) -> None:
+    """Knows the house: the quickest way to a viewpoint that sees the target (a lower bound)."""
+    from chainsearch.world.training import scene_room  # noqa: F401 - keeps the import graph explicit
+
+    truth = Camera(false_negative=0.0, false_positive=0.0)
+    grid = _true_grid(sim.house, sim.grid)
+    nm = build_node_map(grid, robot_radius=sim.robot_radius, waypoint_spacing=0.75)
+    vp = viewpoints(nm, n=8)
+    sees = [i for i in range(len(vp)) if sim.target in truth.detect(sim.world, tuple(vp.poses[i]), seed=0).visible_categories]
+    sim.look()
+    if sim.over:
+        return
+    if not sees:
+        sim.robot.time_s = sim.time_limit
+        return
+    here_xy = np.array(sim.robot.pose[:2])
+    nodes = list(nm.nodes)
+    xy = np.array([nm.nodes[n]["xy"] for n in nodes])
+    here = nodes[int(np.argmin(((xy - here_xy) ** 2).sum(1)))]
+    dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
+    cost = [dist.get(vp.nodes[i], np.inf) / sim.robot.linear_speed
+            + abs((vp.poses[i, 2] - sim.robot.pose[2] + math.pi) % (2 * math.pi) - math.pi) / sim.robot.angular_speed
+            for i in sees]
+    best = sees[int(np.argmin(cost))]
+    sim.go(nm, here, vp.nodes[best], vp.poses[best, 2])
+    sim.look()
+    while not sim.over:  # a miss by the noisy camera: look again
+        sim.robot.turn(sim.robot.pose[2])
+        sim.robot.time_s += 0.5
+        sim.look()
+
+
+def _true_grid(house, like):
+    """The house's true occupancy on the grid ``like``: walls and furniture occupied, rooms free."""
+    from skimage.draw import polygon as fill
+
+    from chainsearch.maps.grid import OccupancyGrid
+
+    data = np.full(like.shape, -1, dtype=np.int8)
+
+    def paint(coords, value):
+        rc = like.world_to_cell(np.asarray(coords))
+        rr, cc = fill(rc[:, 0], rc[:, 1], shape=like.shape)
+        data[rr, cc] = value
+
+    for r in house.rooms:
+        paint(r.polygon, 0)
+    for w in house.walls:
+        paint(w, 100)
+    for o in house.objects:
+        if o.kind == "furniture":
+            paint(np.asarray(o.footprint().exterior.coords), 100)
+    return OccupancyGrid(data, like.resolution, like.origin)
+
+
+register_method("chain-graph", lambda sim, o: _model_based(sim, o, use_mi=True, use_aco=True))
+register_method("probability-only", lambda sim, o: _model_based(sim, o, use_mi=False, use_aco=True))
+register_method("greedy", lambda sim, o: _model_based(sim, o, use_mi=True, use_aco=False))
+register_method("coverage", _coverage)
+register_method("random", _random)
+register_method("oracle", _oracle)
+
+
+def run_trial(
+    house,
+    *,
+    target: str,
+    start=None,
+    method: str = "chain-graph",
+    params: SearchParameters | None = None,
+    seed=0,
+    time_limit: float = 600.0,
+    robot_radius: float = 0.2,
+    linear_speed: float = 1.0,
+    angular_speed: float = math.radians(45),
+    odometry_noise: float = 0.05,
+    **options,
+) -> TrialResult:
+    """Search ``house`` for ``target`` with ``method``; see :func:`methods` for the names.
+
+    Parameters
+    ----------
+    house : House
+    target : str
+        An object category (absent from the house: the trial ends, not found, at the time limit).
+    start : (x, y, yaw), optional
+        A random free pose by default.
+    method : str
+    params : SearchParameters, optional
+        The model's parameters (default: the shipped ones).
+    seed : int, Generator or None
+        The same seed reproduces the trial exactly.
+    time_limit : float
+        Simulated seconds.
+    options
+        Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
+        ``objective``, ``aco_iterations``.
+    """
+    if method not in _METHODS:
+        raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
+    rng = check_random_state(seed)
+    if start is None:
+        start = sample_free_pose(house, rng)
+    sim = _Sim(house, target, tuple(float(v) for v in start), rng, time_limit, robot_radius, linear_speed,
+               angular_speed, odometry_noise)
+    sim.compute = 0.0
+    sim.last_node_map = None
+    opts = dict(options)
+    opts["params"] = params if params is not None else default_parameters()
+    t0 = _time.perf_counter()
+    try:
+        _METHODS[method](sim, opts)
+    except MapError:
+        # the mapped free space became unusable (e.g. the robot boxed in): the trial fails
+        pass
+    wall = _time.perf_counter() - t0
+    return TrialResult(
+        method=method,
+        target=target,
+        start=tuple(start),
+        found=sim.found,
+        reported=sim.reported,
+        time_s=min(sim.robot.time_s, time_limit) if not sim.found else sim.robot.time_s,
+        area_m2=sim.area(),
+        path_length_m=sim.robot.path_length_m,
+        path=list(sim.robot.trajectory),
+        replans=sim.replans,
+        compute_s=sim.compute if sim.compute else wall,
+        detections=list(sim.observations),
+        grid=sim.grid,
+        node_map=sim.last_node_map,
+    )

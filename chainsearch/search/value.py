@@ -1,0 +1,103 @@
+"""Viewpoint values (paper eq. 1-2): P(target at v) plus the mean mutual information between the
+target's presence at viewpoints and the observations a look from v would give.
+
+The N_V^2 N_C mutual-information terms are budgeted: a look from viewpoint ``i`` is informative
+about the target at ``i`` itself and at the viewpoints linked to ``i`` in the model (the same node
+and connected nodes); farther terms are taken as zero. The joints come from the posterior draws of
+the room variables (pairwise histograms over linked pairs) and the fitted tables, all vectorised.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from chainsearch.learning.search_parameters import SearchParameters
+
+__all__ = ["viewpoint_values", "mutual_information_2x2"]
+
+
+def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
+    """Mutual information (nats) of 2 x 2 joints given entrywise (arrays of equal shape)."""
+    pe1, pe0 = p11 + p10, p01 + p00
+    po1, po0 = p11 + p01, p10 + p00
+    out = np.zeros(np.shape(p11))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for p, a, b in ((p11, pe1, po1), (p10, pe1, po0), (p01, pe0, po1), (p00, pe0, po0)):
+            term = np.where(p > 0, p * np.log(p / (a * b)), 0.0)
+            out += np.nan_to_num(term)
+    return np.maximum(out, 0.0)
+
+
+def viewpoint_values(
+    result,
+    viewpoint_ids: Sequence[str],
+    links: Sequence[tuple[int, int]],
+    params: SearchParameters,
+    target: str,
+    *,
+    observed: Sequence[str] = (),
+    mutual_information: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Value of looking from each viewpoint.
+
+    Parameters
+    ----------
+    result : SampleResult
+        Posterior of the environment model (room variables sampled).
+    viewpoint_ids, links
+        As given to :func:`~chainsearch.search.model.environment_model`.
+    params : SearchParameters
+    target : str
+    observed : sequence of str
+        Viewpoints already looked from: their value is 0.
+    mutual_information : bool
+        Include the MI term (False gives the "probability-only" ablation).
+
+    Returns
+    -------
+    value, p_target, mi : ndarray (N,)
+        ``value = p_target + mi`` (zero at observed viewpoints).
+    """
+    ids = list(viewpoint_ids)
+    n = len(ids)
+    t = params.categories.index(target)
+    names = [f"E[{target},{v}]" for v in ids]
+    marg = result.marginals(names)
+    p_target = np.array([marg[nm][1] for nm in names])
+    seen = np.isin(ids, list(observed))
+    mi = np.zeros(n)
+    if mutual_information and n:
+        R, C = len(params.rooms), len(params.categories)
+        pe = params.object_given_room  # (R, C) P(E_c = 1 | r)
+        det = params.detection  # [e, o]
+        q = pe[:, t]  # P(E_t = 1 | r)
+        g = (1 - pe) * det[0, 1] + pe * det[1, 1]  # P(O_c = 1 | r)
+        kpos = {v: k for k, v in enumerate(result.kept_variables)}
+        cols = np.array([kpos[f"V[{v}]"] for v in ids])
+        draws = result.kept_draws[:, :, cols].reshape(-1, n).astype(np.int64)  # (S, N)
+        S = draws.shape[0]
+        m = np.stack([np.bincount(draws[:, i], minlength=R) for i in range(n)]) / S  # (N, R)
+        # same viewpoint: E_t and O_c share V (and, for c = t, E itself)
+        p11 = (m * q) @ g  # (N, C)
+        p11[:, t] = (m * q).sum(1) * det[1, 1]
+        pE = (m * q).sum(1, keepdims=True)
+        pO = m @ g
+        pO[:, t] = pE[:, 0] * det[1, 1] + (1 - pE[:, 0]) * det[0, 1]
+        same = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
+        mi += same
+        if len(links):
+            pairs = np.asarray(links, dtype=np.int64)
+            both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
+            codes = draws[:, both[:, 0]] * R + draws[:, both[:, 1]] + np.arange(len(both)) * R * R
+            J = np.bincount(codes.ravel(), minlength=len(both) * R * R).reshape(len(both), R, R) / S
+            a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
+            p11 = a @ g  # (P, C)
+            pEv = a.sum(1, keepdims=True)
+            pOi = J.sum(1) @ g
+            cross = mutual_information_2x2(p11, pEv - p11, pOi - p11, 1 - pEv - pOi + p11).sum(1)
+            np.add.at(mi, both[:, 1], cross)
+        mi /= n * len(params.categories)
+    value = np.where(seen, 0.0, p_target + mi)
+    return value, p_target, np.where(seen, 0.0, mi)
