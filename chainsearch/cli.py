@@ -136,18 +136,45 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(sim, det) -> None:
+    x, y, yaw = sim.robot.pose
+    cats = ", ".join(sorted(det.categories)) or "-"
+    print(f"\r  t={sim.robot.time_s:6.1f} s  at ({x:5.2f}, {y:5.2f})  replans {sim.replans:3d}  sees: {cats[:60]:<60}",
+          end="", flush=True)
+
+
+def _run_search(house, target, method, seed, time_limit, plot, quiet=False):
+    from chainsearch.search import run_trial
+    from chainsearch.search.plot import plot_trial
+
+    print(f"{house!r}")
+    print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s)")
+    r = run_trial(house, target=target, method=method, seed=seed, time_limit=time_limit,
+                  on_look=None if quiet else _progress)
+    print()
+    print(f"{'found' if r.found else 'not found'}: {r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m, "
+          f"{r.area_m2:.1f} m^2 of floor seen, {r.replans} replans, {r.compute_s:.1f} s of computing")
+    if plot:
+        plot_trial(house, r, path=plot)
+        print(f"wrote {plot}")
+    return 0
+
+
+def _cmd_search(args: argparse.Namespace) -> int:
+    from chainsearch.world import House
+
+    house = House.load(args.house)
+    return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot)
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
+    from chainsearch.world import House
 
-    path = dataset_path("models", "two-viewpoints.yaml")
-    try:
-        path = path.relative_to(Path.cwd())
-    except ValueError:
-        pass
-    print("chainsearch demo: posterior marginals of the shipped two-viewpoint model,")
-    print("after the robot saw a toothbrush from viewpoint 1.\n")
-    ns = argparse.Namespace(model=str(path), evidence=["O[toothbrush,1]=yes", "O[mug,1]=no"], variables=None)
-    return _cmd_marginals(ns)
+    house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
+    print("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,")
+    print("with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
+    return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -191,7 +218,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spacing", type=float, default=1.5, help="waypoint spacing in metres (default 1.5)")
     p.set_defaults(func=_cmd_nodemap)
 
-    p = sub.add_parser("demo", help="the main job on shipped data")
+    p = sub.add_parser("search", help="run one search trial in a house spec")
+    p.add_argument("--house", required=True, help="house spec (.json), e.g. datasets/houses/eval/eval-s0-00.json")
+    p.add_argument("--target", required=True, help="object category to find")
+    p.add_argument("--method", default="chain-graph")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-limit", type=float, default=600.0, help="simulated seconds")
+    p.add_argument("--plot", default=None, metavar="FILE.png")
+    p.set_defaults(func=_cmd_search)
+
+    p = sub.add_parser("demo", help="the main job: a search in a shipped house, with a picture")
+    p.add_argument("--plot", default="demo-search.png", metavar="FILE.png")
     p.set_defaults(func=_cmd_demo)
     return parser
 

@@ -13,10 +13,18 @@ def test_marginals_command_prints_posteriors(capsys):
     assert out.count("\n") == 4  # header, evidence, two variables
 
 
-def test_demo_prints_marginals(capsys):
-    assert main(["demo"]) == 0
+def test_demo_runs_a_search_and_draws_it(capsys, tmp_path):
+    png = tmp_path / "demo.png"
+    assert main(["demo", "--plot", str(png)]) == 0
     out = capsys.readouterr().out
-    assert "V1" in out and "bathroom=" in out
+    assert "searching for 'toothbrush'" in out and "found:" in out
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_search_command(capsys, tmp_path):
+    house = str(dataset_path("houses", "eval", "eval-s1-00.json"))
+    assert main(["search", "--house", house, "--target", "sofa", "--method", "coverage", "--time-limit", "60"]) == 0
+    assert "simulated" in capsys.readouterr().out
 
 
 def test_errors_are_reported_without_a_traceback(capsys, tmp_path):

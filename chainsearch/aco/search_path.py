@@ -265,6 +265,7 @@ def plan_search_path(
                 q = float(_score(padded, value, t, include_start, objective)[0][0])
                 if q > best_q:
                     best_q, best_path = q, wp.copy()
+    cand_rows = np.repeat(np.arange(n), np.diff(cand_ptr))
     code = OBJECTIVES.index(objective)
     mass = max(float(value.sum()), 1e-300)
     allowed = np.zeros((n, n), dtype=np.bool_)
@@ -306,7 +307,8 @@ def plan_search_path(
             tau_min, tau_max = bounds(best_q)
         dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
         dep_q = best_q if it % 5 == 0 else float(q[ib])
-        tau *= 1.0 - rho
+        # only candidate moves carry trails: evaporate, deposit and clamp just those
+        tau[cand_rows, cand] *= 1.0 - rho
         tau[dep[:-1], dep[1:]] += dep_q
-        np.clip(tau, tau_min, tau_max, out=tau)
+        tau[cand_rows, cand] = np.clip(tau[cand_rows, cand], tau_min, tau_max)
     return PathPlan(best_path, best_q, tau, it)

@@ -267,31 +267,53 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
             else:
                 merged[key] = lt
     # Pairwise incidences: for variable i and neighbour j, a (card_j, kp) block whose row x_j
-    # holds the log weights of i's states (padding -inf).
-    pair_rows: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(K)]
+    # holds the log weights of i's states (padding -inf). Built in batches of equal shape.
     high: list[list[tuple[tuple[int, ...], int]]] = [[] for _ in range(K)]
-    for key, lt in merged.items():
+    pair_keys = []
+    for key in merged:
         if len(key) == 2:
-            a, b = key
-            pair_rows[a].append((b, lt.T))  # (card_b, card_a)
-            pair_rows[b].append((a, lt))  # (card_a, card_b)
+            pair_keys.append(key)
         else:
             for pos, k in enumerate(key):
                 high[k].append((key, pos))
-    pair_ptr = np.zeros(K + 1, dtype=np.int64)
-    pair_var: list[int] = []
-    pair_off: list[int] = []
-    blocks: list[np.ndarray] = []
-    offset = 0
-    for k in range(K):
-        for other, block in pair_rows[k]:
-            padded = np.full((block.shape[0], kp), -np.inf)
-            padded[:, : block.shape[1]] = block
-            pair_var.append(other)
-            pair_off.append(offset)
-            blocks.append(padded.ravel())
-            offset += padded.size
-        pair_ptr[k + 1] = len(pair_var)
+    if pair_keys:
+        keys = np.array(pair_keys, dtype=np.int64)
+        owner = np.concatenate([keys[:, 0], keys[:, 1]])  # incidence of a, then of b
+        other = np.concatenate([keys[:, 1], keys[:, 0]])
+        rows = cards[other]  # each block has card(other) rows of kp entries
+        order = np.lexsort((np.arange(owner.size), owner))  # by variable, in insertion order
+        sizes = rows[order] * kp
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        pair_off = np.empty(owner.size, dtype=np.int64)
+        pair_off[order] = starts
+        pair_log = np.full(int(sizes.sum()), -np.inf)
+        n_pairs = len(pair_keys)
+        shapes: dict[tuple[int, int], list[int]] = {}
+        for idx, (a, b) in enumerate(pair_keys):
+            shapes.setdefault((int(cards[a]), int(cards[b])), []).append(idx)
+        for (ca, cb), members in shapes.items():
+            m = np.array(members)
+            stack = np.stack([merged[pair_keys[i]] for i in members])  # (M, ca, cb)
+            for blocks, inc, n_rows, width in ((np.transpose(stack, (0, 2, 1)), m, cb, ca), (stack, m + n_pairs, ca, cb)):
+                padded = np.full((len(m), n_rows, kp), -np.inf)
+                padded[:, :, :width] = blocks
+                flat_index = pair_off[inc][:, None] + np.arange(n_rows * kp)[None, :]
+                pair_log[flat_index] = padded.reshape(len(m), -1)
+        pair_var = other[order]
+        pair_off = pair_off[order]
+        pair_ptr = np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=K))]).astype(np.int64)
+        # linear blocks, each scaled to a maximum of 1
+        block_id = np.repeat(np.arange(owner.size), sizes)
+        peak = np.full(owner.size, -np.inf)
+        np.maximum.at(peak, block_id, pair_log)
+        peak = np.where(np.isfinite(peak), peak, 0.0)
+        pair_lin = np.exp(pair_log - peak[block_id])
+    else:
+        pair_ptr = np.zeros(K + 1, dtype=np.int64)
+        pair_var = np.zeros(0, dtype=np.int64)
+        pair_off = np.zeros(0, dtype=np.int64)
+        pair_log = np.zeros(0)
+        pair_lin = np.zeros(0)
     inc_ptr = np.zeros(K + 1, dtype=np.int64)
     inc_off, oth_ptr, oth_var, oth_stride, chunks = [], [0], [], [], []
     offset = 0
@@ -308,13 +330,7 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
             chunks.append(relaid.ravel())
             offset += relaid.size
         inc_ptr[k + 1] = len(inc_off)
-    pair_log = np.concatenate(blocks) if blocks else np.zeros(0)
     high_log = np.concatenate(chunks) if chunks else np.zeros(0)
-    # Linear tables: each (variable, factor) block scaled to a maximum of 1.
-    pair_lin = np.zeros_like(pair_log)
-    for k, off in enumerate(pair_off):
-        end = pair_off[k + 1] if k + 1 < len(pair_off) else pair_log.size
-        pair_lin[off:end] = _scaled_exp(pair_log[off:end], axis=0)
     high_lin = np.zeros_like(high_log)
     for k, off in enumerate(inc_off):
         end = inc_off[k + 1] if k + 1 < len(inc_off) else high_log.size
@@ -332,8 +348,8 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
     return dict(
         unary=unary,
         pair_ptr=pair_ptr,
-        pair_var=np.array(pair_var, dtype=np.int64),
-        pair_off=np.array(pair_off, dtype=np.int64),
+        pair_var=np.asarray(pair_var, dtype=np.int64),
+        pair_off=np.asarray(pair_off, dtype=np.int64),
         pair_tables=pair_lin,
         pair_log_tables=pair_log,
         inc_ptr=inc_ptr,

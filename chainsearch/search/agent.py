@@ -91,6 +91,7 @@ class _Sim:
         self.found = False
         self.reported = False
         self.replans = 0
+        self.on_look = None
 
     @property
     def over(self) -> bool:
@@ -103,6 +104,8 @@ class _Sim:
         seen_floor(self.world, pose, self.camera, self.grid, self.seen)
         det = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
         self.observations.append((pose, det.categories))
+        if self.on_look is not None:
+            self.on_look(self, det)
         if self.target in det.categories and not self.done:
             again = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
             if self.target in again.categories:
@@ -318,6 +321,7 @@ def run_trial(
     linear_speed: float = 1.0,
     angular_speed: float = math.radians(45),
     odometry_noise: float = 0.05,
+    on_look: Callable | None = None,
     **options,
 ) -> TrialResult:
     """Search ``house`` for ``target`` with ``method``; see :func:`methods` for the names.
@@ -336,6 +340,8 @@ def run_trial(
         The same seed reproduces the trial exactly.
     time_limit : float
         Simulated seconds.
+    on_look : callable, optional
+        Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
         ``objective``, ``aco_iterations``.
@@ -349,6 +355,7 @@ def run_trial(
                angular_speed, odometry_noise)
     sim.compute = 0.0
     sim.last_node_map = None
+    sim.on_look = on_look
     opts = dict(options)
     opts["params"] = params if params is not None else default_parameters()
     t0 = _time.perf_counter()

@@ -76,6 +76,8 @@ class Robot:
             nx_, ny_ = np.array([x, y]) + self._rng.normal(0.0, self.odometry_noise, 2)
             if is_free is None or is_free(nx_, ny_):
                 x, y = nx_, ny_
+        for wx, wy in pts[:-1]:  # the trajectory follows the path, not a straight line
+            self.trajectory.append((float(wx), float(wy), float(yaw)))
         self.pose = (float(x), float(y), float(yaw))
         self.time_s += seconds
         self.path_length_m += length

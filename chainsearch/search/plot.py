@@ -1,0 +1,62 @@
+"""The picture of a search: the house, the map the robot built, its node map, its path and looks."""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+__all__ = ["plot_trial"]
+
+
+def plot_trial(house, result, *, path=None):
+    """Two panels: the true house with the robot's path and the target; the robot's map and node map.
+
+    Saved atomically to ``path`` (PNG) when given. Returns the figure.
+    """
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from chainsearch.maps.plot import plot_grid
+    from chainsearch.world.plot import plot_house
+
+    xmin, ymin, xmax, ymax = house.bounds()
+    aspect = (ymax - ymin) / (xmax - xmin)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(16, 8 * aspect + 1.5))
+    plot_house(house, left, labels=True, title=f"{result.method}: {'found' if result.found else 'not found'} "
+               f"{result.target!r} in {result.time_s:.1f} s, {result.path_length_m:.1f} m, {result.area_m2:.1f} m^2 seen")
+    traj = np.array([p[:2] for p in result.path])
+    for ax in (left, right):
+        ax.plot(traj[:, 0], traj[:, 1], "-", color="crimson", lw=2, zorder=7)
+        ax.scatter(*traj[0], s=120, c="limegreen", edgecolors="k", zorder=8, label="start")
+        ax.scatter(*traj[-1], s=120, c="royalblue", edgecolors="k", zorder=8, label="end")
+    for o in house.objects_of(result.target):
+        left.scatter(o.x, o.y, s=260, facecolors="none", edgecolors="red", lw=2.5, zorder=9)
+    looked = [p for p, cats in result.detections if result.target in cats]
+    if looked:
+        arr = np.array([p[:2] for p in looked])
+        right.scatter(arr[:, 0], arr[:, 1], marker="*", s=200, c="gold", edgecolors="k", zorder=9,
+                      label=f"{result.target} reported")
+    if result.grid is not None:
+        plot_grid(result.grid, right)
+    if result.node_map is not None:
+        for _, _, d in result.node_map.edges(data=True):
+            line = np.asarray(d["polyline"])
+            right.plot(line[:, 0], line[:, 1], color="tab:green", lw=1, zorder=3)
+        pts = np.array([d["xy"] for _, d in result.node_map.nodes(data=True)])
+        right.scatter(pts[:, 0], pts[:, 1], s=12, c="tab:blue", zorder=4, label="nodes")
+    right.set_xlim(xmin - 0.5, xmax + 0.5)
+    right.set_ylim(ymin - 0.5, ymax + 0.5)
+    right.set_aspect("equal")
+    right.set_title("the robot's map, node map and path")
+    right.legend(loc="upper right", fontsize=8)
+    if path is not None:
+        from chainsearch._utils import atomic_write_bytes
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+        atomic_write_bytes(path, buf.getvalue())
+    return fig

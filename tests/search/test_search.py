@@ -1,0 +1,79 @@
+import math
+
+import numpy as np
+import pytest
+
+import chainsearch as cs
+from chainsearch.search import default_parameters, environment_model, run_trial, viewpoint_values
+from chainsearch.search.model import detection_evidence
+from chainsearch.world import Camera, generate_house
+
+
+@pytest.fixture(scope="module")
+def house():
+    return generate_house(0, seed=21)
+
+
+def start_seeing(house, category):
+    """A free pose from which the noiseless camera sees an object of ``category``."""
+    from chainsearch.world.training import sample_free_pose
+
+    rng = np.random.default_rng(0)
+    truth = Camera(false_negative=0.0, false_positive=0.0)
+    for _ in range(3000):
+        pose = sample_free_pose(house, rng)
+        if category in truth.detect(house.world, pose, seed=0).visible_categories:
+            return pose
+    pytest.skip(f"no pose sees a {category}")
+
+
+def test_methods_are_listed():
+    assert set(cs.search.methods()) >= {"chain-graph", "coverage", "random", "oracle", "probability-only", "greedy"}
+
+
+@pytest.mark.parametrize("method", ["chain-graph", "coverage", "random", "oracle", "greedy", "probability-only"])
+def test_each_method_finds_a_target_in_view_of_the_start(house, method):
+    cat = "bed"
+    start = start_seeing(house, cat)
+    r = run_trial(house, target=cat, start=start, method=method, seed=1, time_limit=120)
+    assert r.found and r.reported and r.time_s < 120
+    assert r.area_m2 > 0
+
+
+def test_an_absent_category_ends_not_found_at_the_time_limit(house):
+    absent = sorted(set(default_parameters().categories) - set(house.categories))
+    assert absent
+    r = run_trial(house, target=absent[0], method="coverage", seed=0, time_limit=30)
+    assert not r.found and r.time_s == pytest.approx(30, abs=8)
+
+
+def test_the_same_seed_reproduces_a_trial(house):
+    a = run_trial(house, target="toothbrush", method="random", seed=5, time_limit=60)
+    b = run_trial(house, target="toothbrush", method="random", seed=5, time_limit=60)
+    assert a.path == b.path and a.time_s == b.time_s and a.found == b.found
+
+
+def test_a_detection_raises_the_target_probability_nearby():
+    params = default_parameters()
+    ids = [f"n{i}#{k}" for i in range(3) for k in range(2)]
+    links = [(0, 1), (2, 3), (4, 5), (0, 2), (1, 3), (2, 4), (3, 5)]
+    before = environment_model(ids, links, params, target="toothbrush")
+    after = environment_model(ids, links, params, target="toothbrush", observed=["n0#0"])
+    seen = {"n0#0": frozenset({"toothpaste", "towel", "toilet"})}
+    ev = detection_evidence(seen, params.categories)
+    p0 = cs.exact_marginals(before, variables=["E[toothbrush,n1#0]"])["E[toothbrush,n1#0]"][1]
+    p1 = cs.exact_marginals(after, evidence=ev, variables=["E[toothbrush,n1#0]"])["E[toothbrush,n1#0]"][1]
+    assert p1 > 2 * p0  # bathroom things next door make a toothbrush likelier here
+    r = cs.sample(after, ev, n_samples=2000, seed=0)
+    value, p_target, mi = viewpoint_values(r, ids, links, params, "toothbrush", observed=["n0#0"])
+    assert value[0] == 0.0 and value[ids.index("n0#1")] > value[ids.index("n2#1")]
+    assert (mi >= 0).all()
+    np.testing.assert_allclose(p_target[1], p1, atol=0.03)
+
+
+def test_unknown_method_and_target():
+    h = generate_house(1, seed=0)
+    with pytest.raises(cs.ChainsearchError, match="method"):
+        run_trial(h, target="mug", method="teleport")
+    with pytest.raises(cs.ChainsearchError, match="not a category"):
+        run_trial(h, target="unicorn", method="chain-graph", time_limit=5)
