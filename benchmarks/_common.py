@@ -7,13 +7,20 @@ import time
 from collections.abc import Callable
 
 
-def median_time(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) -> float:
-    """Median wall time (seconds) of ``repeats`` calls of ``fn`` after ``warmup`` calls."""
+def timed(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) -> tuple[float, object]:
+    """Median wall time (seconds) of ``repeats`` calls of ``fn`` after ``warmup`` calls, and the
+    last call's result."""
     for _ in range(warmup):
         fn()
     times = []
+    out = None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        fn()
+        out = fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(times), out
+
+
+def median_time(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) -> float:
+    """Median wall time (seconds) of ``repeats`` calls of ``fn`` after ``warmup`` calls."""
+    return timed(fn, repeats=repeats, warmup=warmup)[0]

@@ -7,10 +7,8 @@ and checks that both count the same objects.
 
 from __future__ import annotations
 
-import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,7 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import chainsearch as cs  # noqa: E402
+from _common import timed  # noqa: E402
 
 ROOMS = [f"room{i}" for i in range(7)]
 CATS = [f"cat{i:02d}" for i in range(40)]
@@ -49,24 +48,15 @@ def reference(df: pd.DataFrame) -> pd.DataFrame:
     return pd.crosstab(ex["room"], ex["objects"])
 
 
-def median_time(fn, repeats=3):
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
-
-
 def main() -> None:
     df = make_pairs(100_000)
     print(f"{len(df) // 2:,} pairs, {len(df):,} images, {len(CATS)} categories, {len(ROOMS)} rooms, "
           f"{int(df['objects'].map(len).sum()):,} object labels")
-    t_fit, params = median_time(lambda: cs.fit_search_parameters(df, rooms=ROOMS, categories=CATS))
-    t_ref, ref = median_time(lambda: reference(df))
+    t_fit, params = timed(lambda: cs.fit_search_parameters(df, rooms=ROOMS, categories=CATS))
+    t_ref, ref = timed(lambda: reference(df))
     with tempfile.TemporaryDirectory() as tmp:
         path = cs.write_pairs(df, Path(tmp) / "pairs.parquet")
-        t_file, _ = median_time(lambda: cs.fit_search_parameters(path, rooms=ROOMS, categories=CATS))
+        t_file, _ = timed(lambda: cs.fit_search_parameters(path, rooms=ROOMS, categories=CATS))
     same = np.array_equal(params.counts["object"], ref.reindex(index=ROOMS, columns=CATS, fill_value=0).to_numpy())
     print(f"fit_search_parameters (DataFrame, validated): {t_fit * 1e3:8.1f} ms")
     print(f"fit_search_parameters (Parquet file):         {t_file * 1e3:8.1f} ms")

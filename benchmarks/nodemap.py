@@ -7,26 +7,19 @@ reference the rest of the pipeline is measured against.
 
 from __future__ import annotations
 
-import statistics
-import time
+import sys
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
-from chainsearch.maps import OccupancyGrid, build_node_map, safe_space
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import timed  # noqa: E402
+
+from chainsearch.maps import OccupancyGrid, build_node_map, safe_space  # noqa: E402
 
 HOUSE = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "aws_small_house" / "map.yaml"
-
-
-def timed(fn, repeats=7):
-    fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
 
 
 def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
@@ -53,8 +46,8 @@ def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
 def report(label: str, grid: OccupancyGrid) -> None:
     from skimage.morphology import skeletonize
 
-    t_build, nm = timed(lambda: build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5))
-    t_ref, _ = timed(lambda: skeletonize(safe_space(grid, 0.2), method="lee"))
+    t_build, nm = timed(lambda: build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5), repeats=7)
+    t_ref, _ = timed(lambda: skeletonize(safe_space(grid, 0.2), method="lee"), repeats=7)
     kinds = Counter(k for _, k in nm.nodes(data="kind"))
     print(f"{label:<34}{grid.shape[1]:>5} x {grid.shape[0]:<5}{t_build * 1e3:>10.1f} ms{t_ref * 1e3:>12.1f} ms"
           f"{nm.number_of_nodes():>7}{nm.number_of_edges():>7}   {dict(sorted(kinds.items()))}")

@@ -46,6 +46,18 @@ def path_quality(path: Sequence[int], values, times, *, include_start: bool = Tr
     return value / total_time if total_time > 0 else np.inf
 
 
+def _path_arrays(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool):
+    """For -1-padded paths (ants, L): which entries are real, their values, and cumulative times."""
+    valid = paths >= 0
+    safe = np.where(valid, paths, 0)
+    vals = np.where(valid, values[safe], 0.0)
+    if not include_start:
+        vals[:, 0] = 0.0
+    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
+    cum_t = np.concatenate([np.zeros((len(paths), 1)), np.cumsum(step_t, axis=1)], axis=1)
+    return valid, vals, cum_t
+
+
 OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 
 
@@ -53,14 +65,8 @@ def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_sta
     """Each ant's score (higher is better) and the length of the path it stands for."""
     if objective == "best-prefix":
         return _best_prefixes(paths, values, times, include_start)
-    m, L = paths.shape
-    valid = paths >= 0
-    safe = np.where(valid, paths, 0)
-    vals = np.where(valid, values[safe], 0.0)
-    if not include_start:
-        vals[:, 0] = 0.0
-    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
-    cum_t = np.concatenate([np.zeros((m, 1)), np.cumsum(step_t, axis=1)], axis=1)
+    valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
+    m = paths.shape[0]
     length = valid.sum(axis=1)
     if objective == "ratio":
         total_t = cum_t[np.arange(m), length - 1]
@@ -82,14 +88,8 @@ def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_sta
 def _best_prefixes(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool):
     """For each ant's path: the best eq. 6 quality over its prefixes, and that prefix's length."""
     m, L = paths.shape
-    valid = paths >= 0
-    safe = np.where(valid, paths, 0)
-    vals = np.where(valid, values[safe], 0.0)
-    if not include_start:
-        vals[:, 0] = 0.0
+    valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
     cum_v = np.cumsum(vals, axis=1)
-    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
-    cum_t = np.concatenate([np.zeros((m, 1)), np.cumsum(step_t, axis=1)], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         q = np.where(valid & (np.arange(L) > 0)[None, :], cum_v / np.where(cum_t > 0, cum_t, np.nan), -np.inf)
     q = np.where(np.isnan(q), np.inf, q)  # zero-time moves with value: as good as it gets
