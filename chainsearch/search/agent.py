@@ -247,8 +247,6 @@ def _random(sim: _Sim, opts: dict) -> None:
 
 def _oracle(sim: _Sim, opts: dict) -> None:
     """Knows the house: the quickest way to a viewpoint that sees the target (a lower bound)."""
-    from chainsearch.world.training import scene_room  # noqa: F401 - keeps the import graph explicit
-
     truth = Camera(false_negative=0.0, false_positive=0.0)
     grid = _true_grid(sim.house, sim.grid)
     nm = build_node_map(grid, robot_radius=sim.robot_radius, waypoint_spacing=0.75)
