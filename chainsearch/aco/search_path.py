@@ -117,6 +117,7 @@ def plan_search_path(
     objective: str = "ratio",
     local_search: bool = True,
     ls_ants: int = 4,
+    kicks: int = 1,
     warm_start=None,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
@@ -161,6 +162,8 @@ def plan_search_path(
         Improve the iteration's ``ls_ants`` best paths by replacing a viewpoint with an unused
         one, swapping two or reversing a segment, until no such move helps.
     ls_ants : int
+    kicks : int
+        Iterated-local-search kicks of the best path per iteration (with ``local_search``).
     warm_start : PathPlan, (n, n) array or sequence of int, optional
         The previous plan (its pheromone), a pheromone matrix, or a path to reinforce first.
 
@@ -292,9 +295,9 @@ def plan_search_path(
                 if k[a] > 1:
                     q[a] = K.improve_path(paths[a], int(k[a]), value, t, allowed, seen0, code, include_start, mass, 50)
         ib = int(np.argmax(q))
-        if local_search and best_path.size > 2:
-            # one iterated-local-search kick of the best path: replace two random viewpoints
-            # by random allowed ones, re-optimise, keep it if it is better
+        for _ in range(kicks if local_search and best_path.size > 2 else 0):
+            # iterated-local-search kicks of the best path: replace two random viewpoints by
+            # random allowed ones, re-optimise, keep it if it is better
             trial = np.full(max_steps + 1, -1, dtype=np.int64)
             trial[: best_path.size] = best_path
             K.perturb_path(trial, best_path.size, allowed, seen0, rng.random(8))
