@@ -34,8 +34,6 @@ from models import search_shape_model, viewpoint_chain  # noqa: E402
 
 def pgmpy_reference(g: cs.ChainGraph, n_sweeps: int, seed: int = 0) -> tuple[float, float]:
     """Single-chain Markov-blanket Gibbs over pgmpy DiscreteFactors: (updates/s, median tau_int)."""
-    from pgmpy.factors.discrete import DiscreteFactor  # noqa: F401
-
     from chainsearch.inference.diagnostics import tau_int
 
     factors = cs.to_pgmpy(g).get_factors()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes"]
+__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document"]
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -64,3 +64,30 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def read_document(path: str | os.PathLike, what: str, *, yaml: bool = False):
+    """Parse a JSON (or, with ``yaml``, YAML) file; errors are ``FormatError`` naming the file.
+
+    ``what`` names the kind of file in messages ("model file", "house spec", ...).
+    """
+    from chainsearch.exceptions import FormatError
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise FormatError(f"{path}: cannot read the {what} ({exc.strerror})") from None
+    try:
+        if yaml:
+            import yaml as _yaml
+
+            return _yaml.safe_load(text)
+        import json
+
+        return json.loads(text)
+    except Exception as exc:  # json.JSONDecodeError, yaml.YAMLError
+        kind = "YAML" if yaml else "JSON"
+        raise FormatError(
+            f"{path}: not a valid {kind} document: truncated (not a complete {kind} document) or corrupted ({exc})"
+        ) from None

@@ -19,9 +19,8 @@ def plan_trials(houses, n_trials: int, seed) -> list[dict]:
     rng = check_random_state(seed)
     out = []
     for h_index, house in enumerate(houses):
-        objects = [o for o in house.objects]
         for k in range(n_trials):
-            target = objects[int(rng.integers(len(objects)))].category
+            target = house.objects[int(rng.integers(len(house.objects)))].category
             out.append({"house": h_index, "trial": k, "target": target, "start": sample_free_pose(house, rng),
                         "seed": int(rng.integers(2**31))})
     return out

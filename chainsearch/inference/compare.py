@@ -8,7 +8,6 @@ import numpy as np
 
 from chainsearch.exceptions import InferenceError
 from chainsearch.inference.diagnostics import ess_bulk, rhat, tau_int
-from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
 from chainsearch.inference.exact import exact_marginals
 from chainsearch.inference.sampling import SampleResult, sample, samplers as registered
 from chainsearch.model.chain_graph import ChainGraph

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chainsearch.exceptions import EvidenceError, InferenceError, ModelError
+from chainsearch.exceptions import EvidenceError, ModelError
 from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, all_marginals, eliminate
 from chainsearch.model.chain_graph import ChainGraph
 
@@ -30,7 +30,6 @@ __all__ = [
 @dataclass(frozen=True)
 class _LWF:
     factors: tuple[tuple[int, WorkFactor], ...]  # (component index, factor)
-    components: tuple[frozenset[str], ...]
     component_of: dict[str, int]
     component_parents: tuple[frozenset[int], ...]  # parent component indices
     normalisers: tuple[WorkFactor, ...]  # the 1 / Z(x_pa) factors, also inside ``factors``
@@ -76,7 +75,7 @@ def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
             out.append((i, (pa, 1.0 / z)))
             normalisers.append((pa, 1.0 / z))
         # A constant normaliser only rescales the joint; results are normalised at the end.
-    result = _LWF(tuple(out), tuple(comps), comp_of, tuple(parents_of), tuple(normalisers))
+    result = _LWF(tuple(out), comp_of, tuple(parents_of), tuple(normalisers))
     g._lwf_cache = (g._version, result)  # type: ignore[attr-defined]
     return result
 

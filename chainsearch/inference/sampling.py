@@ -147,9 +147,6 @@ class SampleResult:
             out[:, :, vi] = (u >= cum).sum(axis=-1).clip(max=card - 1)
         return out
 
-    def _kept_position(self) -> dict[str, int]:
-        return {v: k for k, v in enumerate(self.kept_variables)}
-
     def marginals(self, variables: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """Posterior marginals, in the form of :func:`~chainsearch.exact_marginals`.
 

@@ -212,9 +212,6 @@ class SweepKernel:
         The selection rule (see ``RULES``).
     """
 
-    #: uniforms drawn per site update
-    n_uniforms = 1
-
     def __init__(self, model: CompiledModel, name: str) -> None:
         if name not in RULES:
             raise ValueError(f"SweepKernel rule: expected one of {sorted(RULES)}, got {name!r}")

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import atomic_write_text
+from chainsearch._utils import atomic_write_text, read_document
 from chainsearch.exceptions import DataError, FormatError
 from chainsearch.learning.pairs import read_pairs, validate_pairs
 
@@ -266,14 +266,7 @@ class SearchParameters:
             matches), another format, or another format version. Nothing is returned half-read.
         """
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise FormatError(f"{path}: cannot read the parameter file ({exc.strerror})") from None
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"{path}: not a complete JSON document (truncated or corrupted? {exc})") from None
+        doc = read_document(path, "parameter file")
         if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
             got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
             raise FormatError(f"{path}: expected a {FORMAT_NAME!r} file, got format {got!r}")
@@ -342,7 +335,7 @@ def fit_search_parameters(
         cat_names = tuple(sorted(seen))
     else:
         cat_names = tuple(categories)
-    R, C = len(room_names), len(cat_names)
+    R = len(room_names)
     room_code = pd.Categorical(df["room"], categories=list(room_names)).codes.astype(np.int64)
     obj = _multi_hot(objects, cat_names)
     det = _multi_hot(detections, cat_names)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chainsearch._utils import atomic_write_bytes, atomic_write_text
+from chainsearch._utils import atomic_write_bytes, atomic_write_text, read_document
 from chainsearch.exceptions import FormatError, MapError
 
 __all__ = ["OccupancyGrid", "UNKNOWN", "FREE", "OCCUPIED"]
@@ -153,16 +153,10 @@ class OccupancyGrid:
         FormatError
             On a missing or malformed file or field; the message names the file and the field.
         """
-        import yaml
         from PIL import Image
 
         path = Path(yaml_path)
-        try:
-            meta = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise FormatError(f"{path}: cannot read the map file ({exc.strerror})") from None
-        except yaml.YAMLError as exc:
-            raise FormatError(f"{path}: not a valid YAML document ({exc})") from None
+        meta = read_document(path, "map file", yaml=True)
         if not isinstance(meta, dict):
             raise FormatError(f"{path}: expected a mapping of map fields, got {type(meta).__name__}")
 

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from chainsearch._utils import atomic_write_text
+from chainsearch._utils import atomic_write_text, read_document
 from chainsearch.exceptions import FormatError, ModelError
 from chainsearch.model.chain_graph import ChainGraph
 
@@ -266,20 +266,7 @@ def load_model(
 ) -> ChainGraph:
     """Read a document (JSON or YAML, by suffix) and build the model; see :func:`build_model`."""
     path = Path(path)
-    yaml_file = _is_yaml(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise FormatError(f"{path}: cannot read the model file ({exc.strerror})") from None
-    try:
-        if yaml_file:
-            import yaml
-
-            doc = yaml.safe_load(text)
-        else:
-            doc = json.loads(text)
-    except Exception as exc:  # json.JSONDecodeError, yaml.YAMLError
-        raise FormatError(f"{path}: not a valid {'YAML' if yaml_file else 'JSON'} document ({exc})") from None
+    doc = read_document(path, "model file", yaml=_is_yaml(path))
     try:
         return build_model(doc, index=index, tables=tables)
     except FormatError as exc:

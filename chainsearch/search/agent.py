@@ -91,6 +91,8 @@ class _Sim:
         self.found = False
         self.reported = False
         self.replans = 0
+        self.compute = 0.0  # seconds spent modelling and planning
+        self.last_node_map = None
         self.on_look = None
 
     @property
@@ -351,8 +353,6 @@ def run_trial(
         start = sample_free_pose(house, rng)
     sim = _Sim(house, target, tuple(float(v) for v in start), rng, time_limit, robot_radius, linear_speed,
                angular_speed, odometry_noise)
-    sim.compute = 0.0
-    sim.last_node_map = None
     sim.on_look = on_look
     opts = dict(options)
     opts["params"] = params if params is not None else default_parameters()

@@ -25,7 +25,7 @@ from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.model.chain_graph import ChainGraph
 from chainsearch.model.document import build_model
 
-__all__ = ["ENVIRONMENT_TEMPLATE", "environment_model", "pairwise_table"]
+__all__ = ["ENVIRONMENT_TEMPLATE", "environment_model", "pairwise_table", "detection_evidence"]
 
 #: The template document; index sets and tables are filled in per node map.
 ENVIRONMENT_TEMPLATE = {

@@ -69,7 +69,7 @@ def viewpoint_values(
     seen = np.isin(ids, list(observed))
     mi = np.zeros(n)
     if mutual_information and n:
-        R, C = len(params.rooms), len(params.categories)
+        R = len(params.rooms)
         pe = params.object_given_room  # (R, C) P(E_c = 1 | r)
         det = params.detection  # [e, o]
         q = pe[:, t]  # P(E_t = 1 | r)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from chainsearch.world.house import WALL_HEIGHT
+
 __all__ = ["World", "Instance", "BACKENDS"]
 
 BACKENDS = ("embree", "numpy")
@@ -63,7 +65,7 @@ class World:
             poly = Polygon(w)
             if poly.area <= 0:
                 continue
-            meshes.append(trimesh.creation.extrude_polygon(poly, 2.4))
+            meshes.append(trimesh.creation.extrude_polygon(poly, WALL_HEIGHT))
             instances.append(Instance("wall", i, None))
         for i, r in enumerate(house.rooms):
             floor = trimesh.creation.extrude_polygon(r.shape, 0.01)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from chainsearch._datasets import dataset_path
-from chainsearch._utils import atomic_write_text, check_random_state
+from chainsearch._utils import atomic_write_text, check_random_state, read_document
 from chainsearch.exceptions import FormatError, MapError
 
 __all__ = ["ROOMS", "Room", "Door", "WorldObject", "House", "generate_house", "object_table", "STRUCTURES"]
@@ -240,13 +240,7 @@ class House:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "House":
         path = Path(path)
-        try:
-            doc = json.loads(path.read_text())
-        except OSError as exc:
-            raise FormatError(f"{path}: cannot read the house spec ({exc.strerror})") from None
-        except json.JSONDecodeError as exc:
-            raise FormatError(f"{path}: not a complete JSON document ({exc})") from None
-        return cls.from_dict(doc, source=str(path))
+        return cls.from_dict(read_document(path, "house spec"), source=str(path))
 
     @classmethod
     def from_ros_map(cls, yaml_path, *, rooms, objects, name: str | None = None) -> "House":
@@ -278,7 +272,7 @@ def object_table():
 
 
 def _walls_and_doors(rooms: list[Room], door_pairs, rng) -> tuple[list, list[Door]]:
-    from shapely.geometry import LineString, box
+    from shapely.geometry import LineString
     from shapely.ops import unary_union
 
     from shapely.ops import linemerge
