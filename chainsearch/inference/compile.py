@@ -147,22 +147,47 @@ class _Structure:
 
 
 def _absorbable(g: ChainGraph) -> list[str]:
-    """Variables that can be summed out exactly, children before parents."""
+    """Variables that can be summed out exactly, children before parents.
+
+    A variable is absorbable when it has a CPD with at most one parent, lies in no potential,
+    and each of its children is absorbable with it as the only parent.
+    """
     # Reads the model's internals directly: this runs over every variable of large models.
-    cpd_of = {f.child: f for f in g.cpds}
-    in_potential = {v for f in g.potentials for v in f.variables}
-    eligible = {v: v in cpd_of and len(cpd_of[v].variables) <= 2 and v not in in_potential for v in g.variables}
-    done: set[str] = set()
+    factors = g._factors
+    cpd_of = {v: factors[i] for v, i in g._cpd_of.items()}
+    in_potential = {v for f in factors if f.kind == "potential" for v in f.variables}
+    kids: dict[str, list[str]] = {}
+    for f in factors:
+        if f.kind == "cpd":
+            for p in f.variables[:-1]:
+                kids.setdefault(p, []).append(f.child)  # type: ignore[arg-type]
+
+    def eligible(v: str) -> bool:
+        f = cpd_of.get(v)
+        return f is not None and len(f.variables) <= 2 and v not in in_potential
+
+    verdict: dict[str, bool] = {}
     out: list[str] = []
-    dag = nx.DiGraph()
-    dag.add_nodes_from(g.variables)
-    dag.add_edges_from((p, f.child) for f in cpd_of.values() for p in f.parents)
-    for v in reversed(list(nx.topological_sort(dag))):  # children before parents
-        if not eligible[v]:
+    for root in g._states:
+        if root in verdict:
             continue
-        if all(k in done and cpd_of[k].parents == (v,) for k in dag.succ[v]):
-            done.add(v)
-            out.append(v)
+        stack = [(root, False)]
+        while stack:  # post-order over children, so children are decided first
+            v, expanded = stack.pop()
+            if v in verdict:
+                continue
+            if not eligible(v):
+                verdict[v] = False
+                continue
+            children = kids.get(v, ())
+            if not expanded:
+                stack.append((v, True))
+                stack.extend((w, False) for w in children if w not in verdict)
+                continue
+            ok = all(verdict.get(w, False) and cpd_of[w].variables[:-1] == (v,) for w in children)
+            verdict[v] = ok
+            if ok:
+                out.append(v)
     return out
 
 
@@ -173,7 +198,7 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
     ab_index = {v: i for i, v in enumerate(absorbed_names)}
     kept = [index[v] for v in names if v not in ab_set and v not in observed_kept_key]
     kslot = {vi: k for k, vi in enumerate(kept)}
-    all_cards = np.array([g.cardinality(v) for v in names], dtype=np.int64)
+    all_cards = np.array([len(g._states[v]) for v in names], dtype=np.int64)
 
     # --- absorbed trees: parents, levels, stacked CPDs
     n_ab = len(absorbed_names)
@@ -181,8 +206,10 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
     ab_parent_kept = np.zeros(n_ab, dtype=bool)
     ab_cards = np.array([all_cards[index[v]] for v in absorbed_names], dtype=np.int64)
     level = np.zeros(n_ab, dtype=np.int64)
+    factors, cpd_index = g._factors, g._cpd_of
+    cpd_table = {v: factors[cpd_index[v]].table for v in absorbed_names}
     for a, v in enumerate(absorbed_names):  # children come first
-        pa = g.cpd(v).parents
+        pa = factors[cpd_index[v]].parents
         if pa:
             p = pa[0]
             if p in ab_set:
@@ -202,17 +229,19 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
         keyed: dict[tuple[int, int], list[int]] = {}
         for a in at:
             v = absorbed_names[a]
-            t = g.cpd(v).table
+            t = cpd_table[v]
             pc = t.shape[0] if t.ndim == 2 else 1
             keyed.setdefault((pc, int(ab_cards[a])), []).append(int(a))
         for (pc, c), members in keyed.items():
-            cpd = np.stack([g.cpd(absorbed_names[a]).table.reshape(pc, c) for a in members])
+            cpd = np.stack([cpd_table[absorbed_names[a]].reshape(pc, c) for a in members])
             m = np.array(members, dtype=np.int64)
             groups.append(_AbsorbedGroup(m, cpd, ab_parent[m], ab_parent_kept[m], c))
 
     # The kept variables' factors (absorbed variables appear only in their own CPDs).
     lwf = _lwf(g, max_factor_size)
-    factors = [(tuple(sc), t) for _, (sc, t) in lwf.factors if not (set(sc) & ab_set)]
+    # A factor holds an absorbed variable only as the child of its CPD (an absorbed variable's
+    # children are absorbed, it is in no potential, and no normaliser is built over it).
+    factors = [(tuple(sc), t) for _, (sc, t) in lwf.factors if sc[-1] not in ab_set]
     cards = np.array([all_cards[i] for i in kept], dtype=np.int64)
     base = _Flat(kept, cards, factors, index)
     absorbed = [index[v] for v in absorbed_names]

@@ -41,7 +41,7 @@ def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
         return cached[1]
     comps = g.chain_components()
     comp_of = {v: i for i, c in enumerate(comps) for v in c}
-    cards = {v: g.cardinality(v) for v in g.variables}
+    cards = {v: len(s) for v, s in g._states.items()}
     by_comp: list[list[WorkFactor]] = [[] for _ in comps]
     n_cpds = [0] * len(comps)
     for f in g.factors():
@@ -52,15 +52,18 @@ def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
     parents_of: list[frozenset[int]] = []
     normalisers: list[WorkFactor] = []
     for i, comp in enumerate(comps):
+        fs = by_comp[i]
+        if len(comp) == 1 and len(fs) == 1 and n_cpds[i] == 1:
+            # a lone CPD: its parents are the component's, and it is normalised already
+            out.append((i, fs[0]))
+            parents_of.append(frozenset(comp_of[p] for p in fs[0][0][:-1]))
+            continue
         pa = g.component_parents(comp)
         parents_of.append(frozenset(comp_of[p] for p in pa))
-        fs = by_comp[i]
         if not fs:  # a variable with no factor at all is uniform
             (v,) = comp
             fs = [((v,), np.ones(cards[v]))]
         out.extend((i, f) for f in fs)
-        if len(comp) == 1 and len(fs) == 1 and n_cpds[i] == 1:
-            continue  # a lone CPD is normalised already
         if not pa:
             continue  # a constant normaliser only rescales the joint; results are renormalised
         z, log_scale = eliminate(fs, pa, cards, max_factor_size=max_factor_size)
@@ -126,7 +129,7 @@ def _relevant_factors(
 
 def _joint(g, variables, ev, max_factor_size) -> tuple[np.ndarray, float]:
     lwf = _lwf(g, max_factor_size)
-    cards = {v: g.cardinality(v) for v in g.variables}
+    cards = {v: len(s) for v, s in g._states.items()}
     factors = _relevant_factors(g, lwf, variables, ev)
     free = [v for v in variables if v not in ev]
     table, log_scale = eliminate(factors, free, cards, max_factor_size=max_factor_size)
@@ -198,7 +201,7 @@ def exact_marginals(
     free = [v for v in names if v not in ev]
     if len(free) > 2:
         lwf = _lwf(g, max_factor_size)
-        cards = {v: g.cardinality(v) for v in g.variables}
+        cards = {v: len(s) for v, s in g._states.items()}
         marg = all_marginals(_relevant_factors(g, lwf, free, ev), cards, max_factor_size=max_factor_size)
     else:
         marg = {v: _joint(g, [v], ev, max_factor_size)[0] for v in free}
@@ -254,7 +257,7 @@ def log_probability_of_evidence(
     if not ev:
         return 0.0
     lwf = _lwf(g, max_factor_size)
-    cards = {v: g.cardinality(v) for v in g.variables}
+    cards = {v: len(s) for v, s in g._states.items()}
     # Constant normalisers were dropped from the factors: compare with the same product unobserved.
     num_f = _relevant_factors(g, lwf, [], ev)
     den_f = _relevant_factors(g, lwf, list(ev), {})

@@ -16,7 +16,9 @@ Every ``add_*`` call is checked before anything changes: a rejected call raises
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Hashable, Iterable, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import networkx as nx
@@ -112,6 +114,34 @@ class ChainGraph:
         self._graph = nx.DiGraph()
         self._components = _Components()
         self._version = 0  # bumped on every change; caches key on it
+        self._memo: dict[int, tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
+        self._components_cache: tuple[int, list[frozenset[str]]] | None = None
+
+    @contextmanager
+    def _bulk(self):
+        """Within this block, a table object passed again is not validated again.
+
+        Builders that add thousands of factors sharing a few tables (the document builder's
+        families) use it; the memo keeps the table objects alive, so their ids stay unique.
+        """
+        self._memo = {}
+        try:
+            yield self
+        finally:
+            self._memo = None
+
+    def _table(self, table: Any, what: str, cpd: bool) -> tuple[np.ndarray, bool]:
+        # Returns the validated array and whether its last axis sums to 1.
+        memo = self._memo
+        if memo is not None:
+            hit = memo.get(id(table))
+            if hit is not None and hit[0] is table:
+                return hit[1], hit[2]
+        arr = _as_table(table, what)
+        rows_ok = bool(np.all(np.abs(arr.sum(axis=-1) - 1.0) <= CPD_TOLERANCE)) if arr.ndim else False
+        if memo is not None:
+            memo[id(table)] = (table, arr, rows_ok)
+        return arr, rows_ok
 
     # ------------------------------------------------------------------ building
     def add_variable(self, name: str, states: Sequence[Hashable]) -> None:
@@ -178,10 +208,11 @@ class ChainGraph:
             raise ModelError(f"CPD of {child!r}: the variable already has a CPD {self._factors[self._cpd_of[child]]!r}")
         variables = (*parents, child)
         what = f"CPD P({child}{' | ' + ', '.join(parents) if parents else ''})"
-        arr = self._check_shape(_as_table(table, what), variables, what)
+        arr, rows_ok = self._table(table, what, True)
+        arr = self._check_shape(arr, variables, what)
         sums = arr.sum(axis=-1)
         off = np.abs(sums - 1.0) > CPD_TOLERANCE
-        if off.any():
+        if not rows_ok and off.any():
             idx = tuple(int(i) for i in np.argwhere(off)[0])
             config = {p: self._states[p][i] for p, i in zip(parents, idx)}
             raise ModelError(
@@ -208,11 +239,94 @@ class ChainGraph:
         if not variables:
             raise ModelError("potential: expected at least one variable, got none")
         what = f"potential phi({', '.join(variables)})"
-        arr = self._check_shape(_as_table(table, what), variables, what)
+        arr = self._check_shape(self._table(table, what, False)[0], variables, what)
         if not arr.any():
             raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
         self._check_merge(variables, what)
         self._commit(Factor("potential", variables, arr))
+
+    def _add_many(
+        self,
+        variables: Sequence[tuple[str, Sequence[Hashable]]],
+        potentials: Sequence[tuple[Sequence[str], Any]],
+        cpds: Sequence[tuple[str, Sequence[str], Any]],
+    ) -> None:
+        """Fill an empty model in one pass: the same checks as the ``add_*`` calls, amortised.
+
+        For builders of large models (the document builder). Tables are validated once per
+        object. Raises :class:`ModelError` without naming the entry; callers that need the
+        entry redo the build one call at a time. The model is left empty on error.
+        """
+        if self._states:
+            raise ModelError("_add_many: the model must be empty")
+        try:
+            self._fill_many(variables, potentials, cpds)
+        except ModelError:
+            self.__init__()  # type: ignore[misc]
+            raise
+
+    def _fill_many(self, variables, potentials, cpds) -> None:
+        states_of: dict[str, tuple[Hashable, ...]] = {}
+        memo: dict[int, tuple[Any, tuple[Hashable, ...]]] = {}
+        for name, states in variables:
+            if not isinstance(name, str) or not name or name in states_of:
+                raise ModelError(f"variable {name!r}: bad or repeated name")
+            hit = memo.get(id(states))
+            if hit is None or hit[0] is not states:
+                probe = ChainGraph()
+                probe.add_variable(name, states)  # the full check, once per states object
+                hit = (states, probe._states[name])
+                memo[id(states)] = hit
+            states_of[name] = hit[1]
+        factors: list[Factor] = []
+        cpd_of: dict[str, int] = {}
+        cards = {v: len(st) for v, st in states_of.items()}
+        with self._bulk():
+            for scope, table in potentials:
+                scope = tuple(scope)
+                if not scope or len(set(scope)) != len(scope) or not cards.keys() >= set(scope):
+                    raise ModelError(f"potential {scope!r}: bad variables")
+                arr = self._table(table, "potential", False)[0]
+                if arr.shape != tuple(map(cards.__getitem__, scope)) or not arr.any():
+                    raise ModelError(f"potential {scope!r}: bad table")
+                factors.append(Factor("potential", scope, arr))
+            for child, parents, table in cpds:
+                variables_ = (*parents, child)
+                names = set(variables_)
+                if len(names) != len(variables_) or not cards.keys() >= names or child in cpd_of:
+                    raise ModelError(f"CPD of {child!r}: bad variables")
+                arr, rows_ok = self._table(table, "CPD", True)
+                if arr.shape != tuple(map(cards.__getitem__, variables_)) or not rows_ok:
+                    raise ModelError(f"CPD of {child!r}: bad table")
+                cpd_of[child] = len(factors)
+                factors.append(Factor("cpd", variables_, arr, child))
+        self._states = states_of
+        self._position = {v: i for i, v in enumerate(states_of)}
+        self._factors = factors
+        self._cpd_of = cpd_of
+        self._graph.add_nodes_from((v, {"states": st}) for v, st in states_of.items())
+        comps = self._components
+        comps.parent = {v: v for v in states_of}
+        comps.members = {v: [v] for v in states_of}
+        edges = []
+        for f in factors:
+            vs = f.variables
+            if f.kind == "cpd":
+                edges.extend((p, f.child, {"undirected": False}) for p in vs[:-1])
+            else:
+                for i, a in enumerate(vs):
+                    for b in vs[i + 1 :]:
+                        edges.append((a, b, {"undirected": True}))
+                        edges.append((b, a, {"undirected": True}))
+                        comps.union(a, b)
+        self._graph.add_edges_from(edges)
+        comps.emits = {comps.find(p) for f in factors if f.kind == "cpd" for p in f.variables[:-1]}
+        self._version += 1
+        # the structural checks, over the whole graph at once
+        comp_index = {v: i for i, c in enumerate(self.chain_components()) for v in c}
+        for u, v, data in edges:
+            if not data["undirected"] and comp_index[u] == comp_index[v]:
+                raise ModelError(f"directed edge {u} -> {v} lies inside a chain component")
 
     def _commit(self, factor: Factor) -> None:
         # Only reached once every check has passed: the model changes here and nowhere else.
@@ -285,8 +399,8 @@ class ChainGraph:
 
     def _check_no_cycle_through(self, parent: str, child: str) -> None:
         # Adding parent -> child closes a cycle iff child already reaches parent semi-directedly.
-        if parent == child:
-            return
+        if parent == child or not self._graph.succ[child]:
+            return  # nothing leaves the child, so no path leads back to the parent
         path = self._semi_directed_reach([child], {parent}, need_directed=False)
         if path is not None:
             raise ModelError(
@@ -409,32 +523,53 @@ class ChainGraph:
         ModelError
             If the components do not form a DAG.
         """
-        order = self._position
+        cached = self._components_cache
+        if cached is not None and cached[0] == self._version:
+            return list(cached[1])
         groups: dict[str, list[str]] = {}
         for v in self._states:
             groups.setdefault(self._components.find(v), []).append(v)
         comp_of = {v: r for r, vs in groups.items() for v in vs}
-        dag = nx.DiGraph()
-        dag.add_nodes_from(groups)
-        for u, v, d in self._graph.edges(data=True):
-            if not d["undirected"] and comp_of[u] != comp_of[v]:
-                dag.add_edge(comp_of[u], comp_of[v])
-        try:
-            roots = list(nx.lexicographical_topological_sort(dag, key=lambda r: order[groups[r][0]]))
-        except nx.NetworkXUnfeasible:
+        rank = {r: k for k, r in enumerate(groups)}  # by first variable, in insertion order
+        succ: dict[str, set[str]] = {r: set() for r in groups}
+        indegree = dict.fromkeys(groups, 0)
+        for f in self._factors:  # the directed edges are the CPDs' parent -> child edges
+            if f.kind == "cpd":
+                b = comp_of[f.child]
+                for u in f.variables[:-1]:
+                    a = comp_of[u]
+                    if a != b and b not in succ[a]:
+                        succ[a].add(b)
+                        indegree[b] += 1
+        # Kahn's algorithm, always taking the earliest ready component: deterministic order.
+        ready = [rank[r] for r, k in indegree.items() if k == 0]
+        heapq.heapify(ready)
+        roots = list(groups)
+        out: list[frozenset[str]] = []
+        while ready:
+            r = roots[heapq.heappop(ready)]
+            out.append(frozenset(groups[r]))
+            for b in succ[r]:
+                indegree[b] -= 1
+                if indegree[b] == 0:
+                    heapq.heappush(ready, rank[b])
+        if len(out) < len(groups):
+            dag = nx.DiGraph([(a, b) for a, bs in succ.items() for b in bs])
             cycle = nx.find_cycle(dag)
             raise ModelError(
                 f"the chain components {[sorted(groups[a]) for a, _ in cycle]} form a directed cycle"
-            ) from None
-        return [frozenset(groups[r]) for r in roots]
+            )
+        self._components_cache = (self._version, out)
+        return list(out)
 
     def component_parents(self, component: Iterable[str]) -> tuple[str, ...]:
         """Parents of a chain component: tails of directed edges into it from outside."""
-        comp = set(component)
+        comp = set(self._check_names(component, "component_parents"))
+        pred = self._graph.pred
         out: dict[str, None] = {}
         for v in sorted(comp, key=self._position.__getitem__):
-            for p in self.parents(v):
-                if p not in comp:
+            for p, d in pred[v].items():
+                if not d["undirected"] and p not in comp:
                     out[p] = None
         return tuple(out)
 

@@ -165,11 +165,37 @@ def build_model(
     if "variables" not in document:
         raise FormatError("model document: missing key 'variables'")
 
+    items = _resolve(document, idx, tabs)
     g = ChainGraph()
+    try:
+        g._add_many(items["variables"], items["potentials"], items["cpds"])
+        return g
+    except ModelError:
+        pass  # build again one entry at a time, so that the error names the entry
+    g = ChainGraph()
+    with g._bulk():
+        for section in ("variables", "potentials", "cpds"):
+            for where, item in items[section + "_where"]:
+                try:
+                    if section == "variables":
+                        g.add_variable(*item)
+                    elif section == "potentials":
+                        g.add_potential(*item)
+                    else:
+                        g.add_cpd(*item)
+                except ModelError as exc:
+                    raise ModelError(f"{where}: {exc}") from None
+    return g
+
+
+def _resolve(document: Mapping[str, Any], idx: dict, tabs: dict) -> dict[str, list]:
+    """Expand every entry: ``{section: [item, ...], section + "_where": [(where, item), ...]}``."""
+    out: dict[str, list] = {}
     for section in ("variables", "potentials", "cpds"):
         entries = document.get(section) or []
         if not isinstance(entries, list):
             raise FormatError(f"{section}: expected a list of entries, got {type(entries).__name__}")
+        located: list[tuple[str, tuple]] = []
         for k, entry in enumerate(entries):
             where = f"{section}[{k}]"
             if not isinstance(entry, Mapping):
@@ -177,15 +203,46 @@ def build_model(
             bad = set(entry) - _ENTRY_KEYS[section]
             if bad:
                 raise FormatError(f"{where}: unknown field(s) {sorted(bad)}; allowed are {sorted(_ENTRY_KEYS[section])}")
-            for b in _expand(entry, where, idx):
-                try:
-                    _add_entry(g, section, entry, b, where, idx, tabs)
-                except ModelError as exc:
-                    raise ModelError(f"{where}: {exc}") from None
-    return g
+            bindings = _expand(entry, where, idx)
+            fast = _fast_family(section, entry, bindings, tabs)
+            if fast is not None:
+                located.extend((where, item) for item in fast)
+            else:
+                located.extend((where, _resolve_entry(section, entry, b, where, idx, tabs)) for b in bindings)
+        out[section + "_where"] = located
+        out[section] = [item for _, item in located]
+    return out
 
 
-def _add_entry(g, section, entry, b, where, idx, tabs) -> None:
+def _fast_family(section, entry, bindings, tabs) -> list | None:
+    """The items of a plain family (string templates, literal states, tables named without
+    placeholders) filled in one loop; None when the entry needs the general path."""
+    if entry.get("for") is None:
+        return None
+    try:
+        if section == "variables":
+            name, states = entry.get("name"), entry.get("states")
+            if not isinstance(name, str) or not isinstance(states, (list, tuple)):
+                return None
+            return [(name.format_map(b), states) for b in bindings]
+        table = entry.get("table")
+        if not isinstance(table, str) or "{" in table or table[1:] not in tabs or not table.startswith("@"):
+            return None
+        t = tabs[table[1:]]
+        if section == "cpds":
+            child, parents = entry.get("child"), entry.get("parents") or []
+            if not isinstance(child, str) or not isinstance(parents, list) or not all(isinstance(p, str) for p in parents):
+                return None
+            return [(child.format_map(b), tuple(p.format_map(b) for p in parents), t) for b in bindings]
+        names = entry.get("variables")
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            return None
+        return [(tuple(n.format_map(b) for n in names), t) for b in bindings]
+    except (KeyError, IndexError, ValueError):
+        return None  # the general path reports the error
+
+
+def _resolve_entry(section, entry, b, where, idx, tabs) -> tuple:
     if section == "variables":
         name = _fill(entry.get("name"), b, f"{where}.name")
         states = entry.get("states")
@@ -196,20 +253,18 @@ def _add_entry(g, section, entry, b, where, idx, tabs) -> None:
             states = idx[key]
         if not isinstance(states, (list, tuple)):
             raise FormatError(f"{where}.states: expected a list of state labels, got {states!r}")
-        g.add_variable(name, states)
-    elif section == "cpds":
+        return name, states
+    if section == "cpds":
         child = _fill(entry.get("child"), b, f"{where}.child")
         parents = entry.get("parents") or []
         if not isinstance(parents, (list, tuple)):
             raise FormatError(f"{where}.parents: expected a list of names, got {parents!r}")
-        parents = [_fill(p, b, f"{where}.parents") for p in parents]
-        g.add_cpd(child, parents, _table(entry.get("table"), b, where, tabs))
-    else:
-        names = entry.get("variables")
-        if not isinstance(names, (list, tuple)):
-            raise FormatError(f"{where}.variables: expected a list of names, got {names!r}")
-        names = [_fill(n, b, f"{where}.variables") for n in names]
-        g.add_potential(names, _table(entry.get("table"), b, where, tabs))
+        parents = tuple(_fill(p, b, f"{where}.parents") for p in parents)
+        return child, parents, _table(entry.get("table"), b, where, tabs)
+    names = entry.get("variables")
+    if not isinstance(names, (list, tuple)):
+        raise FormatError(f"{where}.variables: expected a list of names, got {names!r}")
+    return tuple(_fill(n, b, f"{where}.variables") for n in names), _table(entry.get("table"), b, where, tabs)
 
 
 def _plain_state(s: Any, var: str) -> Any:

@@ -25,7 +25,7 @@ from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.viewpoints import viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
-from chainsearch.search.value import viewpoint_values
+from chainsearch.search.value import view_novelty, viewpoint_values
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
 from chainsearch.world.training import is_free, sample_free_pose
@@ -168,6 +168,11 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
                    n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng)
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
+        if opts.get("novelty", True):
+            # what a look would add: the share of its view no look has covered yet
+            cam = sim.camera
+            near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
+            value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near)
         times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
         k = int(round(sim.robot.pose[2] / (math.pi / 4))) % 8
         start = vp.index[f"{here}#{k}"]
@@ -248,33 +253,60 @@ def _random(sim: _Sim, opts: dict) -> None:
 
 
 def _oracle(sim: _Sim, opts: dict) -> None:
-    """Knows the house: the quickest way to a viewpoint that sees the target (a lower bound)."""
+    """Knows the house: the quickest way to a pose that sees the target (a lower bound).
+
+    Candidate poses are the nodes of the true map's node map, each facing a target object; after
+    the (noisy) move the robot faces the object again from where it really is. If the object is
+    still hidden from there, the next quickest candidate is tried.
+    """
     truth = Camera(false_negative=0.0, false_positive=0.0)
-    grid = _true_grid(sim.house, sim.grid)
-    nm = build_node_map(grid, robot_radius=sim.robot_radius, waypoint_spacing=0.75)
-    vp = viewpoints(nm, n=8)
-    sees = [i for i in range(len(vp)) if sim.target in truth.detect(sim.world, tuple(vp.poses[i]), seed=0).visible_categories]
     sim.look()
     if sim.over:
         return
-    if not sees:
+    targets = sim.house.objects_of(sim.target)
+    if not targets:
         sim.robot.time_s = sim.time_limit
         return
-    here_xy = np.array(sim.robot.pose[:2])
+    grid = _true_grid(sim.house, sim.grid)
+    nm = build_node_map(grid, robot_radius=sim.robot_radius, waypoint_spacing=0.75)
     nodes = list(nm.nodes)
     xy = np.array([nm.nodes[n]["xy"] for n in nodes])
-    here = nodes[int(np.argmin(((xy - here_xy) ** 2).sum(1)))]
-    dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
-    cost = [dist.get(vp.nodes[i], np.inf) / sim.robot.linear_speed
-            + abs((vp.poses[i, 2] - sim.robot.pose[2] + math.pi) % (2 * math.pi) - math.pi) / sim.robot.angular_speed
-            for i in sees]
-    best = sees[int(np.argmin(cost))]
-    sim.go(nm, here, vp.nodes[best], vp.poses[best, 2])
-    sim.look()
-    while not sim.over:  # a miss by the noisy camera: look again
-        sim.robot.turn(sim.robot.pose[2])
-        sim.robot.time_s += 0.5
-        sim.look()
+
+    def facing(p, o):
+        return math.atan2(o.y - p[1], o.x - p[0])
+
+    def sees(pose):
+        return sim.target in truth.detect(sim.world, pose, seed=0).visible_categories
+
+    cand = [(n, facing(xy[k], o)) for k, n in enumerate(nodes) for o in targets
+            if math.hypot(o.x - xy[k][0], o.y - xy[k][1]) <= truth.range_m + 0.5
+            and sees((*xy[k], facing(xy[k], o)))]
+    tried: set = set()
+    while not sim.over:
+        here = nodes[int(np.argmin(((xy - np.array(sim.robot.pose[:2])) ** 2).sum(1)))]
+        dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
+        left = [c for c in cand if c not in tried and c[0] in dist]
+        if not left:
+            sim.robot.time_s = sim.time_limit
+            return
+        cost = [dist[n] / sim.robot.linear_speed + _turn_s(sim.robot.pose[2], yaw, sim.robot.angular_speed)
+                for n, yaw in left]
+        best = left[int(np.argmin(cost))]
+        tried.add(best)
+        sim.go(nm, here, *best)
+        aim = min(targets, key=lambda o: math.hypot(o.x - sim.robot.pose[0], o.y - sim.robot.pose[1]))
+        sim.robot.turn(facing(sim.robot.pose, aim))
+        for _ in range(20):  # a miss by the noisy camera: look again
+            if not sees(sim.robot.pose):
+                break
+            sim.look()
+            if sim.over:
+                return
+            sim.robot.time_s += 0.5
+
+
+def _turn_s(a: float, b: float, speed: float) -> float:
+    return abs((b - a + math.pi) % (2 * math.pi) - math.pi) / speed
 
 
 def _true_grid(house, like):

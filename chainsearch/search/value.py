@@ -15,7 +15,7 @@ import numpy as np
 
 from chainsearch.learning.search_parameters import SearchParameters
 
-__all__ = ["viewpoint_values", "mutual_information_2x2"]
+__all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty"]
 
 
 def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
@@ -101,3 +101,52 @@ def viewpoint_values(
         mi /= n * len(params.categories)
     value = np.where(seen, 0.0, p_target + mi)
     return value, p_target, np.where(seen, 0.0, mi)
+
+
+def view_novelty(
+    poses: np.ndarray,
+    grid,
+    seen: np.ndarray,
+    *,
+    fov: float,
+    range_m: float,
+    near: float = 0.0,
+    n_rays: int = 7,
+    step: float = 0.4,
+) -> np.ndarray:
+    """The fraction of the floor a look from each pose would see that no look has seen yet.
+
+    Rays fan out over the camera's field of view on the occupancy grid and stop at the first
+    occupied cell; their sample points that are not occupied count, and the novelty is the
+    share of them outside ``seen``. A pose whose fan is all seen has novelty 0.
+
+    Parameters
+    ----------
+    poses : ndarray (N, 3)
+        ``(x, y, yaw)`` of each viewpoint.
+    grid : OccupancyGrid
+        The robot's map (occupied cells block the rays; unknown cells do not).
+    seen : ndarray of bool, grid-shaped
+        Floor cells already in view of a past look.
+    fov, range_m : float
+        The camera's field of view (radians) and range (metres).
+    near : float
+        The nearest floor distance in view (the camera's lowest elevation hides the floor
+        closer than this).
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    if not len(poses):
+        return np.zeros(0)
+    ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]  # (N, A)
+    dist = np.arange(max(near, step), range_m + 1e-9, step)  # (D,)
+    x = poses[:, 0, None, None] + np.cos(ang)[:, :, None] * dist  # (N, A, D)
+    y = poses[:, 1, None, None] + np.sin(ang)[:, :, None] * dist
+    rc = grid.world_to_cell(np.stack([x.ravel(), y.ravel()], axis=1))
+    rows, cols = rc[:, 0].reshape(x.shape), rc[:, 1].reshape(x.shape)
+    inside = (rows >= 0) & (rows < grid.shape[0]) & (cols >= 0) & (cols < grid.shape[1])
+    r, c = np.clip(rows, 0, grid.shape[0] - 1), np.clip(cols, 0, grid.shape[1] - 1)
+    occupied = (grid.data[r, c] >= 50) | ~inside
+    open_ = np.cumsum(occupied, axis=2) == 0  # before the first occupied cell of the ray
+    new = open_ & ~seen[r, c]
+    counted = open_.sum(axis=(1, 2))
+    return np.where(counted > 0, new.sum(axis=(1, 2)) / np.maximum(counted, 1), 0.0)
