@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import tempfile
+from collections.abc import Callable
+from contextlib import contextmanager
+from functools import wraps
 from pathlib import Path
 
 import numpy as np
@@ -91,3 +95,31 @@ def read_document(path: str | os.PathLike, what: str, *, yaml: bool = False):
         raise FormatError(
             f"{path}: not a valid {kind} document: truncated (not a complete {kind} document) or corrupted ({exc})"
         ) from None
+
+
+@contextmanager
+def paused_gc():
+    """Pause the cyclic garbage collector for a block that allocates many small objects.
+
+    Building a model of tens of thousands of variables creates no reference cycles worth
+    collecting, but triggers full collections that scan the whole heap: about 40% of the build
+    time. Reference counting still frees everything as usual.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def without_gc(fn: Callable) -> Callable:
+    """Decorator form of :func:`paused_gc`."""
+
+    @wraps(fn)
+    def wrapper(*args, **kwargs):
+        with paused_gc():
+            return fn(*args, **kwargs)
+
+    return wrapper

@@ -176,6 +176,48 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot)
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    import glob
+    import time
+
+    from chainsearch._datasets import dataset_path
+    from chainsearch._utils import atomic_write_bytes
+    from chainsearch.experiments import plot_times, run, summary
+    from chainsearch.world import House
+
+    patterns = args.houses or [str(dataset_path("houses", "eval") / "*.json")]
+    files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
+    houses = [House.load(f) for f in files]
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
+          f"{args.jobs} jobs, time limit {args.time_limit:.0f} s")
+    t0 = time.perf_counter()
+    df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
+             time_limit=args.time_limit, checkpoint=args.checkpoint)
+    wall = time.perf_counter() - t0
+    if args.output:
+        import io
+
+        buf = io.BytesIO()
+        df.to_parquet(buf, index=False)
+        atomic_write_bytes(args.output, buf.getvalue())
+        print(f"wrote {args.output}")
+    table = summary(df)
+    with pd_options():
+        print(table.round(3).to_string())
+    if args.figure:
+        plot_times(df, path=args.figure, time_limit=args.time_limit)
+        print(f"wrote {args.figure}")
+    print(f"wall time {wall / 60:.1f} min")
+    return 0
+
+
+def pd_options():
+    import pandas as pd
+
+    return pd.option_context("display.width", 200, "display.max_columns", 20)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="chainsearch", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -225,6 +267,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, default=600.0, help="simulated seconds")
     p.add_argument("--plot", default=None, metavar="FILE.png")
     p.set_defaults(func=_cmd_search)
+
+    p = sub.add_parser("experiment", help="many trials over houses and methods: Tables 1-2 and Fig. 4")
+    p.add_argument("--houses", nargs="*", default=None, metavar="GLOB",
+                   help="house specs (default: the 60 shipped evaluation houses)")
+    p.add_argument("--trials", type=int, default=10, help="trials per house (default 10)")
+    p.add_argument("--methods", default="chain-graph,coverage,random,oracle",
+                   help="comma-separated (default chain-graph,coverage,random,oracle)")
+    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-limit", type=float, default=600.0, help="simulated seconds (default 600)")
+    p.add_argument("--checkpoint", default=None, metavar="FILE.jsonl",
+                   help="append finished trials here and skip those already in it")
+    p.add_argument("-o", "--output", default=None, metavar="FILE.parquet")
+    p.add_argument("--figure", default=None, metavar="FILE.png", help="the search-time histograms")
+    p.set_defaults(func=_cmd_experiment)
 
     p = sub.add_parser("demo", help="the main job: a search in a shipped house, with a picture")
     p.add_argument("--plot", default="demo-search.png", metavar="FILE.png")

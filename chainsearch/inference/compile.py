@@ -30,6 +30,7 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from chainsearch._utils import without_gc
 from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
 from chainsearch.inference.exact import _lwf, check_evidence
 from chainsearch.model.chain_graph import ChainGraph
@@ -392,6 +393,7 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
     )
 
 
+@without_gc
 def compile_model(
     g: ChainGraph,
     evidence: Mapping[str, Hashable] | None = None,

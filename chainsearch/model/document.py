@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from chainsearch._utils import atomic_write_text, read_document
+from chainsearch._utils import atomic_write_text, read_document, without_gc
 from chainsearch.exceptions import FormatError, ModelError
 from chainsearch.model.chain_graph import ChainGraph
 
@@ -115,6 +115,7 @@ def _table(value: Any, b: Mapping, where: str, tables: Mapping[str, Any]) -> Any
     return value
 
 
+@without_gc
 def build_model(
     document: Mapping[str, Any],
     *,

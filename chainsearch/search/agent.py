@@ -155,7 +155,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     if sim.target not in params.categories:
         raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
     sim.look()
-    plan = None
+    plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     while not sim.over:
         t0 = _time.perf_counter()
         nm, here = sim.node_map()
@@ -184,11 +184,17 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             # the planner's moves: the quickest viewpoints, and every valuable one from the start
             nb = [row for row in order]
             nb[start] = np.flatnonzero((value > 0) & (np.arange(len(value)) != start))
+            # the last plan's rest competes with the new plans, so the robot keeps to its course
+            # unless the new posterior offers a better one
+            warm = None
+            if opts.get("warm_start", False) and plan_ids and plan_ids[0] == vp.ids[start]:
+                warm = [vp.index[v] for v in plan_ids if v in vp.index]
             plan = aco.plan_search_path(value, times, start=start, neighbours=nb,
                                         max_steps=min(opts.get("horizon", 12), len(value) - 1),
                                         seed=sim.rng, iterations=opts.get("aco_iterations", 40),
-                                        objective=opts.get("objective", "expected-time"))
+                                        objective=opts.get("objective", "expected-time"), warm_start=warm)
             nxt = int(plan.path[1]) if len(plan.path) > 1 else start
+            plan_ids = [vp.ids[i] for i in plan.path[1:]]
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
                 score = np.where(times[start] > 0, value / times[start], 0.0)
