@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import check_random_state
+from chainsearch._utils import atomic_write_text, check_random_state
 from chainsearch.exceptions import DataError
 
 __all__ = ["run", "summary", "plan_trials", "load_checkpoint", "spl", "plot_times", "COLUMNS"]
@@ -143,6 +143,10 @@ def run(
     jobs = [(docs[p["house"]], m, p) for p in plans for m in methods if (names[p["house"]], p["trial"], m) not in have]
     rows = [r for r in done.to_dict("records") if r["method"] in methods]
     bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
+    if checkpoint is not None and Path(checkpoint).exists():
+        text = Path(checkpoint).read_text()
+        if text and not text.endswith("\n"):  # drop the torn last record before appending
+            atomic_write_text(checkpoint, text[: text.rfind("\n") + 1])
     out = open(checkpoint, "a") if checkpoint is not None else None
     try:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(

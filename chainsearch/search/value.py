@@ -112,7 +112,7 @@ def view_novelty(
     range_m: float,
     near: float = 0.0,
     n_rays: int = 7,
-    step: float = 0.4,
+    step: float | None = None,
 ) -> np.ndarray:
     """The fraction of the floor a look from each pose would see that no look has seen yet.
 
@@ -133,12 +133,17 @@ def view_novelty(
     near : float
         The nearest floor distance in view (the camera's lowest elevation hides the floor
         closer than this).
+    n_rays, step
+        The fan's rays and the spacing of their sample points (default: the grid's
+        resolution, so that no wall one cell thick is stepped over).
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     if not len(poses):
         return np.zeros(0)
     ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]  # (N, A)
-    dist = np.arange(max(near, step), range_m + 1e-9, step)  # (D,)
+    step = grid.resolution if step is None else step
+    dist = np.arange(step, range_m + 1e-9, step)  # (D,): the rays start at the camera
+    counts = dist >= near  # the floor nearer than ``near`` is out of view, but still blocks
     x = poses[:, 0, None, None] + np.cos(ang)[:, :, None] * dist  # (N, A, D)
     y = poses[:, 1, None, None] + np.sin(ang)[:, :, None] * dist
     rc = grid.world_to_cell(np.stack([x.ravel(), y.ravel()], axis=1))
@@ -146,7 +151,7 @@ def view_novelty(
     inside = (rows >= 0) & (rows < grid.shape[0]) & (cols >= 0) & (cols < grid.shape[1])
     r, c = np.clip(rows, 0, grid.shape[0] - 1), np.clip(cols, 0, grid.shape[1] - 1)
     occupied = (grid.data[r, c] >= 50) | ~inside
-    open_ = np.cumsum(occupied, axis=2) == 0  # before the first occupied cell of the ray
+    open_ = (np.cumsum(occupied, axis=2) == 0) & counts  # before the first occupied cell of the ray
     new = open_ & ~seen[r, c]
     counted = open_.sum(axis=(1, 2))
     return np.where(counted > 0, new.sum(axis=(1, 2)) / np.maximum(counted, 1), 0.0)

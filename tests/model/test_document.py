@@ -101,3 +101,40 @@ def test_shipped_example_model_loads():
     g = cs.load_model(dataset_path("models", "two-viewpoints.yaml"))
     assert len(g) == 10 and g.states("E[mug,1]") == ("no", "yes")
     g.validate()
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=chain_graphs())
+def test_the_one_pass_build_keeps_the_checks_for_later_calls(g):
+    # build_model fills the model in one pass; later add_* calls must see the same structure
+    built = cs.build_model(cs.to_document(g))
+    assert built.chain_components() == g.chain_components()
+    for a in g.variables:
+        for b in g.variables:
+            if a >= b:
+                continue
+            outcomes = []
+            for model in (g.copy(), built.copy()):
+                try:
+                    model.add_potential([a, b], np.ones((model.cardinality(a), model.cardinality(b))))
+                    outcomes.append(model.chain_components())
+                except cs.ModelError:
+                    outcomes.append("refused")
+            assert outcomes[0] == outcomes[1], (a, b)
+
+
+@pytest.mark.parametrize(
+    "patch, match",
+    [
+        # a family whose second member closes a partially directed cycle
+        ({"cpds": [{"child": "V[{v}]", "parents": ["E[mug,0]"], "for": {"v": [0, 1]}, "table": [[0.5, 0.5], [0.5, 0.5]]},
+                   {"child": "E[mug,0]", "parents": ["V[2]"], "table": "@E|V[mug]"}]}, r"cpds\[1\]: .*cycle"),
+        # a family member with rows that do not sum to one
+        ({"cpds": [{"child": "E[{c},0]", "parents": ["V[0]"], "for": {"c": ["mug", "cup"]}, "table": [[0.5, 0.6], [0.5, 0.5]]}]},
+         r"cpds\[0\]: .*sum to 1"),
+        ({"variables": [{"name": "V[{v}]", "for": {"v": [0, 0]}, "states": ["a"]}]}, r"variables\[0\]: .*already used"),
+    ],
+)
+def test_errors_found_in_one_pass_still_name_the_entry(patch, match):
+    with pytest.raises(cs.ModelError, match=match):
+        cs.build_model({**TEMPLATE, **patch})

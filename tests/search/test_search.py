@@ -77,3 +77,57 @@ def test_unknown_method_and_target():
         run_trial(h, target="mug", method="teleport")
     with pytest.raises(cs.ChainsearchError, match="not a category"):
         run_trial(h, target="unicorn", method="chain-graph", time_limit=5)
+
+
+def start_in_room_of(house, category, seed=0):
+    """A free pose in the room of the (only) object of ``category``."""
+    from chainsearch.world.training import is_free
+
+    (obj,) = house.objects_of(category)
+    room = house.rooms[house.room_at((obj.x, obj.y))]
+    rng = np.random.default_rng(seed)
+    xmin, ymin, xmax, ymax = room.shape.bounds
+    for _ in range(2000):
+        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+        if house.room_at((x, y)) == house.room_at((obj.x, obj.y)) and is_free(house, x, y, 0.3):
+            return (float(x), float(y), float(rng.integers(8)) * math.pi / 4)
+    pytest.skip(f"no free pose in the room of the {category}")
+
+
+@pytest.mark.parametrize("target", ["refrigerator", "toilet"])
+@pytest.mark.parametrize("method", ["chain-graph", "coverage", "random", "oracle", "greedy", "probability-only"])
+def test_each_method_finds_a_target_placed_in_the_start_room(house, method, target):
+    start = start_in_room_of(house, target)
+    r = run_trial(house, target=target, start=start, method=method, seed=2, time_limit=300)
+    assert r.found and r.time_s < 300
+    assert r.path[0][:2] == pytest.approx(start[:2])
+
+
+def test_the_oracle_is_never_slower_than_another_method_on_the_same_trial(house):
+    for k, target in enumerate(["soap", "hair dryer", "teddy bear"]):
+        start = start_in_room_of(house, "kettle", seed=k)
+        oracle = run_trial(house, target=target, start=start, method="oracle", seed=k, time_limit=300)
+        assert oracle.found
+        for method in ["chain-graph", "coverage", "random"]:
+            other = run_trial(house, target=target, start=start, method=method, seed=k, time_limit=300)
+            assert oracle.time_s <= other.time_s + 1e-9, (target, method, oracle.time_s, other.time_s)
+
+
+def test_view_novelty_counts_the_unseen_floor_in_front_of_each_pose():
+    from chainsearch.maps import OccupancyGrid
+    from chainsearch.search.value import view_novelty
+
+    data = np.zeros((100, 100), dtype=np.int8)
+    data[:, 60] = 100  # a wall at x = 3 m
+    grid = OccupancyGrid(data, 0.05, (0.0, 0.0, 0.0))
+    seen = np.zeros(grid.shape, dtype=bool)
+    poses = np.array([[1.0, 2.5, 0.0], [1.0, 2.5, math.pi], [2.9, 2.5, 0.0]])
+    fresh = view_novelty(poses, grid, seen, fov=math.radians(45), range_m=4.0)
+    np.testing.assert_allclose(fresh, 1.0)
+    seen[:, :60] = True  # everything left of the wall
+    after = view_novelty(poses, grid, seen, fov=math.radians(45), range_m=4.0)
+    assert after[0] == 0.0  # the wall hides what lies behind it
+    assert after[1] == 0.0
+    assert after[2] == 0.0  # facing the wall from close: nothing new, nothing counted
+    seen[:, :30] = False
+    assert view_novelty(poses[1:2], grid, seen, fov=math.radians(45), range_m=4.0)[0] > 0.9

@@ -1,0 +1,83 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import chainsearch as cs
+from chainsearch.experiments import COLUMNS, load_checkpoint, plan_trials, plot_times, run, summary
+from chainsearch.world import generate_house
+
+
+@pytest.fixture(scope="module")
+def houses():
+    return [generate_house(0, seed=21), generate_house(2, seed=4)]
+
+
+def test_every_method_gets_the_same_starts_and_targets(houses):
+    df = run(houses, methods=["oracle", "random"], n_trials=2, seed=3, n_jobs=2, time_limit=40, progress=False)
+    assert list(df.columns) == COLUMNS + ["SPL"]
+    assert len(df) == 2 * 2 * 2
+    by = {m: d.sort_values(["house", "trial"]) for m, d in df.groupby("method")}
+    for col in ("house", "trial", "target"):
+        assert by["oracle"][col].tolist() == by["random"][col].tolist()
+    assert [list(s) for s in by["oracle"]["start"]] == [list(s) for s in by["random"]["start"]]
+    assert ((df["SPL"] >= 0) & (df["SPL"] <= 1)).all()
+    assert (df.loc[df["method"] == "oracle", "SPL"] == df.loc[df["method"] == "oracle", "found"]).all()
+    table = summary(df)
+    assert table.loc["oracle", "x oracle"] == 1.0
+    assert table.loc["random", "trials"] == 4
+
+
+def test_plans_are_reproducible_and_targets_are_in_the_house(houses):
+    a, b = plan_trials(houses, 3, seed=1), plan_trials(houses, 3, seed=1)
+    assert a == b
+    for p in a:
+        assert p["target"] in houses[p["house"]].categories
+
+
+def test_a_checkpoint_resumes_without_rerunning(tmp_path, houses):
+    ck = tmp_path / "trials.jsonl"
+    first = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
+    lines = ck.read_text().splitlines()
+    assert len(lines) == 2
+    # a torn last line (the run was stopped while writing) is ignored, and only the missing trial runs
+    ck.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    again = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
+    pd.testing.assert_frame_equal(first.drop(columns="compute_s"), again.drop(columns="compute_s"))
+    assert len(load_checkpoint(ck)) == 2
+
+
+def test_a_corrupt_checkpoint_is_refused(tmp_path, houses):
+    ck = tmp_path / "trials.jsonl"
+    ck.write_text("not json\n" + json.dumps({"house": "x"}) + "\n")
+    with pytest.raises(cs.DataError, match="line 1"):
+        run(houses[:1], methods=["oracle"], n_trials=1, progress=False, checkpoint=ck)
+
+
+def test_bad_arguments_are_refused(houses):
+    with pytest.raises(cs.DataError, match="teleport"):
+        run(houses, methods=["teleport"], n_trials=1, progress=False)
+    with pytest.raises(cs.DataError, match="n_trials"):
+        run(houses, methods=["oracle"], n_trials=0, progress=False)
+
+
+def test_the_dask_backend_runs_the_same_trials(houses):
+    distributed = pytest.importorskip("distributed")
+    from joblib import parallel_config
+
+    local = run(houses[:1], methods=["oracle", "random"], n_trials=2, seed=5, time_limit=30, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster), parallel_config(backend="dask"):
+        remote = run(houses[:1], methods=["oracle", "random"], n_trials=2, seed=5, time_limit=30, progress=False)
+    cols = ["house", "trial", "target", "method", "found", "time_s", "area_m2", "path_length_m"]
+    pd.testing.assert_frame_equal(local[cols], remote[cols])
+
+
+def test_the_time_histograms_are_drawn(tmp_path, houses):
+    df = run(houses[:1], methods=["oracle", "random"], n_trials=2, seed=0, time_limit=30, progress=False)
+    out = tmp_path / "fig4.png"
+    fig = plot_times(df, path=out, time_limit=30)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [ax.get_title().split(":")[0] for ax in fig.axes] == ["oracle", "random"]
+    assert np.isclose(sum(p.get_height() for p in fig.axes[1].patches), 2)
