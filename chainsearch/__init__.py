@@ -46,7 +46,7 @@ from chainsearch.model import (
     to_pgmpy,
 )
 
-from chainsearch import aco, search, world  # noqa: E402  (subpackages, as cs.world, cs.search, cs.aco)
+from chainsearch import aco, experiments, search, world  # noqa: E402  (subpackages: cs.world, cs.search, ...)
 
 __version__ = "0.1.0"
 
@@ -92,5 +92,6 @@ __all__ = [
     "aco",
     "world",
     "search",
+    "experiments",
     "__version__",
 ]

@@ -20,11 +20,14 @@ import pandas as pd
 from chainsearch._utils import atomic_write_text, check_random_state
 from chainsearch.exceptions import DataError
 
-__all__ = ["run", "summary", "plan_trials", "load_checkpoint", "spl", "plot_times", "COLUMNS"]
+__all__ = ["run", "summary", "plan_trials", "load_checkpoint", "spl", "plot_times", "COLUMNS", "PHASES"]
+
+#: The phases of a model-based replan whose compute seconds a result row carries.
+PHASES = ("map", "model", "inference", "value", "plan")
 
 #: The columns of a result table, in order (``SPL`` is added when the oracle ran).
 COLUMNS = ["house", "trial", "target", "start", "method", "found", "time_s", "area_m2", "path_length_m",
-           "replans", "compute_s"]
+           "replans", "compute_s", *(f"{p}_s" for p in PHASES)]
 
 
 def plan_trials(houses, n_trials: int, seed) -> list[dict]:
@@ -57,7 +60,7 @@ def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: d
     return {"house": house.name, "trial": plan["trial"], "target": plan["target"],
             "start": [float(v) for v in plan["start"]], "method": method, "found": bool(r.found),
             "time_s": r.time_s, "area_m2": r.area_m2, "path_length_m": r.path_length_m, "replans": int(r.replans),
-            "compute_s": r.compute_s}
+            "compute_s": r.compute_s, **{f"{p}_s": float(r.timings.get(p, 0.0)) for p in PHASES}}
 
 
 def load_checkpoint(path: str | os.PathLike) -> pd.DataFrame:
@@ -114,7 +117,8 @@ def run(
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`COLUMNS`, and ``SPL`` (success weighted by the oracle's path length over
+        Columns :data:`COLUMNS` (``map_s`` ... ``plan_s``: compute seconds by phase of the
+        replans, zero for methods that do not replan), and ``SPL`` (success weighted by the oracle's path length over
         the path taken) when ``"oracle"`` is among the methods.
 
     Examples

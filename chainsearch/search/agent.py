@@ -67,6 +67,7 @@ class TrialResult:
     path: list = field(repr=False)
     replans: int
     compute_s: float
+    timings: dict = field(repr=False, default_factory=dict)
     detections: list = field(repr=False, default_factory=list)
     grid: object = field(repr=False, default=None)
     node_map: object = field(repr=False, default=None)
@@ -92,8 +93,15 @@ class _Sim:
         self.reported = False
         self.replans = 0
         self.compute = 0.0  # seconds spent modelling and planning
+        self.timings: dict[str, float] = {}  # the same, by phase of the replan
         self.last_node_map = None
         self.on_look = None
+
+    def lap(self, phase: str, since: float) -> float:
+        """Charge the time since ``since`` to ``phase``; returns now."""
+        now = _time.perf_counter()
+        self.timings[phase] = self.timings.get(phase, 0.0) + now - since
+        return now
 
     @property
     def over(self) -> bool:
@@ -157,16 +165,19 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     while not sim.over:
-        t0 = _time.perf_counter()
+        t0 = t = _time.perf_counter()
         nm, here = sim.node_map()
         vp = viewpoints(nm, n=8)
         links = vp.links(opts.get("links", "aligned"))
         obs = _observed_viewpoints(sim, vp)
+        t = sim.lap("map", t)
         g = environment_model(vp.ids, links, params, target=sim.target, observed=list(obs),
                               pairwise=opts.get("pairwise", "ratio"), strength=opts.get("strength", 1.0))
         ev = detection_evidence(obs, params.categories)
+        t = sim.lap("model", t)
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
                    n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng)
+        t = sim.lap("inference", t)
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
         if opts.get("novelty", True):
             # what a look would add: the share of its view no look has covered yet
@@ -178,6 +189,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         start = vp.index[f"{here}#{k}"]
         # from the robot's own viewpoint every move costs at least a little
         value[start] = 0.0
+        t = sim.lap("value", t)
         if use_aco:
             k_nb = min(opts.get("candidates", 16), len(value) - 1)
             order = np.argsort(times + np.diag(np.full(len(value), np.inf)), axis=1, kind="stable")[:, :k_nb]
@@ -200,6 +212,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                 score = np.where(times[start] > 0, value / times[start], 0.0)
             score[start] = -1
             nxt = int(np.argmax(score))
+        sim.lap("plan", t)
         sim.compute += _time.perf_counter() - t0
         sim.replans += 1
         if nxt == start or value.max() <= 0:
@@ -413,6 +426,7 @@ def run_trial(
         path=list(sim.robot.trajectory),
         replans=sim.replans,
         compute_s=sim.compute if sim.compute else wall,
+        timings=dict(sim.timings),
         detections=list(sim.observations),
         grid=sim.grid,
         node_map=sim.last_node_map,
