@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/search.py            # 12 houses x 5 trials, all methods, 2 jobs
     .venv/bin/python benchmarks/search.py --replan   # one replan's model and inference, against
                                                      # building the model one call at a time
+    .venv/bin/python benchmarks/search.py --skip-replan --methods chain-graph --option strength=0.5
 
 The reduced experiment prints the paper's Tables 1-2 per method (mean and SD of search time and
 floor area seen), success, SPL, the ratio to the oracle, the chain-graph method's time over
@@ -12,6 +13,7 @@ coverage's and random's, and the compute per replan by phase.
 from __future__ import annotations
 
 import argparse
+import ast
 import sys
 import time
 from pathlib import Path
@@ -30,23 +32,28 @@ from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, e
 from chainsearch.world import House  # noqa: E402
 
 
-def reduced_experiment(n_houses: int, n_trials: int, jobs: int, time_limit: float) -> None:
+def reduced_experiment(n_houses: int, n_trials: int, jobs: int, time_limit: float, methods=None, **options) -> None:
     files = sorted(Path(dataset_path("houses", "eval")).glob("*.json"))
     step = max(1, len(files) // n_houses)
     houses = [House.load(f) for f in files[::step][:n_houses]]
-    methods = cs.search.methods()
-    print(f"{len(houses)} houses x {n_trials} trials x {len(methods)} methods, {jobs} jobs, time limit {time_limit:.0f} s")
+    methods = methods or cs.search.methods()
+    print(f"{len(houses)} houses x {n_trials} trials x {len(methods)} methods, {jobs} jobs, time limit "
+          f"{time_limit:.0f} s, options {options or 'none'}")
     t0 = time.perf_counter()
-    df = run(houses, methods=methods, n_trials=n_trials, seed=1, n_jobs=jobs, time_limit=time_limit, progress=False)
+    df = run(houses, methods=methods, n_trials=n_trials, seed=1, n_jobs=jobs, time_limit=time_limit, progress=False,
+             **options)
     wall = time.perf_counter() - t0
     table = summary(df)
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(3).to_string())
     mean = table["time mean (s)"]
-    for base in ("coverage", "random"):
-        print(f"chain-graph mean time / {base}: {mean['chain-graph'] / mean[base]:.3f}")
-    for m in ("probability-only", "greedy"):
-        print(f"ablation {m}: mean time {mean[m]:.1f} s against chain-graph {mean['chain-graph']:.1f} s")
+    if "chain-graph" in mean:
+        for base in ("coverage", "random"):
+            if base in mean:
+                print(f"chain-graph mean time / {base}: {mean['chain-graph'] / mean[base]:.3f}")
+        for m in ("probability-only", "greedy"):
+            if m in mean:
+                print(f"ablation {m}: mean time {mean[m]:.1f} s against chain-graph {mean['chain-graph']:.1f} s")
     model_based = df[df["replans"] > 0]
     per = model_based.groupby("method")[[f"{p}_s" for p in PHASES]].sum().div(
         model_based.groupby("method")["replans"].sum(), axis=0) * 1000
@@ -117,10 +124,23 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--time-limit", type=float, default=600.0)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--methods", default=None, help="comma-separated (default: every method)")
+    ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                    help="a method option, e.g. strength=0.5 (repeatable)")
+    ap.add_argument("--skip-replan", action="store_true", help="only the reduced experiment")
     args = ap.parse_args()
-    replan_cost(args.repeats)
+    options = {}
+    for item in args.option:
+        key, _, text = item.partition("=")
+        try:
+            options[key] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            options[key] = text
+    if not args.skip_replan:
+        replan_cost(args.repeats)
     if not args.replan:
-        reduced_experiment(args.houses, args.trials, args.jobs, args.time_limit)
+        methods = args.methods.split(",") if args.methods else None
+        reduced_experiment(args.houses, args.trials, args.jobs, args.time_limit, methods, **options)
 
 
 if __name__ == "__main__":

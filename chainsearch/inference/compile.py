@@ -278,6 +278,7 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
     for k in range(K):
         unary[k, : cards[k]] = 0.0
     merged: dict[tuple[int, ...], np.ndarray] = {}
+    logs: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, np.ndarray]] = {}  # tables are shared
     with np.errstate(divide="ignore"):
         for scope, table in flat.factors:
             if any(v in ev_kept for v in scope):
@@ -287,9 +288,13 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
             if not scope:
                 continue  # a constant
             slots = [kslot[index[v]] for v in scope]
-            perm = np.argsort(slots)
-            key = tuple(int(slots[p]) for p in perm)
-            lt = np.log(np.transpose(table, perm))
+            perm = tuple(sorted(range(len(slots)), key=slots.__getitem__))
+            key = tuple(slots[p] for p in perm)
+            hit = logs.get((id(table), perm))
+            if hit is None or hit[0] is not table:
+                hit = (table, np.log(np.transpose(table, perm)))
+                logs[(id(table), perm)] = hit
+            lt = hit[1]
             if len(key) == 1:
                 unary[key[0], : cards[key[0]]] += lt
             elif key in merged:

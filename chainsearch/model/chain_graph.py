@@ -111,11 +111,27 @@ class ChainGraph:
         self._position: dict[str, int] = {}  # insertion index of each variable
         self._factors: list[Factor] = []
         self._cpd_of: dict[str, int] = {}
-        self._graph = nx.DiGraph()
+        self._nx = nx.DiGraph()
+        self._lazy_edges: list[tuple[str, str, bool]] | None = None  # see _graph
         self._components = _Components()
         self._version = 0  # bumped on every change; caches key on it
         self._memo: dict[int, tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
         self._components_cache: tuple[int, list[frozenset[str]]] | None = None
+
+    @property
+    def _graph(self) -> nx.DiGraph:
+        # A model filled in one pass (_add_many) makes its networkx graph on first use: inference
+        # reads the factors, so the graph of a model built only to be sampled is never made.
+        if self._lazy_edges is not None:
+            g = nx.DiGraph()
+            g.add_nodes_from((v, {"states": st}) for v, st in self._states.items())
+            g.add_edges_from((u, v, {"undirected": und}) for u, v, und in self._lazy_edges)
+            self._nx, self._lazy_edges = g, None
+        return self._nx
+
+    @_graph.setter
+    def _graph(self, g: nx.DiGraph) -> None:
+        self._nx, self._lazy_edges = g, None
 
     @contextmanager
     def _bulk(self):
@@ -304,28 +320,27 @@ class ChainGraph:
         self._position = {v: i for i, v in enumerate(states_of)}
         self._factors = factors
         self._cpd_of = cpd_of
-        self._graph.add_nodes_from((v, {"states": st}) for v, st in states_of.items())
         comps = self._components
         comps.parent = {v: v for v in states_of}
         comps.members = {v: [v] for v in states_of}
-        edges = []
+        edges: list[tuple[str, str, bool]] = []
         for f in factors:
             vs = f.variables
             if f.kind == "cpd":
-                edges.extend((p, f.child, {"undirected": False}) for p in vs[:-1])
+                edges.extend((p, f.child, False) for p in vs[:-1])
             else:
                 for i, a in enumerate(vs):
                     for b in vs[i + 1 :]:
-                        edges.append((a, b, {"undirected": True}))
-                        edges.append((b, a, {"undirected": True}))
+                        edges.append((a, b, True))
+                        edges.append((b, a, True))
                         comps.union(a, b)
-        self._graph.add_edges_from(edges)
+        self._nx, self._lazy_edges = None, edges  # type: ignore[assignment]
         comps.emits = {comps.find(p) for f in factors if f.kind == "cpd" for p in f.variables[:-1]}
         self._version += 1
         # the structural checks, over the whole graph at once
         comp_index = {v: i for i, c in enumerate(self.chain_components()) for v in c}
-        for u, v, data in edges:
-            if not data["undirected"] and comp_index[u] == comp_index[v]:
+        for u, v, undirected in edges:
+            if not undirected and comp_index[u] == comp_index[v]:
                 raise ModelError(f"directed edge {u} -> {v} lies inside a chain component")
 
     def _commit(self, factor: Factor) -> None:
@@ -565,12 +580,13 @@ class ChainGraph:
     def component_parents(self, component: Iterable[str]) -> tuple[str, ...]:
         """Parents of a chain component: tails of directed edges into it from outside."""
         comp = set(self._check_names(component, "component_parents"))
-        pred = self._graph.pred
         out: dict[str, None] = {}
         for v in sorted(comp, key=self._position.__getitem__):
-            for p, d in pred[v].items():
-                if not d["undirected"] and p not in comp:
-                    out[p] = None
+            i = self._cpd_of.get(v)  # a variable's directed parents are its CPD's parents
+            if i is not None:
+                for p in self._factors[i].variables[:-1]:
+                    if p not in comp:
+                        out[p] = None
         return tuple(out)
 
     # ------------------------------------------------------------------ misc
