@@ -54,7 +54,7 @@ def reduced_experiment(n_houses: int, n_trials: int, jobs: int, time_limit: floa
         for m in ("probability-only", "greedy"):
             if m in mean:
                 print(f"ablation {m}: mean time {mean[m]:.1f} s against chain-graph {mean['chain-graph']:.1f} s")
-    model_based = df[df["replans"] > 0]
+    model_based = df[(df["replans"] > 0) & (df[[f"{p}_s" for p in PHASES]].sum(axis=1) > 0)]
     per = model_based.groupby("method")[[f"{p}_s" for p in PHASES]].sum().div(
         model_based.groupby("method")["replans"].sum(), axis=0) * 1000
     print("compute per replan (ms), by phase:")
