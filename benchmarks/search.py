@@ -28,7 +28,8 @@ import chainsearch as cs  # noqa: E402
 from chainsearch._datasets import dataset_path  # noqa: E402
 from chainsearch.experiments import PHASES, run, summary  # noqa: E402
 from chainsearch.model.document import _resolve  # noqa: E402
-from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, environment_model  # noqa: E402
+from chainsearch.search.model import (  # noqa: E402
+    ENVIRONMENT_TEMPLATE, detection_evidence, environment_inputs, environment_model)
 from chainsearch.world import House  # noqa: E402
 
 
@@ -88,15 +89,8 @@ def replan_cost(repeats: int) -> None:
 
     # the reference's items: what the document builder expands, added one call at a time
     g0 = environment_model(ids, links, params, target="toothbrush", observed=list(obs))
-    index = {"viewpoints": ids, "observed": list(obs), "unobserved": [v for v in ids if v not in obs],
-             "categories": list(params.categories), "target": ["toothbrush"], "rooms": list(params.rooms),
-             "links": [[ids[i], ids[j]] for i, j in links]}
-    tables = {"room_prior": params.room_prior, "room_pair": cs.search.model.pairwise_table(params),
-              "O|E": params.detection}
-    for c, cat in enumerate(params.categories):
-        p = params.object_given_room[:, c]
-        tables[f"E|V[{cat}]"] = np.stack([1 - p, p], axis=1)
-    items = _resolve(ENVIRONMENT_TEMPLATE, index, tables)
+    index, tables = environment_inputs(ids, links, params, target="toothbrush", observed=list(obs))
+    items = {k: [item for _, item in v] for k, v in _resolve(ENVIRONMENT_TEMPLATE, index, tables).items()}
 
     def reference():
         g = _one_at_a_time(items)

@@ -203,7 +203,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         atomic_write_bytes(args.output, buf.getvalue())
         print(f"wrote {args.output}")
     table = summary(df)
-    with pd_options():
+    with _wide_tables():
         print(table.round(3).to_string())
     if args.figure:
         plot_times(df, path=args.figure, time_limit=args.time_limit)
@@ -212,7 +212,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
-def pd_options():
+def _wide_tables():
     import pandas as pd
 
     return pd.option_context("display.width", 200, "display.max_columns", 20)

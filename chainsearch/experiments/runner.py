@@ -139,13 +139,22 @@ def run(
         raise DataError(f"methods: unknown {bad}; expected names from {known()}")
     if n_trials < 1:
         raise DataError(f"n_trials: expected at least 1, got {n_trials}")
+    if not len(houses):
+        raise DataError("houses: expected at least one house, got none")
     plans = plan_trials(houses, n_trials, seed)
     docs = [h.to_dict() for h in houses]
     names = [h.name for h in houses]
+    def key(house, trial, method, target, start):
+        return house, trial, method, target, tuple(round(float(v), 9) for v in start)
+
+    wanted = {key(names[p["house"]], p["trial"], m, p["target"], p["start"]) for p in plans for m in methods}
     done = load_checkpoint(checkpoint) if checkpoint is not None else pd.DataFrame(columns=COLUMNS)
-    have = set(zip(done["house"], done["trial"], done["method"]))
-    jobs = [(docs[p["house"]], m, p) for p in plans for m in methods if (names[p["house"]], p["trial"], m) not in have]
-    rows = [r for r in done.to_dict("records") if r["method"] in methods]
+    # a checkpoint may hold other trials (a larger run, another seed): keep only this run's
+    rows = [r for r in done.to_dict("records")
+            if key(r["house"], r["trial"], r["method"], r["target"], r["start"]) in wanted]
+    have = {key(r["house"], r["trial"], r["method"], r["target"], r["start"]) for r in rows}
+    jobs = [(docs[p["house"]], m, p) for p in plans for m in methods
+            if key(names[p["house"]], p["trial"], m, p["target"], p["start"]) not in have]
     bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
     if checkpoint is not None and Path(checkpoint).exists():
         text = Path(checkpoint).read_text()

@@ -51,6 +51,24 @@ def _as_table(table: Any, what: str) -> np.ndarray:
     return arr
 
 
+def _check_states(name: str, states: Any) -> tuple[Hashable, ...]:
+    """The state labels of variable ``name`` as a tuple: at least one, hashable, distinct."""
+    if isinstance(states, (str, bytes)) or not isinstance(states, Iterable):
+        raise ModelError(f"variable {name!r}: expected a sequence of state labels, got {states!r}")
+    states = tuple(states)
+    if not states:
+        raise ModelError(f"variable {name!r}: expected at least one state, got an empty list")
+    try:
+        unique = len(set(states))
+    except TypeError:
+        raise ModelError(f"variable {name!r}: expected hashable state labels, got {list(states)!r}") from None
+    if unique != len(states):
+        seen: set = set()
+        dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
+        raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
+    return states
+
+
 class _Components:
     """Union-find over variables for the undirected (chain) components, with member lists."""
 
@@ -115,7 +133,7 @@ class ChainGraph:
         self._lazy_edges: list[tuple[str, str, bool]] | None = None  # see _graph
         self._components = _Components()
         self._version = 0  # bumped on every change; caches key on it
-        self._memo: dict[int, tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
+        self._memo: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
         self._components_cache: tuple[int, list[frozenset[str]]] | None = None
 
     @property
@@ -147,16 +165,16 @@ class ChainGraph:
             self._memo = None
 
     def _table(self, table: Any, what: str, cpd: bool) -> tuple[np.ndarray, bool]:
-        # Returns the validated array and whether its last axis sums to 1.
+        # Returns the validated array and, for a CPD, whether its last axis sums to 1.
         memo = self._memo
         if memo is not None:
-            hit = memo.get(id(table))
+            hit = memo.get((id(table), cpd))
             if hit is not None and hit[0] is table:
                 return hit[1], hit[2]
         arr = _as_table(table, what)
-        rows_ok = bool(np.all(np.abs(arr.sum(axis=-1) - 1.0) <= CPD_TOLERANCE)) if arr.ndim else False
+        rows_ok = cpd and arr.ndim > 0 and bool(np.all(np.abs(arr.sum(axis=-1) - 1.0) <= CPD_TOLERANCE))
         if memo is not None:
-            memo[id(table)] = (table, arr, rows_ok)
+            memo[(id(table), cpd)] = (table, arr, rows_ok)
         return arr, rows_ok
 
     # ------------------------------------------------------------------ building
@@ -179,19 +197,7 @@ class ChainGraph:
             raise ModelError(f"variable name: expected a non-empty string, got {name!r}")
         if name in self._states:
             raise ModelError(f"variable {name!r}: the name is already used (states {list(self._states[name])})")
-        if isinstance(states, (str, bytes)) or not isinstance(states, Iterable):
-            raise ModelError(f"variable {name!r}: expected a sequence of state labels, got {states!r}")
-        states = tuple(states)
-        if not states:
-            raise ModelError(f"variable {name!r}: expected at least one state, got an empty list")
-        try:
-            unique = len(set(states))
-        except TypeError:
-            raise ModelError(f"variable {name!r}: expected hashable state labels, got {list(states)!r}") from None
-        if unique != len(states):
-            seen: set = set()
-            dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
-            raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
+        states = _check_states(name, states)
         self._states[name] = states
         self._position[name] = len(self._position)
         self._graph.add_node(name, states=states)
@@ -226,10 +232,9 @@ class ChainGraph:
         what = f"CPD P({child}{' | ' + ', '.join(parents) if parents else ''})"
         arr, rows_ok = self._table(table, what, True)
         arr = self._check_shape(arr, variables, what)
-        sums = arr.sum(axis=-1)
-        off = np.abs(sums - 1.0) > CPD_TOLERANCE
-        if not rows_ok and off.any():
-            idx = tuple(int(i) for i in np.argwhere(off)[0])
+        if not rows_ok:  # find the first row that does not sum to 1, for the message
+            sums = arr.sum(axis=-1)
+            idx = tuple(int(i) for i in np.argwhere(np.abs(sums - 1.0) > CPD_TOLERANCE)[0])
             config = {p: self._states[p][i] for p, i in zip(parents, idx)}
             raise ModelError(
                 f"{what}: expected every row (last axis) to sum to 1, got {float(sums[idx]):.12g}" + (f" for parents {config}" if config else "")
@@ -289,9 +294,7 @@ class ChainGraph:
                 raise ModelError(f"variable {name!r}: bad or repeated name")
             hit = memo.get(id(states))
             if hit is None or hit[0] is not states:
-                probe = ChainGraph()
-                probe.add_variable(name, states)  # the full check, once per states object
-                hit = (states, probe._states[name])
+                hit = (states, _check_states(name, states))  # once per states object
                 memo[id(states)] = hit
             states_of[name] = hit[1]
         factors: list[Factor] = []

@@ -169,14 +169,14 @@ def build_model(
     items = _resolve(document, idx, tabs)
     g = ChainGraph()
     try:
-        g._add_many(items["variables"], items["potentials"], items["cpds"])
+        g._add_many(*([item for _, item in items[k]] for k in ("variables", "potentials", "cpds")))
         return g
     except ModelError:
         pass  # build again one entry at a time, so that the error names the entry
     g = ChainGraph()
     with g._bulk():
         for section in ("variables", "potentials", "cpds"):
-            for where, item in items[section + "_where"]:
+            for where, item in items[section]:
                 try:
                     if section == "variables":
                         g.add_variable(*item)
@@ -190,7 +190,7 @@ def build_model(
 
 
 def _resolve(document: Mapping[str, Any], idx: dict, tabs: dict) -> dict[str, list]:
-    """Expand every entry: ``{section: [item, ...], section + "_where": [(where, item), ...]}``."""
+    """Expand every entry: ``{section: [(where, item), ...]}``, ``where`` naming the entry."""
     out: dict[str, list] = {}
     for section in ("variables", "potentials", "cpds"):
         entries = document.get(section) or []
@@ -204,68 +204,52 @@ def _resolve(document: Mapping[str, Any], idx: dict, tabs: dict) -> dict[str, li
             bad = set(entry) - _ENTRY_KEYS[section]
             if bad:
                 raise FormatError(f"{where}: unknown field(s) {sorted(bad)}; allowed are {sorted(_ENTRY_KEYS[section])}")
-            bindings = _expand(entry, where, idx)
-            fast = _fast_family(section, entry, bindings, tabs)
-            if fast is not None:
-                located.extend((where, item) for item in fast)
-            else:
-                located.extend((where, _resolve_entry(section, entry, b, where, idx, tabs)) for b in bindings)
-        out[section + "_where"] = located
-        out[section] = [item for _, item in located]
+            located.extend((where, item) for item in _entry_items(section, entry, _expand(entry, where, idx),
+                                                                 where, idx, tabs))
+        out[section] = located
     return out
 
 
-def _fast_family(section, entry, bindings, tabs) -> list | None:
-    """The items of a plain family (string templates, literal states, tables named without
-    placeholders) filled in one loop; None when the entry needs the general path."""
-    if entry.get("for") is None:
-        return None
-    try:
-        if section == "variables":
-            name, states = entry.get("name"), entry.get("states")
-            if not isinstance(name, str) or not isinstance(states, (list, tuple)):
-                return None
-            return [(name.format_map(b), states) for b in bindings]
-        table = entry.get("table")
-        if not isinstance(table, str) or "{" in table or table[1:] not in tabs or not table.startswith("@"):
-            return None
-        t = tabs[table[1:]]
-        if section == "cpds":
-            child, parents = entry.get("child"), entry.get("parents") or []
-            if not isinstance(child, str) or not isinstance(parents, list) or not all(isinstance(p, str) for p in parents):
-                return None
-            return [(child.format_map(b), tuple(p.format_map(b) for p in parents), t) for b in bindings]
-        names = entry.get("variables")
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            return None
-        return [(tuple(n.format_map(b) for n in names), t) for b in bindings]
-    except (KeyError, IndexError, ValueError):
-        return None  # the general path reports the error
+def _entry_items(section, entry, bindings, where, idx, tabs) -> list[tuple]:
+    """The items of one entry, one per binding of its ``for``.
 
+    What does not depend on the binding (the field types, a states or table reference without
+    placeholders) is checked and looked up once per entry; per binding only the names are filled.
+    """
 
-def _resolve_entry(section, entry, b, where, idx, tabs) -> tuple:
+    def once_or_per_binding(ref, resolve):
+        # a reference without placeholders resolves the same for every binding
+        if isinstance(ref, str) and "{" not in ref:
+            memo: list = []  # resolved on first use, so an empty family resolves nothing
+            return lambda b: memo[0] if memo else memo.append(resolve(ref, {})) or memo[0]
+        return lambda b: resolve(ref, b)
+
     if section == "variables":
-        name = _fill(entry.get("name"), b, f"{where}.name")
-        states = entry.get("states")
-        if isinstance(states, str) and states.startswith("@"):
-            key = _fill(states[1:], b, f"{where}.states")
-            if key not in idx:
-                raise FormatError(f"{where}.states: unknown index set {key!r}")
-            states = idx[key]
-        if not isinstance(states, (list, tuple)):
-            raise FormatError(f"{where}.states: expected a list of state labels, got {states!r}")
-        return name, states
+        name = entry.get("name")
+
+        def states_of(ref, b):
+            if isinstance(ref, str) and ref.startswith("@"):
+                key = _fill(ref[1:], b, f"{where}.states")
+                if key not in idx:
+                    raise FormatError(f"{where}.states: unknown index set {key!r}")
+                ref = idx[key]
+            if not isinstance(ref, (list, tuple)):
+                raise FormatError(f"{where}.states: expected a list of state labels, got {ref!r}")
+            return ref
+
+        states = once_or_per_binding(entry.get("states"), states_of)
+        return [(_fill(name, b, f"{where}.name"), states(b)) for b in bindings]
+    table = once_or_per_binding(entry.get("table"), lambda ref, b: _table(ref, b, where, tabs))
     if section == "cpds":
-        child = _fill(entry.get("child"), b, f"{where}.child")
-        parents = entry.get("parents") or []
+        child, parents = entry.get("child"), entry.get("parents") or []
         if not isinstance(parents, (list, tuple)):
             raise FormatError(f"{where}.parents: expected a list of names, got {parents!r}")
-        parents = tuple(_fill(p, b, f"{where}.parents") for p in parents)
-        return child, parents, _table(entry.get("table"), b, where, tabs)
+        return [(_fill(child, b, f"{where}.child"), tuple(_fill(p, b, f"{where}.parents") for p in parents), table(b))
+                for b in bindings]
     names = entry.get("variables")
     if not isinstance(names, (list, tuple)):
         raise FormatError(f"{where}.variables: expected a list of names, got {names!r}")
-    return tuple(_fill(n, b, f"{where}.variables") for n in names), _table(entry.get("table"), b, where, tabs)
+    return [(tuple(_fill(n, b, f"{where}.variables") for n in names), table(b)) for b in bindings]
 
 
 def _plain_state(s: Any, var: str) -> Any:

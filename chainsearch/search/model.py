@@ -25,7 +25,7 @@ from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.model.chain_graph import ChainGraph
 from chainsearch.model.document import build_model
 
-__all__ = ["ENVIRONMENT_TEMPLATE", "environment_model", "pairwise_table", "detection_evidence"]
+__all__ = ["ENVIRONMENT_TEMPLATE", "environment_model", "environment_inputs", "pairwise_table", "detection_evidence"]
 
 #: The template document; index sets and tables are filled in per node map.
 ENVIRONMENT_TEMPLATE = {
@@ -88,6 +88,23 @@ def environment_model(
     pairwise, strength
         The link potential (see :func:`pairwise_table`).
     """
+    index, tables = environment_inputs(viewpoint_ids, links, params, target=target, observed=observed,
+                                       pairwise=pairwise, strength=strength)
+    return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
+
+
+def environment_inputs(
+    viewpoint_ids: Sequence[str],
+    links: Sequence[tuple[int, int]],
+    params: SearchParameters,
+    *,
+    target: str,
+    observed: Sequence[str] = (),
+    pairwise: str = "ratio",
+    strength: float = 1.0,
+) -> tuple[dict, dict]:
+    """The index sets and tables that fill :data:`ENVIRONMENT_TEMPLATE` (arguments as for
+    :func:`environment_model`)."""
     if target not in params.categories:
         raise ValueError(f"target: {target!r} is not one of the {len(params.categories)} categories of the parameters")
     seen = set(observed)
@@ -106,7 +123,7 @@ def environment_model(
         "rooms": list(params.rooms),
         "links": [[ids[i], ids[j]] for i, j in links],
     }
-    return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
+    return index, tables
 
 
 def detection_evidence(observations: Mapping[str, frozenset], categories: Sequence[str]) -> dict:

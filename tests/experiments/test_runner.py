@@ -46,6 +46,9 @@ def test_a_checkpoint_resumes_without_rerunning(tmp_path, houses):
     again = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
     pd.testing.assert_frame_equal(first.drop(columns="compute_s"), again.drop(columns="compute_s"))
     assert len(load_checkpoint(ck)) == 2
+    # a smaller run from the same checkpoint takes only its own trials
+    fewer = run(houses[:1], methods=["oracle"], n_trials=1, seed=0, progress=False, checkpoint=ck)
+    assert len(fewer) == 1 and fewer["trial"].tolist() == [0]
 
 
 def test_a_corrupt_checkpoint_is_refused(tmp_path, houses):
@@ -60,6 +63,8 @@ def test_bad_arguments_are_refused(houses):
         run(houses, methods=["teleport"], n_trials=1, progress=False)
     with pytest.raises(cs.DataError, match="n_trials"):
         run(houses, methods=["oracle"], n_trials=0, progress=False)
+    with pytest.raises(cs.DataError, match="at least one house"):
+        run([], methods=["oracle"], n_trials=1, progress=False)
 
 
 def test_the_dask_backend_runs_the_same_trials(houses):
