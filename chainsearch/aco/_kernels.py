@@ -395,7 +395,8 @@ def path_score(path, length, values, times, objective, include_start, mass):
 
 
 @nb.njit(cache=True)
-def improve_path(path, length, values, times, allowed, blocked, objective, include_start, mass, max_rounds):
+def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start, mass,
+                 max_rounds):
     """Local search on one path, in place: replace a viewpoint by an unused one, swap two, or
     reverse a segment.
 
@@ -414,8 +415,9 @@ def improve_path(path, length, values, times, allowed, blocked, objective, inclu
             prev = path[i - 1]
             nxt = path[i + 1] if i + 1 < length else -1
             old = path[i]
-            for j in range(n):
-                if used[j] or blocked[j] or not allowed[prev, j]:
+            for kk in range(cand_ptr[prev], cand_ptr[prev + 1]):
+                j = cand[kk]
+                if used[j] or blocked[j]:
                     continue
                 if nxt >= 0 and not allowed[j, nxt]:
                     continue
@@ -503,3 +505,277 @@ def perturb_path(path, length, allowed, blocked, u):
                     used[j] = True
                     break
                 pick -= 1
+
+
+@nb.njit(cache=True)
+def _window_score(objective, total, e_total, c_end_old, c_end_new, dt_rest, p_rest, d_mass, d_pc):
+    """The ratio (0) or expected-time (2) score after a window of a path changes.
+
+    ``total``: the path's value (ratio) or probability mass (expected time), ``e_total`` its
+    expected time; ``d_mass`` and ``d_pc``: the window's change in value or mass and in the sum of
+    probability x arrival time; ``dt_rest``: how much later the viewpoints after the window are
+    reached (``p_rest`` their mass); ``c_end_old``, ``c_end_new``: the path's total time.
+    """
+    if objective == 0:
+        return (total + d_mass) / c_end_new if c_end_new > 0 else np.inf
+    e = e_total + d_pc + dt_rest * p_rest + (1.0 - total - d_mass) * c_end_new - (1.0 - total) * c_end_old
+    return 1.0 / e if e > 0 else np.inf
+
+
+@nb.njit(cache=True)
+def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start,
+                 mass, width, max_rounds):
+    """Re-route windows of a path, in place: for every stretch of ``width`` moves, the best
+    replacement through unused viewpoints with the same end points (the last stretch with a free
+    end), found by exhaustive search over the candidate lists. Returns the final score.
+
+    The ratio and expected-time objectives are scored in O(width) per replacement from the path's
+    prefix sums; the best-prefix objective is scored on a scratch copy.
+    """
+    n = values.shape[0]
+    used = np.zeros(n, dtype=np.bool_)
+    for k in range(length):
+        used[path[k]] = True
+    best = path_score(path, length, values, times, objective, include_start, mass)
+    if length < 3 or width < 2:
+        return best
+    cum = np.zeros(length)
+    pv = np.zeros(length)  # each position's value (ratio) or probability (expected time)
+    scratch = path.copy()
+    node = np.empty(width + 1, dtype=np.int64)
+    idx = np.empty(width + 1, dtype=np.int64)
+    ct = np.empty(width + 1)
+    av = np.empty(width + 1)
+    apc = np.empty(width + 1)
+    seg = np.empty(width + 1, dtype=np.int64)
+    scale = 1.0 if objective == 0 else 1.0 / mass
+    for _ in range(max_rounds):
+        improved = False
+        for i in range(0, length - 2):
+            # prefix sums of the current path
+            for k in range(1, length):
+                cum[k] = cum[k - 1] + times[path[k - 1], path[k]]
+            for k in range(length):
+                pv[k] = values[path[k]] * scale
+            if not include_start:
+                pv[0] = 0.0
+            v_total = 0.0
+            e_total = 0.0
+            for k in range(length):
+                v_total += pv[k]
+                e_total += pv[k] * cum[k]
+            c_end = cum[length - 1]
+            e_total += (1.0 - v_total) * c_end
+            j = i + width
+            tail = j >= length - 1
+            if tail:
+                j = length - 1
+                free = length - 1 - i  # positions i+1 .. length-1, the end free
+            else:
+                free = width - 1  # positions i+1 .. j-1
+            old_v = 0.0
+            old_pc = 0.0
+            for k in range(i + 1, i + 1 + free):
+                old_v += pv[k]
+                old_pc += pv[k] * cum[k]
+                used[path[k]] = False
+            p_rest = 0.0
+            if not tail:
+                for k in range(j, length):
+                    p_rest += pv[k]
+            found = False
+            best_here = best
+            node[0] = path[i]
+            idx[0] = cand_ptr[path[i]]
+            ct[0] = cum[i]
+            av[0] = 0.0
+            apc[0] = 0.0
+            depth = 0
+            while depth >= 0:
+                if depth == free:
+                    ok = True
+                    c_new = ct[depth]
+                    if not tail:
+                        ok = allowed[node[depth], path[j]]
+                        if ok:
+                            c_new = ct[depth] + times[node[depth], path[j]]
+                    if ok:
+                        if objective == 1:
+                            for k in range(1, free + 1):
+                                scratch[i + k] = node[k]
+                            s = path_score(scratch, length, values, times, objective, include_start, mass)
+                        else:
+                            dt = c_new - cum[j] if not tail else 0.0
+                            c_end_new = c_end + dt if not tail else c_new
+                            s = _window_score(objective, v_total, e_total, c_end, c_end_new, dt, p_rest,
+                                              av[depth] - old_v, apc[depth] - old_pc)
+                        if s > best_here + 1e-12:
+                            best_here = s
+                            found = True
+                            for k in range(1, free + 1):
+                                seg[k] = node[k]
+                    used[node[depth]] = False
+                    depth -= 1
+                    continue
+                u = node[depth]
+                k = idx[depth]
+                if k >= cand_ptr[u + 1]:
+                    if depth > 0:
+                        used[u] = False
+                    depth -= 1
+                    continue
+                idx[depth] = k + 1
+                x = cand[k]
+                if used[x] or blocked[x]:
+                    continue
+                used[x] = True
+                depth += 1
+                node[depth] = x
+                idx[depth] = cand_ptr[x]
+                ct[depth] = ct[depth - 1] + times[u, x]
+                av[depth] = av[depth - 1] + values[x] * scale
+                apc[depth] = apc[depth - 1] + values[x] * scale * ct[depth]
+            if found:
+                for k in range(1, free + 1):
+                    path[i + k] = seg[k]
+                best = best_here
+                improved = True
+            for k in range(i + 1, i + 1 + free):
+                used[path[k]] = True
+                scratch[k] = path[k]
+        if not improved:
+            break
+    return best
+
+
+
+@nb.njit(cache=True)
+def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, objective, rank, lam,
+              include_start, mass, zobrist):
+    """A beam search for a search path: the ``width`` best partial paths of each length survive.
+
+    Partial paths are ranked by ``value - lam * time`` (objectives 0 and 1: for the optimal
+    ratio ``lam`` this ranks complete paths exactly as eq. 6 does) or by the expected time
+    accrued so far (objective 2: mass found x arrival time, the rest charged the time so far).
+    Paths that visit the same set of viewpoints and end at the same one are kept once (sets are
+    hashed with the ``zobrist`` keys). Returns the best complete path, -1 padded to
+    ``max_steps + 1``, shorter only where no move was left.
+    """
+    n = values.shape[0]
+    deg = 1
+    for i in range(n):
+        d = cand_ptr[i + 1] - cand_ptr[i]
+        if d > deg:
+            deg = d
+    par = np.full((max_steps + 1, width), -1, dtype=np.int64)
+    nodes = np.full((max_steps + 1, width), -1, dtype=np.int64)
+    V = np.zeros(width)
+    T = np.zeros(width)
+    S = np.zeros(width)
+    P = np.zeros(width)
+    H = np.zeros(width, dtype=np.int64)
+    m = width * deg
+    cb = np.empty(m, dtype=np.int64)
+    cx = np.empty(m, dtype=np.int64)
+    cV = np.empty(m)
+    cT = np.empty(m)
+    cS = np.empty(m)
+    cP = np.empty(m)
+    cH = np.empty(m, dtype=np.int64)
+    cs = np.empty(m)
+    chosen = np.empty(width, dtype=np.int64)
+    size = 1
+    while size < 4 * width:
+        size *= 2
+    table_h = np.zeros(size, dtype=np.int64)
+    table_x = np.full(size, -1, dtype=np.int64)
+    stamp = np.zeros(size, dtype=np.int64)
+    v0 = values[start] if include_start else 0.0
+    nodes[0, 0] = start
+    V[0] = v0
+    P[0] = v0 / mass
+    H[0] = zobrist[start]
+    count = 1
+    level = 0
+    for step in range(1, max_steps + 1):
+        nc = 0
+        for b in range(count):
+            u = nodes[step - 1, b]
+            for k in range(cand_ptr[u], cand_ptr[u + 1]):
+                x = cand[k]
+                if blocked[x]:
+                    continue
+                s = step - 1
+                bb = b
+                inpath = False
+                while s >= 0:
+                    if nodes[s, bb] == x:
+                        inpath = True
+                        break
+                    bb = par[s, bb]
+                    s -= 1
+                if inpath:
+                    continue
+                t = T[b] + times[u, x]
+                p = values[x] / mass
+                cb[nc] = b
+                cx[nc] = x
+                cV[nc] = V[b] + values[x]
+                cT[nc] = t
+                cS[nc] = S[b] + p * t
+                cP[nc] = P[b] + p
+                cH[nc] = H[b] ^ zobrist[x]
+                if rank == 2:
+                    cs[nc] = -(cS[nc] + (1.0 - cP[nc]) * t)
+                else:
+                    cs[nc] = cV[nc] - lam * t
+                nc += 1
+        if nc == 0:
+            break
+        order = np.argsort(-cs[:nc])
+        kept = 0
+        for r in range(nc):
+            c = order[r]
+            h = cH[c]
+            slot = (h ^ (cx[c] * 0x5BD1E995)) & (size - 1)
+            dup = False
+            while stamp[slot] == step:
+                if table_h[slot] == h and table_x[slot] == cx[c]:
+                    dup = True
+                    break
+                slot = (slot + 1) & (size - 1)
+            if dup:
+                continue
+            stamp[slot] = step
+            table_h[slot] = h
+            table_x[slot] = cx[c]
+            par[step, kept] = cb[c]
+            nodes[step, kept] = cx[c]
+            chosen[kept] = c
+            kept += 1
+            if kept == width:
+                break
+        # the survivors' running sums, in their new slots (slot b's child is chosen[b])
+        for b in range(kept):
+            c = chosen[b]
+            V[b] = cV[c]
+            T[b] = cT[c]
+            S[b] = cS[c]
+            P[b] = cP[c]
+            H[b] = cH[c]
+        count = kept
+        level = step
+    out = np.full(max_steps + 1, -1, dtype=np.int64)
+    best = -np.inf
+    path = np.empty(level + 1, dtype=np.int64)
+    for b in range(count):
+        bb = b
+        for s in range(level, -1, -1):
+            path[s] = nodes[s, bb]
+            bb = par[s, bb]
+        sc = path_score(path, level + 1, values, times, objective, include_start, mass)
+        if sc > best:
+            best = sc
+            for s in range(level + 1):
+                out[s] = path[s]
+    return out

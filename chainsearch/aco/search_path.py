@@ -118,9 +118,16 @@ def plan_search_path(
     local_search: bool = True,
     ls_ants: int = 4,
     kicks: int = 1,
+    reroute: int = 3,
+    polish: int = 4,
+    beam: int = 256,
     warm_start=None,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
+
+    The colony starts from the best of a greedy path and a beam search (``beam`` partial paths
+    kept per step), and its local search re-routes stretches of the paths exhaustively, so a
+    plan over hundreds of viewpoints converges in a few dozen iterations.
 
     The problem: among simple paths from ``start`` of ``max_steps`` moves (each move to a
     neighbour, when ``neighbours`` is given; shorter only where no move is left), maximise eq. 6,
@@ -164,6 +171,19 @@ def plan_search_path(
     ls_ants : int
     kicks : int
         Iterated-local-search kicks of the best path per iteration (with ``local_search``).
+    reroute : int
+        With ``local_search``: each iteration's best path has every stretch of ``reroute`` moves
+        replaced by the best one through unused viewpoints between the same end points (the
+        last stretch with a free end); exhaustive over the neighbour lists, so its cost grows
+        as ``degree ** (reroute - 1)``. 0 turns it off.
+    polish : int
+        The same re-routing, with stretches of ``polish`` moves, alternated with the local search
+        on the final best path until neither helps. 0 turns it off.
+    beam : int
+        Width of the beam search that seeds the colony: partial paths ranked by the expected
+        time accrued so far (``"expected-time"``) or by ``value - q * time`` with ``q`` the best
+        eq. 6 quality known (the others, three passes); the same visited set ending at the same
+        viewpoint is kept once. 0 turns it off.
     warm_start : PathPlan, (n, n) array or sequence of int, optional
         The previous plan (its pheromone), a pheromone matrix, or a path to reinforce first.
 
@@ -273,10 +293,30 @@ def plan_search_path(
     mass = max(float(value.sum()), 1e-300)
     allowed = np.zeros((n, n), dtype=np.bool_)
     allowed[np.repeat(np.arange(n), np.diff(cand_ptr)), cand] = True
+
+    def improve(path, length):  # the local search, in place; returns the new score
+        return K.improve_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, 50)
+
+    def reroute_(path, length, width):  # exhaustive re-routing of stretches, in place
+        return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,
+                              width, 20)
+
+    if beam > 0:
+        zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
+        rank = 2 if code == 2 else 0
+        for _ in range(1 if rank == 2 else 3):
+            bp = K.beam_path(value, t, cand_ptr, cand, seen0, start, max_steps, int(beam), code, rank,
+                             best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
+            bq, bk = _score(bp[None], value, t, include_start, objective)
+            bq, bk = float(bq[0]), int(bk[0])
+            if not bq > best_q + 1e-15:
+                break
+            best_q, best_path = bq, bp[:bk].copy()
+        tau_min, tau_max = bounds(best_q)
     if local_search and best_path.size > 1:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)
         padded[: best_path.size] = best_path
-        best_q = float(K.improve_path(padded, best_path.size, value, t, allowed, seen0, code, include_start, mass, 50))
+        best_q = float(improve(padded, best_path.size))
         best_path = padded[: best_path.size].copy()
         tau_min, tau_max = bounds(best_q)
     t0 = _time.perf_counter()
@@ -293,15 +333,17 @@ def plan_search_path(
         if local_search:
             for a in np.argsort(-q)[:ls_ants]:
                 if k[a] > 1:
-                    q[a] = K.improve_path(paths[a], int(k[a]), value, t, allowed, seen0, code, include_start, mass, 50)
+                    q[a] = improve(paths[a], int(k[a]))
         ib = int(np.argmax(q))
+        if local_search and reroute >= 2 and k[ib] > 2:
+            q[ib] = reroute_(paths[ib], int(k[ib]), int(reroute))
         for _ in range(kicks if local_search and best_path.size > 2 else 0):
             # iterated-local-search kicks of the best path: replace two random viewpoints by
             # random allowed ones, re-optimise, keep it if it is better
             trial = np.full(max_steps + 1, -1, dtype=np.int64)
             trial[: best_path.size] = best_path
             K.perturb_path(trial, best_path.size, allowed, seen0, rng.random(8))
-            tq = K.improve_path(trial, best_path.size, value, t, allowed, seen0, code, include_start, mass, 50)
+            tq = improve(trial, best_path.size)
             if tq > best_q + 1e-15:
                 best_q, best_path = float(tq), trial[: best_path.size].copy()
                 tau_min, tau_max = bounds(best_q)
@@ -314,4 +356,14 @@ def plan_search_path(
         tau[cand_rows, cand] *= 1.0 - rho
         tau[dep[:-1], dep[1:]] += dep_q
         tau[cand_rows, cand] = np.clip(tau[cand_rows, cand], tau_min, tau_max)
+    if local_search and polish >= 2 and best_path.size > 2:
+        padded = np.full(max_steps + 1, -1, dtype=np.int64)
+        padded[: best_path.size] = best_path
+        for _ in range(20):
+            reroute_(padded, best_path.size, int(polish))
+            q2 = improve(padded, best_path.size)
+            if q2 <= best_q + 1e-15:
+                break
+            best_q = float(q2)
+        best_path = padded[: best_path.size].copy()
     return PathPlan(best_path, best_q, tau, it)

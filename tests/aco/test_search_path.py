@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from chainsearch import aco
-from chainsearch.aco.search_path import _score
+from chainsearch.aco import _kernels as K
+from chainsearch.aco.search_path import OBJECTIVES, _score
 
 
 def instance(seed):
@@ -59,6 +60,62 @@ def test_paths_respect_adjacency_visit_once_and_reproduce(seed, k, steps):
     # pheromone trails stay within the bounds implied by the best quality
     assert (a.pheromone > 0).all() and np.isfinite(a.pheromone).all()
     assert a.pheromone.max() <= a.quality / 0.1 * (1 + 1e-9)
+
+
+def adjacency(rng, n, k):
+    nb = [np.sort(rng.choice([j for j in range(n) if j != i], size=k, replace=False)) for i in range(n)]
+    ptr = np.concatenate([[0], np.cumsum([len(a) for a in nb])]).astype(np.int64)
+    allowed = np.zeros((n, n), dtype=bool)
+    for i, a in enumerate(nb):
+        allowed[i, a] = True
+    return nb, ptr, np.concatenate(nb).astype(np.int64), allowed
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), width=st.integers(2, 4),
+       include_start=st.booleans())
+def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, width, include_start):
+    rng = np.random.default_rng(seed)
+    n, steps = 14, 8
+    times = rng.random((n, n)) * 4 + 0.1
+    values = rng.random(n) ** 3
+    nb, ptr, cand, allowed = adjacency(rng, n, 5)
+    blocked = np.zeros(n, dtype=bool)
+    blocked[rng.choice(np.arange(1, n), 2, replace=False)] = True
+    mass = values.sum()
+    paths = K.construct_paths(values, times, ptr, cand, np.ones((n, n)), 1.0, 1.0, 0, steps,
+                              rng.random((1, steps)), blocked)
+    path = paths[0]
+    length = int((path >= 0).sum())
+    before = K.path_score(path, length, values, times, code, include_start, mass)
+    after = K.reroute_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, width, 20)
+    # the O(width) incremental scores agree with scoring the final path from scratch
+    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass), rel=1e-9)
+    assert after >= before - 1e-12
+    p = path[:length]
+    assert p[0] == 0 and len(set(p.tolist())) == length and not blocked[p].any()
+    assert all(allowed[i, j] for i, j in zip(p[:-1], p[1:]))
+
+
+@pytest.mark.parametrize("objective", ["ratio", "expected-time"])
+def test_a_wide_beam_is_exact(objective):
+    # Partial paths with the same visited set and end differ in the final score by a constant
+    # (the accrued expected time, or value - q * time), so keeping the best of each is the
+    # dynamic programme over subsets: a beam wider than the number of such states is exact.
+    hits = 0
+    for seed in range(20):
+        values, times, steps = instance(seed)
+        n = len(values)
+        zob = np.random.default_rng(seed).integers(0, 2**62, n, dtype=np.int64)
+        code = OBJECTIVES.index(objective)
+        q = optimum(values, times, 0, steps, objective)
+        # for the ratio, rank by value - q * time at the optimal q (Dinkelbach)
+        bp = K.beam_path(values, times, np.arange(n + 1, dtype=np.int64) * (n - 1),
+                         np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64),
+                         np.zeros(n, dtype=bool), 0, steps, 4096, code, 2 if code == 2 else 0, q, True,
+                         values.sum(), zob)
+        hits += _score(bp[None], values, times, True, objective)[0][0] >= q - 1e-9
+    assert hits == 20
 
 
 def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
