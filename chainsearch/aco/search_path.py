@@ -294,8 +294,11 @@ def plan_search_path(
     allowed = np.zeros((n, n), dtype=np.bool_)
     allowed[np.repeat(np.arange(n), np.diff(cand_ptr)), cand] = True
 
+    by_index = cand[np.lexsort((cand, cand_rows))]  # each row's candidates in index order
+
     def improve(path, length):  # the local search, in place; returns the new score
-        return K.improve_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, 50)
+        return K.improve_path(path, length, value, t, cand_ptr, by_index, allowed, seen0, code, include_start, mass,
+                              50)
 
     def reroute_(path, length, width):  # exhaustive re-routing of stretches, in place
         return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,

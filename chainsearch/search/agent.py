@@ -204,7 +204,12 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             plan = aco.plan_search_path(value, times, start=start, neighbours=nb,
                                         max_steps=min(opts.get("horizon", 12), len(value) - 1),
                                         seed=sim.rng, iterations=opts.get("aco_iterations", 40),
-                                        objective=opts.get("objective", "expected-time"), warm_start=warm)
+                                        objective=opts.get("objective", "expected-time"), warm_start=warm,
+                                        # the planner's beam seed and re-routing optimise the plan
+                                        # better but searched slower on the benchmark trials
+                                        # (docs/design-decisions.md): off unless asked for
+                                        beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
+                                        polish=opts.get("aco_polish", 0))
             nxt = int(plan.path[1]) if len(plan.path) > 1 else start
             plan_ids = [vp.ids[i] for i in plan.path[1:]]
         else:
@@ -429,7 +434,8 @@ def run_trial(
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
-        ``objective``, ``aco_iterations``.
+        ``objective``, ``aco_iterations``, ``aco_beam``, ``aco_reroute``, ``aco_polish`` (the
+        planner's settings of the same names; 0 by default).
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
