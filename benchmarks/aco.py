@@ -2,9 +2,10 @@
 
 TSPLIB (../shared/data/real/tsplib, optima in optimal.txt): mean and best excess over the optimum
 over 5 seeds, without local search (5 s per run) and with 2-opt (2 s per run).
-Search paths: 480 viewpoints with 16 neighbours each; the median time of one plan of 30 moves and
-its quality against the best of two 20x longer runs of the same planner, for each objective, for
-the default planner and for the colony alone.
+Search paths: ten instances of 480 viewpoints with 16 neighbours each, five seeds each; the time of
+one plan of 30 moves and its quality against the best of two 20x longer runs of the same planner
+(the share of plans within 1%, the worst and the median), for each objective, for the default
+planner and for the colony alone.
 """
 
 from __future__ import annotations
@@ -42,28 +43,30 @@ def tsplib_part() -> None:
               f"{statistics.median(when):>18.2f}")
 
 
-def path_part() -> None:
-    print("\nsearch paths: 480 viewpoints, 16 neighbours each, 30 moves; quality / best of two 20x longer runs")
-    print("(the default planner: beam seed, colony with re-routing; 'colony only': beam=0, reroute=0, polish=0)")
-    print(f"{'instance':>9} {'objective':<15}{'planner':<14}{'iterations':>11}{'median ms':>11}{'worst ratio':>13}"
-          f"{'median ratio':>14}")
+def path_part(n_instances: int = 10) -> None:
+    print(f"\nsearch paths: {n_instances} instances of 480 viewpoints, 16 neighbours each, 30 moves, 5 seeds each;"
+          " quality / best of two 20x longer runs of the same planner")
+    print("(default: beam seed and re-routing; colony only: beam=0, reroute=0, polish=0)")
+    print(f"{'planner':<13}{'objective':<15}{'iterations':>11}{'median ms':>11}{'max ms':>8}{'share >= 0.99':>15}"
+          f"{'worst':>8}{'median':>8}")
     plain = dict(beam=0, reroute=0, polish=0)
-    for inst in range(3):
-        values, times, nb = viewpoint_instance(seed=inst)
+    for label, extra, its in (("default", {}, 25), ("colony only", plain, 40)):
         for objective in ("ratio", "best-prefix", "expected-time"):
-            kw = dict(start=0, neighbours=nb, max_steps=30, objective=objective)
-            aco.plan_search_path(values, times, seed=0, iterations=2, **kw)  # load the compiled kernels
-            for label, extra, its in (("default", {}, 25), ("colony only", plain, 40)):
-                ref = max(aco.plan_search_path(values, times, seed=100 + r, iterations=20 * its, **kw, **extra).quality
+            ts, qs = [], []
+            for inst in range(n_instances):
+                values, times, nb = viewpoint_instance(seed=inst)
+                kw = dict(start=0, neighbours=nb, max_steps=30, objective=objective, **extra)
+                aco.plan_search_path(values, times, seed=0, iterations=1, **kw)  # load the compiled kernels
+                ref = max(aco.plan_search_path(values, times, seed=100 + r, iterations=20 * its, **kw).quality
                           for r in range(2))
-                ts, qs = [], []
                 for seed in range(5):
                     t0 = time.perf_counter()
-                    plan = aco.plan_search_path(values, times, seed=seed, iterations=its, **kw, **extra)
+                    plan = aco.plan_search_path(values, times, seed=seed, iterations=its, **kw)
                     ts.append(time.perf_counter() - t0)
                     qs.append(plan.quality / ref)
-                print(f"{inst:>9} {objective:<15}{label:<14}{its:>11}{statistics.median(ts) * 1e3:>11.1f}"
-                      f"{min(qs):>13.4f}{statistics.median(qs):>14.4f}")
+            share = sum(q >= 0.99 for q in qs) / len(qs)
+            print(f"{label:<13}{objective:<15}{its:>11}{statistics.median(ts) * 1e3:>11.1f}{max(ts) * 1e3:>8.1f}"
+                  f"{share:>15.2f}{min(qs):>8.4f}{statistics.median(qs):>8.4f}")
 
 
 if __name__ == "__main__":

@@ -650,7 +650,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
-def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, objective, rank, lam,
+def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, per_end, objective, rank, lam,
               include_start, mass, zobrist):
     """A beam search for a search path: the ``width`` best partial paths of each length survive.
 
@@ -690,6 +690,8 @@ def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, o
     table_h = np.zeros(size, dtype=np.int64)
     table_x = np.full(size, -1, dtype=np.int64)
     stamp = np.zeros(size, dtype=np.int64)
+    end_stamp = np.zeros(n, dtype=np.int64)
+    end_count = np.zeros(n, dtype=np.int64)
     v0 = values[start] if include_start else 0.0
     nodes[0, 0] = start
     V[0] = v0
@@ -746,6 +748,12 @@ def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, o
                 slot = (slot + 1) & (size - 1)
             if dup:
                 continue
+            if end_stamp[cx[c]] != step:
+                end_stamp[cx[c]] = step
+                end_count[cx[c]] = 0
+            if end_count[cx[c]] >= per_end:
+                continue
+            end_count[cx[c]] += 1
             stamp[slot] = step
             table_h[slot] = h
             table_x[slot] = cx[c]

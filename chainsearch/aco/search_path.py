@@ -121,6 +121,7 @@ def plan_search_path(
     reroute: int = 3,
     polish: int = 4,
     beam: int = 256,
+    per_end: int = 4,
     warm_start=None,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
@@ -308,7 +309,7 @@ def plan_search_path(
         zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
         rank = 2 if code == 2 else 0
         for _ in range(1 if rank == 2 else 3):
-            bp = K.beam_path(value, t, cand_ptr, cand, seen0, start, max_steps, int(beam), code, rank,
+            bp = K.beam_path(value, t, cand_ptr, cand, seen0, start, max_steps, int(beam), per_end, code, rank,
                              best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
             bq, bk = _score(bp[None], value, t, include_start, objective)
             bq, bk = float(bq[0]), int(bk[0])

@@ -112,7 +112,7 @@ def test_a_wide_beam_is_exact(objective):
         # for the ratio, rank by value - q * time at the optimal q (Dinkelbach)
         bp = K.beam_path(values, times, np.arange(n + 1, dtype=np.int64) * (n - 1),
                          np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64),
-                         np.zeros(n, dtype=bool), 0, steps, 4096, code, 2 if code == 2 else 0, q, True,
+                         np.zeros(n, dtype=bool), 0, steps, 4096, 4096, code, 2 if code == 2 else 0, q, True,
                          values.sum(), zob)
         hits += _score(bp[None], values, times, True, objective)[0][0] >= q - 1e-9
     assert hits == 20
