@@ -267,6 +267,15 @@ def plan_search_path(
         t_max = max(q, 1e-12) / rho
         return t_max * (1 - p_x) / (p_x * avg), t_max
 
+    code = OBJECTIVES.index(objective)
+
+    def better(q1, k1, q0, k0):
+        """Whether a path of ``k1`` viewpoints scoring ``q1`` beats the best (``k0``, ``q0``): at
+        a fixed horizon a longer path (one not cut short by a dead end) wins first."""
+        if code != 1 and k1 != k0:
+            return k1 > k0
+        return q1 > q0 + 1e-15
+
     # initial best: the greedy path on value / time
     greedy = K.construct_paths(value, t, cand_ptr, cand, np.ones((n, n)), 0.0, 8.0, start, max_steps,
                                np.zeros((1, max_steps)), seen0)
@@ -286,11 +295,10 @@ def plan_search_path(
             if wp.size >= 2 and wp[0] == start and wp.max() < n and wp.min() >= 0:
                 padded = np.full((1, max_steps + 1), -1, dtype=np.int64)
                 padded[0, : min(wp.size, max_steps + 1)] = wp[: max_steps + 1]
-                q = float(_score(padded, value, t, include_start, objective)[0][0])
-                if q > best_q:
-                    best_q, best_path = q, wp.copy()
+                q, k = _score(padded, value, t, include_start, objective)
+                if better(float(q[0]), int(k[0]), best_q, best_path.size):
+                    best_q, best_path = float(q[0]), wp[: int(k[0])].copy()
     cand_rows = np.repeat(np.arange(n), np.diff(cand_ptr))
-    code = OBJECTIVES.index(objective)
     mass = max(float(value.sum()), 1e-300)
     allowed = np.zeros((n, n), dtype=np.bool_)
     allowed[np.repeat(np.arange(n), np.diff(cand_ptr)), cand] = True
@@ -313,7 +321,7 @@ def plan_search_path(
                              best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
             bq, bk = _score(bp[None], value, t, include_start, objective)
             bq, bk = float(bq[0]), int(bk[0])
-            if not bq > best_q + 1e-15:
+            if not better(bq, bk, best_q, best_path.size):
                 break
             best_q, best_path = bq, bp[:bk].copy()
         tau_min, tau_max = bounds(best_q)
@@ -323,6 +331,7 @@ def plan_search_path(
         best_q = float(improve(padded, best_path.size))
         best_path = padded[: best_path.size].copy()
         tau_min, tau_max = bounds(best_q)
+    np.clip(tau, tau_min, tau_max, out=tau)  # the seed may have moved the bounds either way
     t0 = _time.perf_counter()
     it = 0
     while True:
@@ -334,11 +343,13 @@ def plan_search_path(
         u = rng.random((n_ants, max_steps))
         paths = K.construct_paths(value, t, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, seen0)
         q, k = _score(paths, value, t, include_start, objective)
+        full = (k == k.max()) | (code == 1)  # a path cut short by a dead end ranks below full ones
         if local_search:
-            for a in np.argsort(-q)[:ls_ants]:
+            order = np.argsort(-q) if full.all() else np.lexsort((-q, ~full))
+            for a in order[:ls_ants]:
                 if k[a] > 1:
                     q[a] = improve(paths[a], int(k[a]))
-        ib = int(np.argmax(q))
+        ib = int(np.argmax(np.where(full, q, -np.inf)))
         if local_search and reroute >= 2 and k[ib] > 2:
             q[ib] = reroute_(paths[ib], int(k[ib]), int(reroute))
         for _ in range(kicks if local_search and best_path.size > 2 else 0):
@@ -351,9 +362,12 @@ def plan_search_path(
             if tq > best_q + 1e-15:
                 best_q, best_path = float(tq), trial[: best_path.size].copy()
                 tau_min, tau_max = bounds(best_q)
-        if q[ib] > best_q + 1e-15:
+        if better(float(q[ib]), int(k[ib]), best_q, best_path.size):
+            lower = float(q[ib]) < best_q  # a longer path may score less: the trails shrink too
             best_q, best_path = float(q[ib]), paths[ib, : k[ib]].copy()
             tau_min, tau_max = bounds(best_q)
+            if lower:
+                np.clip(tau, tau_min, tau_max, out=tau)
         dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
         dep_q = best_q if it % 5 == 0 else float(q[ib])
         # only candidate moves carry trails: evaporate, deposit and clamp just those
