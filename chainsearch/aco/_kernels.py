@@ -650,7 +650,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
-def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, per_end, objective, rank, lam,
+def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, per_end, objective, rank, lam,
               include_start, mass, zobrist):
     """A beam search for a search path: the ``width`` best partial paths of each length survive.
 
@@ -658,8 +658,9 @@ def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, p
     ratio ``lam`` this ranks complete paths exactly as eq. 6 does) or by the expected time
     accrued so far (objective 2: mass found x arrival time, the rest charged the time so far).
     Paths that visit the same set of viewpoints and end at the same one are kept once (sets are
-    hashed with the ``zobrist`` keys). Returns the best complete path, -1 padded to
-    ``max_steps + 1``, shorter only where no move was left.
+    hashed with the ``zobrist`` keys). The paths grow from ``prefix`` (the start alone, or a path
+    to complete). Returns the best complete path, -1 padded to ``max_steps + 1``, shorter only
+    where no move was left.
     """
     n = values.shape[0]
     deg = 1
@@ -692,14 +693,27 @@ def beam_path(values, times, cand_ptr, cand, blocked, start, max_steps, width, p
     stamp = np.zeros(size, dtype=np.int64)
     end_stamp = np.zeros(n, dtype=np.int64)
     end_count = np.zeros(n, dtype=np.int64)
-    v0 = values[start] if include_start else 0.0
-    nodes[0, 0] = start
+    plen = prefix.shape[0]
+    t0 = 0.0
+    s0 = 0.0
+    v0 = values[prefix[0]] if include_start else 0.0
+    h0 = zobrist[prefix[0]]
+    nodes[0, 0] = prefix[0]
+    for k in range(1, plen):
+        nodes[k, 0] = prefix[k]
+        par[k, 0] = 0
+        t0 += times[prefix[k - 1], prefix[k]]
+        v0 += values[prefix[k]]
+        s0 += values[prefix[k]] / mass * t0
+        h0 ^= zobrist[prefix[k]]
     V[0] = v0
+    T[0] = t0
+    S[0] = s0
     P[0] = v0 / mass
-    H[0] = zobrist[start]
+    H[0] = h0
     count = 1
-    level = 0
-    for step in range(1, max_steps + 1):
+    level = plen - 1
+    for step in range(plen, max_steps + 1):
         nc = 0
         for b in range(count):
             u = nodes[step - 1, b]

@@ -122,6 +122,7 @@ def plan_search_path(
     polish: int = 4,
     beam: int = 256,
     per_end: int = 4,
+    regrow: int | None = None,
     warm_start=None,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
@@ -131,7 +132,8 @@ def plan_search_path(
     plan over hundreds of viewpoints converges in a few dozen iterations.
 
     The problem: among simple paths from ``start`` of ``max_steps`` moves (each move to a
-    neighbour, when ``neighbours`` is given; shorter only where no move is left), maximise eq. 6,
+    neighbour, when ``neighbours`` is given; a path cut short by a dead end ranks below every
+    full-length one), maximise eq. 6,
     the sum of the visited viewpoints' values over the sum of the move times. Ants choose moves
     with probability proportional to ``tau ** alpha * (value / time) ** beta`` (eq. 3, 4); the
     iteration's best (and, every fifth iteration, the best so far) deposits pheromone in
@@ -185,6 +187,13 @@ def plan_search_path(
         time accrued so far (``"expected-time"``) or by ``value - q * time`` with ``q`` the best
         eq. 6 quality known (the others, three passes); the same visited set ending at the same
         viewpoint is kept once. 0 turns it off.
+    per_end : int
+        At most this many partial paths per end viewpoint survive a beam step, so the beam keeps
+        distinct routes rather than variations of one.
+    regrow : int, optional
+        After the colony, every prefix of the best path is completed again by a beam of this
+        width (a large-neighbourhood move), until no completion helps. By default 16 for
+        ``"ratio"``, where it pays, and off for the others, where it measured no gain.
     warm_start : PathPlan, (n, n) array or sequence of int, optional
         The previous plan (its pheromone), a pheromone matrix, or a path to reinforce first.
 
@@ -317,7 +326,7 @@ def plan_search_path(
         zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
         rank = 2 if code == 2 else 0
         for _ in range(1 if rank == 2 else 3):
-            bp = K.beam_path(value, t, cand_ptr, cand, seen0, start, max_steps, int(beam), per_end, code, rank,
+            bp = K.beam_path(value, t, cand_ptr, cand, seen0, np.array([start]), max_steps, int(beam), per_end, code, rank,
                              best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
             bq, bk = _score(bp[None], value, t, include_start, objective)
             bq, bk = float(bq[0]), int(bk[0])
@@ -374,6 +383,24 @@ def plan_search_path(
         tau[cand_rows, cand] *= 1.0 - rho
         tau[dep[:-1], dep[1:]] += dep_q
         tau[cand_rows, cand] = np.clip(tau[cand_rows, cand], tau_min, tau_max)
+    if regrow is None:
+        regrow = 16 if code == 0 else 0
+    if regrow > 0 and best_path.size > 2 and code != 1:
+        # large-neighbourhood moves: keep a prefix, let a small beam grow the rest again
+        if beam <= 0:
+            zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
+        rank = 2 if code == 2 else 0
+        for _ in range(3):
+            improved = False
+            for cut in range(1, best_path.size - 1):
+                bp = K.beam_path(value, t, cand_ptr, cand, seen0, best_path[:cut + 1].copy(), max_steps,
+                                 int(regrow), per_end, code, rank, best_q, include_start, mass, zobrist)
+                bq, bk = _score(bp[None], value, t, include_start, objective)
+                if better(float(bq[0]), int(bk[0]), best_q, best_path.size):
+                    best_q, best_path = float(bq[0]), bp[: int(bk[0])].copy()
+                    improved = True
+            if not improved:
+                break
     if local_search and polish >= 2 and best_path.size > 2:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)
         padded[: best_path.size] = best_path

@@ -209,7 +209,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         # better but searched slower on the benchmark trials
                                         # (docs/design-decisions.md): off unless asked for
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
-                                        polish=opts.get("aco_polish", 0))
+                                        polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0))
             nxt = int(plan.path[1]) if len(plan.path) > 1 else start
             plan_ids = [vp.ids[i] for i in plan.path[1:]]
         else:
@@ -434,7 +434,7 @@ def run_trial(
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
-        ``objective``, ``aco_iterations``, ``aco_beam``, ``aco_reroute``, ``aco_polish`` (the
+        ``objective``, ``aco_iterations``, ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow`` (the
         planner's settings of the same names; 0 by default).
     """
     if method not in _METHODS:

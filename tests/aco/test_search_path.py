@@ -112,10 +112,33 @@ def test_a_wide_beam_is_exact(objective):
         # for the ratio, rank by value - q * time at the optimal q (Dinkelbach)
         bp = K.beam_path(values, times, np.arange(n + 1, dtype=np.int64) * (n - 1),
                          np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64),
-                         np.zeros(n, dtype=bool), 0, steps, 4096, 4096, code, 2 if code == 2 else 0, q, True,
+                         np.zeros(n, dtype=bool), np.array([0]), steps, 4096, 4096, code, 2 if code == 2 else 0, q, True,
                          values.sum(), zob)
         hits += _score(bp[None], values, times, True, objective)[0][0] >= q - 1e-9
     assert hits == 20
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), cut=st.integers(0, 6), rank=st.sampled_from([0, 2]))
+def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
+    rng = np.random.default_rng(seed)
+    n, steps = 16, 9
+    times = rng.random((n, n)) * 4 + 0.1
+    values = rng.random(n) ** 3
+    nb, ptr, cand, allowed = adjacency(rng, n, 4)
+    blocked = np.zeros(n, dtype=bool)
+    zob = rng.integers(0, 2**62, n, dtype=np.int64)
+    base = K.construct_paths(values, times, ptr, cand, np.ones((n, n)), 1.0, 1.0, 0, steps,
+                             rng.random((1, steps)), blocked)[0]
+    prefix = base[: min(cut, int((base >= 0).sum()) - 1) + 1].copy()
+    out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, 8, 2, rank, rank, 0.1, True, values.sum(), zob)
+    p = out[out >= 0]
+    np.testing.assert_array_equal(p[: prefix.size], prefix)
+    assert len(set(p.tolist())) == p.size <= steps + 1
+    assert all(allowed[i, j] for i, j in zip(p[:-1], p[1:]))
+    # it stops early only at a dead end
+    if p.size < steps + 1:
+        assert all(j in set(p.tolist()) for j in nb[p[-1]])
 
 
 def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
