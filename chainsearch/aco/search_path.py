@@ -33,13 +33,28 @@ class PathPlan(tuple):
         return obj
 
 
-def path_quality(path: Sequence[int], values, times, *, include_start: bool = True) -> float:
-    """Eq. 6: the sum of the path's values (each once) over the sum of its move times."""
+OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
+
+
+def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio") -> float:
+    """A path's score under ``objective``: eq. 6 (``"ratio"``, the sum of the path's values, each
+    once, over the sum of its move times), its best prefix's eq. 6 (``"best-prefix"``), or one over
+    the expected time to find the target (``"expected-time"``), as :func:`plan_search_path`
+    scores paths.
+
+    >>> times = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]], float)
+    >>> path_quality([0, 1, 2], [0.0, 0.2, 0.6], times), path_quality([0, 1, 2], [0.0, 0.2, 0.6], times, objective="best-prefix")
+    (0.4, 0.4)
+    """
+    if objective not in OBJECTIVES:
+        raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     p = np.asarray(path, dtype=np.int64)
     v = np.asarray(values, dtype=np.float64)
     t = np.asarray(times, dtype=np.float64)
     if p.size < 2:
         return 0.0
+    if objective != "ratio":
+        return float(_score(p[None], v, t, include_start, objective)[0][0])
     seen = p if include_start else p[1:]
     total_time = float(t[p[:-1], p[1:]].sum())
     value = float(v[np.unique(seen)].sum())
@@ -58,7 +73,6 @@ def _path_arrays(paths: np.ndarray, values: np.ndarray, times: np.ndarray, inclu
     return valid, vals, cum_t
 
 
-OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 
 
 def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool, objective: str):

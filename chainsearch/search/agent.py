@@ -158,6 +158,31 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
     return out
 
 
+DEFAULT_COMMIT = 0.5
+
+
+def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
+    """Hysteresis between plans: the last plan's ``rest`` (from the robot's viewpoint on) unless
+    the ``new`` plan, over as many moves, scores more than ``1 + commit`` times as well under the
+    new ``values``; ``commit = 0`` always takes the new plan.
+
+    Without it the robot dithers: sampling noise and each look's news reorder similar viewpoints,
+    and successive plans send it back and forth between rooms.
+
+    >>> times = np.array([[0, 1, 1], [1, 0, 1], [1, 1, 0]], float)
+    >>> keep_to_plan([0, 1], np.array([0, 2]), [0.0, 1.0, 1.2], times, commit=0.5, objective="ratio").tolist()
+    [0, 1]
+    >>> keep_to_plan([0, 1], np.array([0, 2]), [0.0, 1.0, 2.0], times, commit=0.5, objective="ratio").tolist()
+    [0, 2]
+    """
+    new = np.asarray(new)
+    if commit <= 0 or len(rest) < 2 or len(new) < 2 or rest[0] != new[0]:
+        return new
+    q_rest = aco.path_quality(rest, values, times, objective=objective)
+    q_new = aco.path_quality(new[: len(rest)], values, times, objective=objective)
+    return np.asarray(rest, dtype=new.dtype) if q_rest * (1 + commit) >= q_new else new
+
+
 def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     params: SearchParameters = opts["params"]
     if sim.target not in params.categories:
@@ -210,8 +235,17 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         # (docs/design-decisions.md): off unless asked for
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
                                         polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0))
-            nxt = int(plan.path[1]) if len(plan.path) > 1 else start
-            plan_ids = [vp.ids[i] for i in plan.path[1:]]
+            path = plan.path
+            if plan_ids and plan_ids[0] == vp.ids[start]:
+                rest = []  # the last plan's rest, as far as its viewpoints still exist
+                for v in plan_ids:
+                    if v not in vp.index:
+                        break
+                    rest.append(vp.index[v])
+                path = keep_to_plan(rest, path, value, times, commit=opts.get("commit", DEFAULT_COMMIT),
+                                    objective=opts.get("objective", "expected-time"))
+            nxt = int(path[1]) if len(path) > 1 else start
+            plan_ids = [vp.ids[i] for i in path[1:]]
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
                 score = np.where(times[start] > 0, value / times[start], 0.0)
@@ -434,8 +468,9 @@ def run_trial(
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
-        ``objective``, ``aco_iterations``, ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow`` (the
-        planner's settings of the same names; 0 by default).
+        ``objective``, ``commit`` (hysteresis between plans, see :func:`keep_to_plan`),
+        ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``
+        (the planner's settings of the same names; 0 by default).
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
