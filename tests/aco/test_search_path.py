@@ -141,6 +141,16 @@ def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
         assert all(j in set(p.tolist()) for j in nb[p[-1]])
 
 
+@pytest.mark.parametrize("objective", ["ratio", "best-prefix", "expected-time"])
+def test_path_quality_scores_a_plan_as_the_planner_did(objective):
+    for seed in range(5):
+        values, times, steps = instance(seed)
+        plan = aco.plan_search_path(values, times, start=0, max_steps=steps, seed=seed, objective=objective)
+        assert aco.path_quality(plan.path, values, times, objective=objective) == pytest.approx(plan.quality)
+    with pytest.raises(aco.ACOError, match="objective"):
+        aco.path_quality([0, 1], values, times, objective="fastest")
+
+
 def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
     values, times, steps = instance(1)
     first = aco.plan_search_path(values, times, start=0, max_steps=steps, seed=0)

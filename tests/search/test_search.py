@@ -154,3 +154,19 @@ def test_a_search_in_a_house_made_from_a_real_ros_map():
     start = start_in_room_of(house, "dining table")
     r = run_trial(house, target="dining table", start=start, method="chain-graph", seed=0, time_limit=300)
     assert r.found and r.replans > 0 and r.area_m2 > 0
+
+
+def test_keep_to_plan_switches_only_for_a_clearly_better_plan():
+    from chainsearch.search.agent import keep_to_plan
+
+    times = np.array([[0, 1, 2, 1], [1, 0, 1, 2], [2, 1, 0, 1], [1, 2, 1, 0]], float)
+    values = np.array([0.0, 0.3, 0.3, 0.36])
+    rest, new = [0, 1, 2], np.array([0, 3, 2])
+    # the new plan is better, but by less than the margin: keep to the old one
+    kept = keep_to_plan(rest, new, values, times, commit=0.5)
+    assert kept.tolist() == rest
+    # no hysteresis, a much better plan, a rest too short or from elsewhere: take the new one
+    assert keep_to_plan(rest, new, values, times, commit=0.0).tolist() == new.tolist()
+    assert keep_to_plan(rest, new, values * [1, 1, 1, 10], times, commit=0.5).tolist() == new.tolist()
+    assert keep_to_plan([0], new, values, times, commit=0.5).tolist() == new.tolist()
+    assert keep_to_plan([1, 2], new, values, times, commit=0.5).tolist() == new.tolist()
