@@ -158,7 +158,7 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
     return out
 
 
-DEFAULT_COMMIT = 0.5
+DEFAULT_COMMIT = 0.0
 
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
