@@ -43,7 +43,8 @@ def path_quality(path: Sequence[int], values, times, *, include_start: bool = Tr
     scores paths.
 
     >>> times = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]], float)
-    >>> path_quality([0, 1, 2], [0.0, 0.2, 0.6], times), path_quality([0, 1, 2], [0.0, 0.2, 0.6], times, objective="best-prefix")
+    >>> values = [0.0, 0.2, 0.6]
+    >>> path_quality([0, 1, 2], values, times), path_quality([0, 1, 2], values, times, objective="best-prefix")
     (0.4, 0.4)
     """
     if objective not in OBJECTIVES:
@@ -340,8 +341,8 @@ def plan_search_path(
         zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
         rank = 2 if code == 2 else 0
         for _ in range(1 if rank == 2 else 3):
-            bp = K.beam_path(value, t, cand_ptr, cand, seen0, np.array([start]), max_steps, int(beam), per_end, code, rank,
-                             best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
+            bp = K.beam_path(value, t, cand_ptr, cand, seen0, np.array([start]), max_steps, int(beam), per_end,
+                             code, rank, best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
             bq, bk = _score(bp[None], value, t, include_start, objective)
             bq, bk = float(bq[0]), int(bk[0])
             if not better(bq, bk, best_q, best_path.size):
