@@ -549,23 +549,28 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
     apc = np.empty(width + 1)
     seg = np.empty(width + 1, dtype=np.int64)
     scale = 1.0 if objective == 0 else 1.0 / mass
+    stale = True
+    v_total = 0.0
+    e_total = 0.0
+    c_end = 0.0
     for _ in range(max_rounds):
         improved = False
         for i in range(0, length - 2):
-            # prefix sums of the current path
-            for k in range(1, length):
-                cum[k] = cum[k - 1] + times[path[k - 1], path[k]]
-            for k in range(length):
-                pv[k] = values[path[k]] * scale
-            if not include_start:
-                pv[0] = 0.0
-            v_total = 0.0
-            e_total = 0.0
-            for k in range(length):
-                v_total += pv[k]
-                e_total += pv[k] * cum[k]
-            c_end = cum[length - 1]
-            e_total += (1.0 - v_total) * c_end
+            if stale:  # prefix sums of the current path, again only after it changed
+                for k in range(1, length):
+                    cum[k] = cum[k - 1] + times[path[k - 1], path[k]]
+                for k in range(length):
+                    pv[k] = values[path[k]] * scale
+                if not include_start:
+                    pv[0] = 0.0
+                v_total = 0.0
+                e_total = 0.0
+                for k in range(length):
+                    v_total += pv[k]
+                    e_total += pv[k] * cum[k]
+                c_end = cum[length - 1]
+                e_total += (1.0 - v_total) * c_end
+                stale = False
             j = i + width
             tail = j >= length - 1
             if tail:
@@ -640,6 +645,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                     path[i + k] = seg[k]
                 best = best_here
                 improved = True
+                stale = True
             for k in range(i + 1, i + 1 + free):
                 used[path[k]] = True
                 scratch[k] = path[k]

@@ -248,6 +248,10 @@ def plan_search_path(
         raise ACOError("times: expected finite, non-negative times")
     if objective not in OBJECTIVES:
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", beam, 0),
+                                 ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
+        if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
+            raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
         raise ACOError(f"start: expected an index in [0, {n}), got {start!r}")
     if n == 1:
@@ -293,6 +297,10 @@ def plan_search_path(
 
     code = OBJECTIVES.index(objective)
 
+    def scored(padded):  # a -1-padded path's (score, length), as the colony scores it
+        q, k = _score(padded[None], value, t, include_start, objective)
+        return float(q[0]), int(k[0])
+
     def better(q1, k1, q0, k0):
         """Whether a path of ``k1`` viewpoints scoring ``q1`` beats the best (``k0``, ``q0``): at
         a fixed horizon a longer path (one not cut short by a dead end) wins first."""
@@ -303,8 +311,8 @@ def plan_search_path(
     # initial best: the greedy path on value / time
     greedy = K.construct_paths(value, t, cand_ptr, cand, np.ones((n, n)), 0.0, 8.0, start, max_steps,
                                np.zeros((1, max_steps)), seen0)
-    gq, gk = _score(greedy, value, t, include_start, objective)
-    best_q, best_path = float(gq[0]), greedy[0, : gk[0]].copy()
+    best_q, gk = scored(greedy[0])
+    best_path = greedy[0, :gk].copy()
     tau_min, tau_max = bounds(best_q)
     if isinstance(warm_start, PathPlan):
         warm_start = warm_start.pheromone
@@ -319,13 +327,13 @@ def plan_search_path(
             if wp.size >= 2 and wp[0] == start and wp.max() < n and wp.min() >= 0:
                 padded = np.full((1, max_steps + 1), -1, dtype=np.int64)
                 padded[0, : min(wp.size, max_steps + 1)] = wp[: max_steps + 1]
-                q, k = _score(padded, value, t, include_start, objective)
-                if better(float(q[0]), int(k[0]), best_q, best_path.size):
-                    best_q, best_path = float(q[0]), wp[: int(k[0])].copy()
+                q, k = scored(padded[0])
+                if better(q, k, best_q, best_path.size):
+                    best_q, best_path = q, wp[:k].copy()
     cand_rows = np.repeat(np.arange(n), np.diff(cand_ptr))
     mass = max(float(value.sum()), 1e-300)
     allowed = np.zeros((n, n), dtype=np.bool_)
-    allowed[np.repeat(np.arange(n), np.diff(cand_ptr)), cand] = True
+    allowed[cand_rows, cand] = True
 
     by_index = cand[np.lexsort((cand, cand_rows))]  # each row's candidates in index order
 
@@ -337,14 +345,20 @@ def plan_search_path(
         return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,
                               width, 20)
 
+    # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
+    rank = 2 if code == 2 else 0
+    if regrow is None:
+        regrow = 16 if code == 0 else 0
+    zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
+
+    def grown(prefix, width):  # a beam's completion of ``prefix`` and its (score, length)
+        bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), per_end, code, rank,
+                         best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
+        return bp, *scored(bp)
+
     if beam > 0:
-        zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
-        rank = 2 if code == 2 else 0
-        for _ in range(1 if rank == 2 else 3):
-            bp = K.beam_path(value, t, cand_ptr, cand, seen0, np.array([start]), max_steps, int(beam), per_end,
-                             code, rank, best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
-            bq, bk = _score(bp[None], value, t, include_start, objective)
-            bq, bk = float(bq[0]), int(bk[0])
+        for _ in range(1 if rank == 2 else 3):  # Dinkelbach: each pass ranks by the best q so far
+            bp, bq, bk = grown(np.array([start]), beam)
             if not better(bq, bk, best_q, best_path.size):
                 break
             best_q, best_path = bq, bp[:bk].copy()
@@ -387,32 +401,22 @@ def plan_search_path(
                 best_q, best_path = float(tq), trial[: best_path.size].copy()
                 tau_min, tau_max = bounds(best_q)
         if better(float(q[ib]), int(k[ib]), best_q, best_path.size):
-            lower = float(q[ib]) < best_q  # a longer path may score less: the trails shrink too
             best_q, best_path = float(q[ib]), paths[ib, : k[ib]].copy()
             tau_min, tau_max = bounds(best_q)
-            if lower:
-                np.clip(tau, tau_min, tau_max, out=tau)
         dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
         dep_q = best_q if it % 5 == 0 else float(q[ib])
         # only candidate moves carry trails: evaporate, deposit and clamp just those
         tau[cand_rows, cand] *= 1.0 - rho
         tau[dep[:-1], dep[1:]] += dep_q
         tau[cand_rows, cand] = np.clip(tau[cand_rows, cand], tau_min, tau_max)
-    if regrow is None:
-        regrow = 16 if code == 0 else 0
-    if regrow > 0 and best_path.size > 2 and code != 1:
+    if regrow > 0 and best_path.size > 2:
         # large-neighbourhood moves: keep a prefix, let a small beam grow the rest again
-        if beam <= 0:
-            zobrist = rng.integers(0, 2**62, n, dtype=np.int64)
-        rank = 2 if code == 2 else 0
         for _ in range(3):
             improved = False
             for cut in range(1, best_path.size - 1):
-                bp = K.beam_path(value, t, cand_ptr, cand, seen0, best_path[:cut + 1].copy(), max_steps,
-                                 int(regrow), per_end, code, rank, best_q, include_start, mass, zobrist)
-                bq, bk = _score(bp[None], value, t, include_start, objective)
-                if better(float(bq[0]), int(bk[0]), best_q, best_path.size):
-                    best_q, best_path = float(bq[0]), bp[: int(bk[0])].copy()
+                bp, bq, bk = grown(best_path[: cut + 1].copy(), regrow)
+                if better(bq, bk, best_q, best_path.size):
+                    best_q, best_path = bq, bp[:bk].copy()
                     improved = True
             if not improved:
                 break
@@ -426,4 +430,8 @@ def plan_search_path(
                 break
             best_q = float(q2)
         best_path = padded[: best_path.size].copy()
+    # trails off the candidate lists, and all of them when a longer path scored less, follow
+    # the final bounds
+    tau_min, tau_max = bounds(best_q)
+    np.clip(tau, tau_min, tau_max, out=tau)
     return PathPlan(best_path, best_q, tau, it)

@@ -226,10 +226,11 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             warm = None
             if opts.get("warm_start", False) and plan_ids and plan_ids[0] == vp.ids[start]:
                 warm = [vp.index[v] for v in plan_ids if v in vp.index]
+            objective = opts.get("objective", "expected-time")
             plan = aco.plan_search_path(value, times, start=start, neighbours=nb,
                                         max_steps=min(opts.get("horizon", 12), len(value) - 1),
                                         seed=sim.rng, iterations=opts.get("aco_iterations", 40),
-                                        objective=opts.get("objective", "expected-time"), warm_start=warm,
+                                        objective=objective, warm_start=warm,
                                         # the planner's beam seed and re-routing optimise the plan
                                         # better but searched slower on the benchmark trials
                                         # (docs/design-decisions.md): off unless asked for
@@ -243,7 +244,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                         break
                     rest.append(vp.index[v])
                 path = keep_to_plan(rest, path, value, times, commit=opts.get("commit", DEFAULT_COMMIT),
-                                    objective=opts.get("objective", "expected-time"))
+                                    objective=objective)
             nxt = int(path[1]) if len(path) > 1 else start
             plan_ids = [vp.ids[i] for i in path[1:]]
         else:

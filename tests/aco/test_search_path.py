@@ -62,30 +62,34 @@ def test_paths_respect_adjacency_visit_once_and_reproduce(seed, k, steps):
     assert a.pheromone.max() <= a.quality / 0.1 * (1 + 1e-9)
 
 
-def adjacency(rng, n, k):
+def kernel_instance(seed, n, steps, k):
+    """Random values, times, ``k`` neighbours per viewpoint (lists, pointers, candidates, the
+    allowed matrix) and one ant's path from viewpoint 0, for the compiled kernels."""
+    rng = np.random.default_rng(seed)
+    times = rng.random((n, n)) * 4 + 0.1
+    values = rng.random(n) ** 3
     nb = [np.sort(rng.choice([j for j in range(n) if j != i], size=k, replace=False)) for i in range(n)]
     ptr = np.concatenate([[0], np.cumsum([len(a) for a in nb])]).astype(np.int64)
+    cand = np.concatenate(nb).astype(np.int64)
     allowed = np.zeros((n, n), dtype=bool)
     for i, a in enumerate(nb):
         allowed[i, a] = True
-    return nb, ptr, np.concatenate(nb).astype(np.int64), allowed
+    path = K.construct_paths(values, times, ptr, cand, np.ones((n, n)), 1.0, 1.0, 0, steps,
+                             rng.random((1, steps)), np.zeros(n, dtype=bool))[0]
+    return rng, values, times, nb, ptr, cand, allowed, path
 
 
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), width=st.integers(2, 4),
        include_start=st.booleans())
 def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, width, include_start):
-    rng = np.random.default_rng(seed)
-    n, steps = 14, 8
-    times = rng.random((n, n)) * 4 + 0.1
-    values = rng.random(n) ** 3
-    nb, ptr, cand, allowed = adjacency(rng, n, 5)
+    n = 14
+    rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 8, 5)
+    # viewpoints the path does not use may be blocked
     blocked = np.zeros(n, dtype=bool)
-    blocked[rng.choice(np.arange(1, n), 2, replace=False)] = True
+    free = np.setdiff1d(np.arange(n), path)
+    blocked[rng.choice(free, min(2, free.size), replace=False)] = True
     mass = values.sum()
-    paths = K.construct_paths(values, times, ptr, cand, np.ones((n, n)), 1.0, 1.0, 0, steps,
-                              rng.random((1, steps)), blocked)
-    path = paths[0]
     length = int((path >= 0).sum())
     before = K.path_score(path, length, values, times, code, include_start, mass)
     after = K.reroute_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, width, 20)
@@ -121,15 +125,10 @@ def test_a_wide_beam_is_exact(objective):
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), cut=st.integers(0, 6), rank=st.sampled_from([0, 2]))
 def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
-    rng = np.random.default_rng(seed)
     n, steps = 16, 9
-    times = rng.random((n, n)) * 4 + 0.1
-    values = rng.random(n) ** 3
-    nb, ptr, cand, allowed = adjacency(rng, n, 4)
+    rng, values, times, nb, ptr, cand, allowed, base = kernel_instance(seed, n, steps, 4)
     blocked = np.zeros(n, dtype=bool)
     zob = rng.integers(0, 2**62, n, dtype=np.int64)
-    base = K.construct_paths(values, times, ptr, cand, np.ones((n, n)), 1.0, 1.0, 0, steps,
-                             rng.random((1, steps)), blocked)[0]
     prefix = base[: min(cut, int((base >= 0).sum()) - 1) + 1].copy()
     out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, 8, 2, rank, rank, 0.1, True, values.sum(), zob)
     p = out[out >= 0]
@@ -169,6 +168,9 @@ def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
         (dict(values=[], times=np.ones((0, 0))), "non-empty"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), start=5), r"start: expected an index in \[0, 2\), got 5"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), objective="fast"), "objective"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), per_end=0), "per_end: expected an integer of at least 1, got 0"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), beam=-1), "beam: expected an integer of at least 0"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), reroute=2.5), "reroute: expected an integer"),
     ],
 )
 def test_bad_inputs(kwargs, match):
