@@ -46,10 +46,11 @@ def tsplib_part() -> None:
 def path_part(n_instances: int = 10) -> None:
     print(f"\nsearch paths: {n_instances} instances of 480 viewpoints, 16 neighbours each, 30 moves, 5 seeds each;"
           " quality / best of two 20x longer runs of the same planner")
-    print("(default: beam seed and re-routing; colony only: beam=0, reroute=0, polish=0, regrow=0)")
+    print("(default: beam seed, re-routing and drop-and-insert; colony only: beam=0, reroute=0, polish=0, regrow=0,"
+          " relocate=False)")
     print(f"{'planner':<13}{'objective':<15}{'iterations':>11}{'median ms':>11}{'max ms':>8}{'share >= 0.99':>15}"
           f"{'worst':>8}{'median':>8}")
-    plain = dict(beam=0, reroute=0, polish=0, regrow=0)
+    plain = dict(beam=0, reroute=0, polish=0, regrow=0, relocate=False)
     for label, extra, its in (("default", {}, 25), ("colony only", plain, 40)):
         for objective in ("ratio", "best-prefix", "expected-time"):
             ts, qs = [], []

@@ -470,6 +470,96 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
+def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start, mass,
+                  max_rounds):
+    """Drop-and-insert local search on one path, in place: remove one viewpoint and insert one
+    (the same one elsewhere, or an unused one) at any position, so the path keeps its length.
+    Best improvement per round; returns the final score.
+
+    At a fixed horizon this is the move that shifts cheap "filler" moves (turns in place) from
+    one end of the path to the other, which replacements, swaps and reversals cannot. The ratio
+    objective is scored in O(1) per move from the path's totals, the others on a scratch copy.
+    """
+    n = values.shape[0]
+    used = np.zeros(n, dtype=np.bool_)
+    for k in range(length):
+        used[path[k]] = True
+    best = path_score(path, length, values, times, objective, include_start, mass)
+    if length < 3:
+        return best
+    m = length - 1  # the length of the path with one viewpoint dropped
+    scratch = np.empty(length, dtype=np.int64)
+    for _ in range(max_rounds):
+        total_v = values[path[0]] if include_start else 0.0
+        total_t = 0.0
+        for k in range(1, length):
+            total_v += values[path[k]]
+            total_t += times[path[k - 1], path[k]]
+        b_s, b_i, b_j, b_w = best, -1, -1, -1
+        for i in range(1, length):
+            a, x = path[i - 1], path[i]
+            bridged = True  # whether the path without x may move a -> c
+            if i + 1 < length:
+                c = path[i + 1]
+                bridged = allowed[a, c]
+                t_drop = total_t + times[a, c] - times[a, x] - times[x, c]
+            else:
+                t_drop = total_t - times[a, x]
+            v_drop = total_v - values[x]
+            used[x] = False
+            for j in range(1, m + 1):  # insert before the reduced path's position j (j = m: append)
+                if j != i and not bridged:
+                    continue  # only an insertion between a and c mends the gap
+                prev = path[j - 1] if j - 1 < i else path[j]
+                nxt = -1
+                if j < m:
+                    nxt = path[j] if j < i else path[j + 1]
+                t_base = t_drop - (times[prev, nxt] if nxt >= 0 else 0.0)
+                for kk in range(cand_ptr[prev], cand_ptr[prev + 1]):
+                    w = cand[kk]
+                    if used[w] or blocked[w] or (nxt >= 0 and not allowed[w, nxt]):
+                        continue
+                    if objective == 0:
+                        t_new = t_base + times[prev, w] + (times[w, nxt] if nxt >= 0 else 0.0)
+                        s = (v_drop + values[w]) / t_new if t_new > 0 else np.inf
+                    else:
+                        r = 0
+                        for k in range(length):
+                            if k == i:
+                                continue
+                            if r == j:
+                                scratch[r] = w
+                                r += 1
+                            scratch[r] = path[k]
+                            r += 1
+                        if r == j:
+                            scratch[r] = w
+                        s = path_score(scratch, length, values, times, objective, include_start, mass)
+                    if s > b_s + 1e-12:
+                        b_s, b_i, b_j, b_w = s, i, j, w
+            used[x] = True
+        if b_i < 0:
+            break
+        r = 0
+        for k in range(length):
+            if k == b_i:
+                continue
+            if r == b_j:
+                scratch[r] = b_w
+                r += 1
+            scratch[r] = path[k]
+            r += 1
+        if r == b_j:
+            scratch[r] = b_w
+        used[path[b_i]] = False
+        used[b_w] = True
+        for k in range(length):
+            path[k] = scratch[k]
+        best = b_s
+    return best
+
+
+@nb.njit(cache=True)
 def _flip(path, i, j):
     while i < j:
         path[i], path[j] = path[j], path[i]

@@ -138,6 +138,7 @@ def plan_search_path(
     beam: int = 256,
     per_end: int = 4,
     regrow: int | None = None,
+    relocate: bool | None = None,
     warm_start=None,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
@@ -209,6 +210,12 @@ def plan_search_path(
         After the colony, every prefix of the best path is completed again by a beam of this
         width (a large-neighbourhood move), until no completion helps. By default 16 for
         ``"ratio"``, where it pays, and off for the others, where it measured no gain.
+    relocate : bool, optional
+        With ``local_search``: the iteration's best path and the final one also get
+        drop-and-insert moves (one viewpoint out, the same or an unused one in elsewhere, the
+        length kept), which at a fixed horizon shift cheap moves from one end of the path to the
+        other. By default on for ``"ratio"``, where it pays (O(1) per move), and off for the
+        others, where it measured no gain at O(path length) per move.
     warm_start : PathPlan, (n, n) array or sequence of int, optional
         The previous plan (its pheromone), a pheromone matrix, or a path to reinforce first.
 
@@ -341,6 +348,9 @@ def plan_search_path(
         return K.improve_path(path, length, value, t, cand_ptr, by_index, allowed, seen0, code, include_start, mass,
                               50)
 
+    def relocate_(path, length):  # drop-and-insert moves, in place
+        return K.relocate_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, 50)
+
     def reroute_(path, length, width):  # exhaustive re-routing of stretches, in place
         return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,
                               width, 20)
@@ -349,6 +359,8 @@ def plan_search_path(
     rank = 2 if code == 2 else 0
     if regrow is None:
         regrow = 16 if code == 0 else 0
+    if relocate is None:
+        relocate = code == 0
     zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
 
     def grown(prefix, width):  # a beam's completion of ``prefix`` and its (score, length)
@@ -390,6 +402,8 @@ def plan_search_path(
         ib = int(np.argmax(np.where(full, q, -np.inf)))
         if local_search and reroute >= 2 and k[ib] > 2:
             q[ib] = reroute_(paths[ib], int(k[ib]), int(reroute))
+        if local_search and relocate and k[ib] > 2:
+            q[ib] = relocate_(paths[ib], int(k[ib]))
         for _ in range(kicks if local_search and best_path.size > 2 else 0):
             # iterated-local-search kicks of the best path: replace two random viewpoints by
             # random allowed ones, re-optimise, keep it if it is better
@@ -420,11 +434,14 @@ def plan_search_path(
                     improved = True
             if not improved:
                 break
-    if local_search and polish >= 2 and best_path.size > 2:
+    if local_search and (polish >= 2 or relocate) and best_path.size > 2:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)
         padded[: best_path.size] = best_path
         for _ in range(20):
-            reroute_(padded, best_path.size, int(polish))
+            if polish >= 2:
+                reroute_(padded, best_path.size, int(polish))
+            if relocate:
+                relocate_(padded, best_path.size)
             q2 = improve(padded, best_path.size)
             if q2 <= best_q + 1e-15:
                 break

@@ -235,7 +235,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         # better but searched slower on the benchmark trials
                                         # (docs/design-decisions.md): off unless asked for
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
-                                        polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0))
+                                        polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
+                                        relocate=opts.get("aco_relocate", False))
             path = plan.path
             if plan_ids and plan_ids[0] == vp.ids[start]:
                 rest = []  # the last plan's rest, as far as its viewpoints still exist
@@ -470,8 +471,8 @@ def run_trial(
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``horizon``,
         ``objective``, ``commit`` (hysteresis between plans, see :func:`keep_to_plan`),
-        ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``
-        (the planner's settings of the same names; 0 by default).
+        ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
+        ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")

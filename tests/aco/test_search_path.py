@@ -101,6 +101,35 @@ def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, w
     assert all(allowed[i, j] for i, j in zip(p[:-1], p[1:]))
 
 
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), include_start=st.booleans())
+def test_drop_and_insert_ends_where_no_such_move_helps(seed, code, include_start):
+    n = 12
+    rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 7, 4)
+    blocked = np.zeros(n, dtype=bool)
+    free = np.setdiff1d(np.arange(n), path)
+    blocked[rng.choice(free, min(2, free.size), replace=False)] = True
+    mass = values.sum()
+    length = int((path >= 0).sum())
+    before = K.path_score(path, length, values, times, code, include_start, mass)
+    after = K.relocate_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, 50)
+    p = path[:length].tolist()
+    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass), rel=1e-9)
+    assert after >= before - 1e-12
+    assert p[0] == 0 and len(set(p)) == length and not blocked[p].any()
+    assert all(allowed[i, j] for i, j in zip(p[:-1], p[1:]))
+    # every drop-and-insert move, enumerated: none improves the result
+    for i in range(1, length):
+        rest = p[:i] + p[i + 1 :]
+        for j in range(1, length):
+            for w in range(n):
+                moved = rest[:j] + [w] + rest[j:]
+                if w in rest or blocked[w] or not all(allowed[a, b] for a, b in zip(moved[:-1], moved[1:])):
+                    continue
+                s = K.path_score(np.array(moved), length, values, times, code, include_start, mass)
+                assert s <= after + 1e-9
+
+
 @pytest.mark.parametrize("objective", ["ratio", "expected-time"])
 def test_a_wide_beam_is_exact(objective):
     # Partial paths with the same visited set and end differ in the final score by a constant
