@@ -160,6 +160,12 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
 
 DEFAULT_COMMIT = 0.0
 
+#: The link potential's exponent (option ``strength``), fitted on the training houses by
+#: :func:`chainsearch.search.calibrate.fit_link_strength` (``training/fit_strength.py``): at full
+#: strength the room variables of the whole map fall into one room, and the model predicts the
+#: rooms of unobserved viewpoints worse than the prior does.
+DEFAULT_STRENGTH = 0.1
+
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
     """Hysteresis between plans: the last plan's ``rest`` (from the robot's viewpoint on) unless
@@ -197,7 +203,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         obs = _observed_viewpoints(sim, vp)
         t = sim.lap("map", t)
         g = environment_model(vp.ids, links, params, target=sim.target, observed=list(obs),
-                              pairwise=opts.get("pairwise", "ratio"), strength=opts.get("strength", 1.0))
+                              pairwise=opts.get("pairwise", "ratio"),
+                              strength=opts.get("strength", DEFAULT_STRENGTH))
         ev = detection_evidence(obs, params.categories)
         t = sim.lap("model", t)
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),

@@ -1,0 +1,185 @@
+"""Fit the strength of the environment model's room links on houses whose truth is known.
+
+Counting labelled pairs gives ``P(Vi, Vj)`` for two adjacent viewpoints, but the model ties every
+viewpoint to several others, around loops, so the counted ratio ``P(Vi, Vj) / (P(Vi) P(Vj))``
+multiplies along every path of links: at full strength the room variables of a whole map fall
+into one room together, and what the robot saw in one room decides the rooms of all the others.
+Counting cannot see this; held-out prediction can. :func:`link_strength_scores` lets a robot
+"look" from the viewpoints around a random place of a fully mapped house (the noisy camera at the
+true poses), infers the model at each strength (the potential raised to that power, with the
+search's own sampler settings), and scores what it predicts at the viewpoints it did not look
+from against the truth:
+
+- ``object_score``: the mean, over those viewpoints, of the log-likelihood of the objects truly
+  in view, ``sum_c log P(E_c = truth)`` with ``P(E_c) = sum_r P(V = r) P(E_c | r)`` (what the
+  viewpoint values are made of);
+- ``room_score``: the mean log-probability of the room the viewpoint truly shows.
+
+Both are computed for the viewpoints ``near`` the looks (within ``ring`` metres along the node
+map, where the search chooses its next moves) and for ``all`` unobserved viewpoints.
+:func:`fit_link_strength` picks the strength with the best object score, averaged over the two.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import networkx as nx
+import numpy as np
+import pandas as pd
+
+from chainsearch._utils import check_random_state
+from chainsearch.exceptions import DataError
+from chainsearch.inference.sampling import sample
+from chainsearch.learning.search_parameters import SearchParameters
+from chainsearch.maps.nodemap import build_node_map
+from chainsearch.maps.viewpoints import viewpoints
+from chainsearch.search.model import detection_evidence, environment_model
+
+__all__ = ["link_strength_scores", "fit_link_strength"]
+
+#: Probabilities are clipped to at least this before their logarithm is taken, so that one
+#: confident mistake costs a bounded amount.
+FLOOR = 1e-3
+
+
+def link_strength_scores(
+    houses: Sequence,
+    params: SearchParameters,
+    strengths: Sequence[float] = (0.0, 0.05, 0.1, 0.2, 0.5, 1.0),
+    *,
+    n_patterns: int = 3,
+    radius: float = 3.0,
+    ring: float = 5.0,
+    links: str = "aligned",
+    n_samples: int = 60,
+    burn_in: int = 20,
+    seed=0,
+    progress: bool = False,
+) -> pd.DataFrame:
+    """Held-out scores of the environment model at each link strength (see the module docstring).
+
+    Parameters
+    ----------
+    houses : sequence of House
+        Houses with known rooms and objects (the training houses, not the evaluation ones).
+    params : SearchParameters
+    strengths : sequence of float
+        Exponents of the link potential to compare (0 leaves the rooms unlinked).
+    n_patterns : int
+        Random places looked around per house.
+    radius : float
+        The robot looks from every viewpoint of the nodes within this many metres (along the node
+        map) of the place.
+    ring : float
+        Unobserved viewpoints within this many metres of the place count as ``near``.
+    links : {"aligned", "all"}
+    n_samples, burn_in
+        The sampler's settings (two chains), as the search uses them.
+    seed : int, Generator or None
+    progress : bool
+        A tqdm bar over houses.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per house, pattern, strength and region (``"near"``, ``"all"``): ``object_score``,
+        ``room_score`` and ``n_viewpoints``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> df = link_strength_scores([house], cs.search.default_parameters(), [0.1, 1.0], n_patterns=1)
+    >>> sorted(df.columns)
+    ['house', 'n_viewpoints', 'object_score', 'pattern', 'region', 'room_score', 'strength']
+    """
+    from tqdm.auto import tqdm
+
+    from chainsearch.search.agent import _true_grid
+    from chainsearch.world.sensors import Camera, empty_grid, render_labels
+    from chainsearch.world.training import scene_room
+
+    strengths = [_check_strength(s) for s in strengths]
+    if not strengths:
+        raise DataError("strengths: expected at least one strength, got none")
+    if not len(houses):
+        raise DataError("houses: expected at least one house, got none")
+    if isinstance(n_patterns, bool) or not isinstance(n_patterns, (int, np.integer)) or n_patterns < 1:
+        raise DataError(f"n_patterns: expected an integer of at least 1, got {n_patterns!r}")
+    if not radius > 0 or not ring > radius:
+        raise DataError(f"radius, ring: expected 0 < radius < ring metres, got {radius!r} and {ring!r}")
+    rng = check_random_state(seed)
+    cats, rooms = list(params.categories), list(params.rooms)
+    pe = params.object_given_room  # (R, C)
+    camera, truth = Camera(), Camera(false_negative=0.0, false_positive=0.0)
+    rows = []
+    for house in tqdm(houses, desc="houses", disable=not progress):
+        world = house.world
+        nm = build_node_map(_true_grid(house, empty_grid(house)), robot_radius=0.2, waypoint_spacing=1.5)
+        vp = viewpoints(nm, n=8)
+        pairs = vp.links(links)
+        vocab = sorted(house.categories)
+        room_of = np.full(len(vp.ids), -1)
+        present = np.zeros((len(vp.ids), len(cats)), dtype=bool)
+        for i, pose in enumerate(vp.poses):
+            pose = tuple(float(v) for v in pose)
+            r = scene_room(world, render_labels(world, pose, 64, 48), pose)
+            if r >= 0 and house.rooms[r].category in rooms:
+                room_of[i] = rooms.index(house.rooms[r].category)
+            seen = truth.detect(world, pose, seed=rng).visible_categories
+            present[i] = [c in seen for c in cats]
+        nodes = list(nm.nodes)
+        for pattern in range(n_patterns):
+            centre = nodes[int(rng.integers(len(nodes)))]
+            dist = nx.single_source_dijkstra_path_length(nm, centre, weight="length")
+            looked = [i for i, n in enumerate(vp.nodes) if dist.get(n, np.inf) <= radius]
+            obs = {vp.ids[i]: camera.detect(world, tuple(float(v) for v in vp.poses[i]), seed=rng,
+                                            categories=vocab).categories for i in looked}
+            rest = np.array([i for i in range(len(vp.ids)) if vp.ids[i] not in obs], dtype=np.int64)
+            if rest.size == 0:
+                continue
+            near = np.array([dist.get(vp.nodes[i], np.inf) <= ring for i in rest])
+            ev = detection_evidence(obs, cats)
+            for s in strengths:
+                g = environment_model(vp.ids, pairs, params, target=cats[0], observed=list(obs), strength=s)
+                res = sample(g, ev, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
+                names = [f"V[{vp.ids[i]}]" for i in rest]
+                marg = res.marginals(names)
+                m = np.array([marg[nm_] for nm_ in names])  # (U, R)
+                p_obj = np.clip(m @ pe, FLOOR, 1 - FLOOR)
+                t = present[rest]
+                obj = (np.where(t, np.log(p_obj), np.log1p(-p_obj))).sum(axis=1)
+                known = room_of[rest] >= 0
+                room = np.full(rest.size, np.nan)
+                room[known] = np.log(np.clip(m[known, room_of[rest][known]], FLOOR, 1.0))
+                for region, sel in (("near", near), ("all", np.ones(rest.size, dtype=bool))):
+                    if not sel.any():
+                        continue
+                    rows.append({"house": house.name, "pattern": pattern, "strength": s, "region": region,
+                                 "object_score": float(obj[sel].mean()),
+                                 "room_score": float(np.nanmean(room[sel])) if known[sel].any() else np.nan,
+                                 "n_viewpoints": int(sel.sum())})
+    return pd.DataFrame(rows, columns=["house", "pattern", "strength", "region", "object_score", "room_score",
+                                       "n_viewpoints"])
+
+
+def fit_link_strength(scores: pd.DataFrame) -> float:
+    """The strength with the best mean ``object_score``, the ``near`` and ``all`` regions weighted
+    equally, from a table of :func:`link_strength_scores`."""
+    need = {"strength", "region", "object_score"}
+    if not isinstance(scores, pd.DataFrame) or not need <= set(scores.columns) or scores.empty:
+        raise DataError(f"scores: expected a non-empty table with columns {sorted(need)}, as link_strength_scores "
+                        "returns")
+    by = scores.groupby(["strength", "region"])["object_score"].mean().unstack("region")
+    return float(by.mean(axis=1).idxmax())
+
+
+def _check_strength(s) -> float:
+    try:
+        value = float(s)
+    except (TypeError, ValueError):
+        raise DataError(f"strengths: expected numbers, got {s!r}") from None
+    if not np.isfinite(value) or value < 0:
+        raise DataError(f"strengths: expected finite numbers >= 0, got {s!r}")
+    return value
