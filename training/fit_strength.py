@@ -2,8 +2,9 @@
 
     python training/fit_strength.py        # prints the held-out scores and the fitted strength
 
-The search's default (``chainsearch.search.agent.DEFAULT_STRENGTH``) is the strength this
-prints; see ``chainsearch.search.calibrate`` for what is scored.
+See ``chainsearch.search.calibrate`` for what is scored. The fitted strength (0.1) predicts the
+held-out rooms and objects best, but searched slower in the 600-trial experiment than the
+counted potential (strength 1), which the search keeps (``docs/results.md``).
 """
 
 from __future__ import annotations

@@ -96,8 +96,7 @@ def link_strength_scores(
     """
     from tqdm.auto import tqdm
 
-    from chainsearch.search.agent import _true_grid
-    from chainsearch.world.sensors import Camera, empty_grid, render_labels
+    from chainsearch.world.sensors import Camera, render_labels, true_grid
     from chainsearch.world.training import scene_room
 
     strengths = [_check_strength(s) for s in strengths]
@@ -116,7 +115,7 @@ def link_strength_scores(
     rows = []
     for house in tqdm(houses, desc="houses", disable=not progress):
         world = house.world
-        nm = build_node_map(_true_grid(house, empty_grid(house)), robot_radius=0.2, waypoint_spacing=1.5)
+        nm = build_node_map(true_grid(house), robot_radius=0.2, waypoint_spacing=1.5)
         vp = viewpoints(nm, n=8)
         pairs = vp.links(links)
         vocab = sorted(house.categories)

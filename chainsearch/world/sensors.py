@@ -10,7 +10,7 @@ import numpy as np
 from chainsearch._utils import check_random_state
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 
-__all__ = ["Lidar", "Camera", "Detection", "render_labels", "empty_grid", "seen_floor"]
+__all__ = ["Lidar", "Camera", "Detection", "render_labels", "empty_grid", "true_grid", "seen_floor"]
 
 
 def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> OccupancyGrid:
@@ -19,6 +19,36 @@ def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> Occup
     w = int(math.ceil((xmax - xmin + 2 * margin) / resolution))
     h = int(math.ceil((ymax - ymin + 2 * margin) / resolution))
     return OccupancyGrid(np.full((h, w), UNKNOWN, dtype=np.int8), resolution, (xmin - margin, ymin - margin, 0.0))
+
+
+def true_grid(house, like: OccupancyGrid | None = None) -> OccupancyGrid:
+    """The house's true occupancy on the grid ``like`` (default :func:`empty_grid`): walls and
+    furniture occupied, the rest of the rooms free, outside unknown. What a complete mapping run
+    would give, for the oracle and for fitting on known houses.
+
+    >>> import chainsearch as cs
+    >>> grid = true_grid(cs.world.generate_house(0, seed=1))
+    >>> sorted(set(grid.data.ravel().tolist()))
+    [-1, 0, 100]
+    """
+    from skimage.draw import polygon as fill
+
+    like = empty_grid(house) if like is None else like
+    data = np.full(like.shape, UNKNOWN, dtype=np.int8)
+
+    def paint(coords, value):
+        rc = like.world_to_cell(np.asarray(coords))
+        rr, cc = fill(rc[:, 0], rc[:, 1], shape=like.shape)
+        data[rr, cc] = value
+
+    for r in house.rooms:
+        paint(r.polygon, FREE)
+    for w in house.walls:
+        paint(w, OCCUPIED)
+    for o in house.objects:
+        if o.kind == "furniture":
+            paint(np.asarray(o.footprint().exterior.coords), OCCUPIED)
+    return OccupancyGrid(data, like.resolution, like.origin)
 
 
 def _fill_polygon(data: np.ndarray, rc: np.ndarray, value: int) -> None:
