@@ -163,7 +163,7 @@ DEFAULT_COMMIT = 0.0
 #: The link potential's exponent (option ``strength``). Held-out prediction on the training
 #: houses prefers 0.1 (:func:`chainsearch.search.calibrate.fit_link_strength`): at full strength
 #: the rooms of the whole map fall into one room together. But the 600-trial experiment searched
-#: slower at 0.1 (59.1 s against 50.2 s on the same trials, ``docs/results.md``), so the counted
+#: slower at 0.1 (62.0 s against 52.7 s on the same trials, ``docs/results.md``), so the counted
 #: potential stays as it is.
 DEFAULT_STRENGTH = 1.0
 
