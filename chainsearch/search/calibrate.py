@@ -165,7 +165,13 @@ def link_strength_scores(
 
 def fit_link_strength(scores: pd.DataFrame) -> float:
     """The strength with the best mean ``object_score``, the ``near`` and ``all`` regions weighted
-    equally, from a table of :func:`link_strength_scores`."""
+    equally, from a table of :func:`link_strength_scores`.
+
+    >>> table = pd.DataFrame({"strength": [0.1, 0.1, 1.0, 1.0], "region": ["near", "all"] * 2,
+    ...                       "object_score": [-6.5, -6.7, -7.6, -8.4]})
+    >>> fit_link_strength(table)
+    0.1
+    """
     need = {"strength", "region", "object_score"}
     if not isinstance(scores, pd.DataFrame) or not need <= set(scores.columns) or scores.empty:
         raise DataError(f"scores: expected a non-empty table with columns {sorted(need)}, as link_strength_scores "
