@@ -105,6 +105,12 @@ class SampleResult:
         """Site updates per second of sampling time (compilation excluded)."""
         return self.n_updates / self.sampling_time if self.sampling_time > 0 else float("inf")
 
+    def last_states(self) -> list[dict[str, int]]:
+        """Each chain's final state of the sampled variables, ``{variable: state index}``: the
+        ``initial`` of a run that continues these chains (on the same model or a similar one)."""
+        last = self.kept_draws[:, -1, :]
+        return [dict(zip(self.kept_variables, map(int, row))) for row in last]
+
     @property
     def flip_rate(self) -> float:
         """Fraction of site updates that changed the variable's state."""
@@ -277,6 +283,28 @@ def _check_positive(name: str, value: Any, minimum: int) -> int:
     return int(value)
 
 
+def _start_from(state, model: CompiledModel, initial, n_chains: int, sampler: str):
+    """``state`` with the named variables set as ``initial`` says (see :func:`sample`)."""
+    chains = [initial] * n_chains if isinstance(initial, Mapping) else list(initial)
+    if len(chains) != n_chains or not all(isinstance(c, Mapping) for c in chains):
+        raise InferenceError(f"initial: expected a mapping or {n_chains} mappings (one per chain), got {initial!r:.80}")
+    x = getattr(state, "x", None)
+    if not isinstance(x, np.ndarray) or x.shape != (n_chains, model.n_kept):
+        raise InferenceError(f"initial: the {sampler!r} sampler's states cannot be set")
+    x = x.copy()
+    for c, start in enumerate(chains):
+        for name, s in start.items():
+            vi = model.index.get(name)
+            k = model.kept_pos.get(vi) if vi is not None else None
+            if k is None:
+                continue
+            card = int(model.cards[k])
+            if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or not 0 <= s < card:
+                raise InferenceError(f"initial: variable {name!r} has states 0..{card - 1}, got {s!r}")
+            x[c, k] = s
+    return type(state)(x)
+
+
 def sample(
     g: ChainGraph,
     evidence: Mapping[str, Hashable] | None = None,
@@ -288,6 +316,7 @@ def sample(
     thin: int = 1,
     seed: int | np.random.Generator | None = None,
     rao_blackwell: bool = True,
+    initial: Mapping[str, int] | Sequence[Mapping[str, int]] | None = None,
 ) -> SampleResult:
     """Sample the posterior of ``g`` given ``evidence`` by MCMC.
 
@@ -306,6 +335,12 @@ def sample(
         Record the full conditional of every sampled variable at each kept draw (memory
         ``4 * n_chains * n_samples * n_sampled * max_card`` bytes) and estimate marginals by
         their average; with False, marginals are state frequencies.
+    initial : mapping or sequence of mappings, optional
+        Where the chains start: ``{variable: state index}`` for every chain, or one mapping per
+        chain, e.g. :meth:`SampleResult.last_states` of a run on a similar model, so that the
+        chains continue from there. Variables it does not name start as usual; names that are
+        not sampled variables of this model (observed, summed out, or absent) are skipped, so
+        the last states of a model that has since changed can be passed as they are.
 
     Returns
     -------
@@ -341,6 +376,8 @@ def sample(
     model = compile_model(g, evidence)
     kernel = _REGISTRY[sampler](model)
     state = kernel.init(rng, n_chains)
+    if initial is not None:
+        state = _start_from(state, model, initial, n_chains, sampler)
     t1 = time.perf_counter()
     n_updates = n_changes = 0
     conditionals = None

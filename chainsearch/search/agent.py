@@ -167,6 +167,9 @@ DEFAULT_COMMIT = 0.0
 #: potential stays as it is.
 DEFAULT_STRENGTH = 1.0
 
+#: Whether each replan's chains start from the last replan's final states (option ``persist``).
+DEFAULT_PERSIST = False
+
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
     """Hysteresis between plans: the last plan's ``rest`` (from the robot's viewpoint on) unless
@@ -196,6 +199,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
+    last = None  # the last replan's sample
     while not sim.over:
         t0 = t = _time.perf_counter()
         nm, here = sim.node_map()
@@ -208,8 +212,12 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                               strength=opts.get("strength", DEFAULT_STRENGTH))
         ev = detection_evidence(obs, params.categories)
         t = sim.lap("model", t)
+        # with ``persist``, the chains go on from the last replan's final states (by variable
+        # name: the viewpoints that are still there keep their rooms)
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
-                   n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng)
+                   n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng,
+                   initial=last.last_states() if last is not None and opts.get("persist", DEFAULT_PERSIST) else None)
+        last = r
         t = sim.lap("inference", t)
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
         if opts.get("novelty", True):

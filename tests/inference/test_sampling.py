@@ -99,6 +99,41 @@ def test_bad_arguments(kwargs, match):
         cs.sample(two_views(), evidence={"V9": "x"})
 
 
+def sticky_pair():
+    """Two binary variables that almost never disagree: a chain stays in the mode it starts in."""
+    g = cs.ChainGraph()
+    for v in "ab":
+        g.add_variable(v, [0, 1])
+    g.add_potential(["a", "b"], [[1e6, 1.0], [1.0, 1e6]])
+    return g
+
+
+@pytest.mark.parametrize("sampler", ["gibbs", "suwa-todo"])
+def test_chains_start_where_initial_says_and_continue_from_last_states(sampler):
+    g = sticky_pair()
+    for mode in (0, 1):
+        r = cs.sample(g, sampler=sampler, n_samples=50, n_chains=3, burn_in=0, seed=0,
+                      initial={"a": mode, "b": mode, "not in the model": 1})
+        assert (r.kept_draws == mode).all()
+        assert r.last_states() == [{"a": mode, "b": mode}] * 3
+        again = cs.sample(g, sampler=sampler, n_samples=50, n_chains=3, burn_in=0, seed=1, initial=r.last_states())
+        assert (again.kept_draws == mode).all()
+    # one mapping per chain
+    r = cs.sample(g, sampler=sampler, n_samples=20, n_chains=2, burn_in=0, seed=0,
+                  initial=[{"a": 0, "b": 0}, {"a": 1, "b": 1}])
+    assert (r.kept_draws[0] == 0).all() and (r.kept_draws[1] == 1).all()
+
+
+@pytest.mark.parametrize("initial, match", [
+    ({"a": 2}, "'a' has states 0..1, got 2"),
+    ({"a": "yes"}, "'a' has states"),
+    ([{"a": 0}], "2 mappings"),
+])
+def test_bad_initial_states_are_named(initial, match):
+    with pytest.raises(cs.InferenceError, match=match):
+        cs.sample(sticky_pair(), n_samples=5, n_chains=2, initial=initial)
+
+
 def test_register_a_third_party_kernel():
     class Independent:
         """Draws every kept variable from its unary term, ignoring neighbours (wrong on purpose)."""
