@@ -463,7 +463,8 @@ def run_trial(
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``strength`` (the
-        link potential's exponent, :data:`DEFAULT_STRENGTH` by default), ``horizon``,
+        link potential's exponent, :data:`DEFAULT_STRENGTH` by default), ``persist`` (each
+        replan's chains go on from the last one's final states), ``horizon``,
         ``objective``, ``commit`` (hysteresis between plans, see :func:`keep_to_plan`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
