@@ -145,7 +145,7 @@ def link_strength_scores(
                 res = sample(g, ev, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
                 names = [f"V[{vp.ids[i]}]" for i in rest]
                 marg = res.marginals(names)
-                m = np.array([marg[nm_] for nm_ in names])  # (U, R)
+                m = np.array([marg[name] for name in names])  # (U, R)
                 p_obj = np.clip(m @ pe, FLOOR, 1 - FLOOR)
                 t = present[rest]
                 obj = (np.where(t, np.log(p_obj), np.log1p(-p_obj))).sum(axis=1)
