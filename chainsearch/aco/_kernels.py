@@ -470,6 +470,23 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
+def _drop_insert(path, length, i, j, w, out):
+    """``out[:length]``: ``path[:length]`` without position ``i``, with ``w`` inserted before
+    position ``j`` of what is left (``j = length - 1``: appended)."""
+    r = 0
+    for k in range(length):
+        if k == i:
+            continue
+        if r == j:
+            out[r] = w
+            r += 1
+        out[r] = path[k]
+        r += 1
+    if r == j:
+        out[r] = w
+
+
+@nb.njit(cache=True)
 def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start, mass,
                   max_rounds):
     """Drop-and-insert local search on one path, in place: remove one viewpoint and insert one
@@ -523,34 +540,14 @@ def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked,
                         t_new = t_base + times[prev, w] + (times[w, nxt] if nxt >= 0 else 0.0)
                         s = (v_drop + values[w]) / t_new if t_new > 0 else np.inf
                     else:
-                        r = 0
-                        for k in range(length):
-                            if k == i:
-                                continue
-                            if r == j:
-                                scratch[r] = w
-                                r += 1
-                            scratch[r] = path[k]
-                            r += 1
-                        if r == j:
-                            scratch[r] = w
+                        _drop_insert(path, length, i, j, w, scratch)
                         s = path_score(scratch, length, values, times, objective, include_start, mass)
                     if s > b_s + 1e-12:
                         b_s, b_i, b_j, b_w = s, i, j, w
             used[x] = True
         if b_i < 0:
             break
-        r = 0
-        for k in range(length):
-            if k == b_i:
-                continue
-            if r == b_j:
-                scratch[r] = b_w
-                r += 1
-            scratch[r] = path[k]
-            r += 1
-        if r == b_j:
-            scratch[r] = b_w
+        _drop_insert(path, length, b_i, b_j, b_w, scratch)
         used[path[b_i]] = False
         used[b_w] = True
         for k in range(length):

@@ -259,6 +259,8 @@ def plan_search_path(
                                  ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
+    if relocate is not None and not isinstance(relocate, (bool, np.bool_)):
+        raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
         raise ACOError(f"start: expected an index in [0, {n}), got {start!r}")
     if n == 1:

@@ -158,6 +158,7 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
     return out
 
 
+#: Hysteresis between plans (option ``commit``, see :func:`keep_to_plan`): off, as measured.
 DEFAULT_COMMIT = 0.0
 
 #: The link potential's exponent (option ``strength``). Held-out prediction on the training
@@ -199,7 +200,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
-    last = None  # the last replan's sample
+    persist = opts.get("persist", DEFAULT_PERSIST)
+    last = None  # with ``persist``, the last replan's sample
     while not sim.over:
         t0 = t = _time.perf_counter()
         nm, here = sim.node_map()
@@ -216,8 +218,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         # name: the viewpoints that are still there keep their rooms)
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
                    n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng,
-                   initial=last.last_states() if last is not None and opts.get("persist", DEFAULT_PERSIST) else None)
-        last = r
+                   initial=last.last_states() if last is not None else None)
+        last = r if persist else None
         t = sim.lap("inference", t)
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
         if opts.get("novelty", True):
@@ -254,14 +256,14 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
                                         relocate=opts.get("aco_relocate", False))
             path = plan.path
-            if plan_ids and plan_ids[0] == vp.ids[start]:
+            commit = opts.get("commit", DEFAULT_COMMIT)
+            if commit > 0 and plan_ids and plan_ids[0] == vp.ids[start]:
                 rest = []  # the last plan's rest, as far as its viewpoints still exist
                 for v in plan_ids:
                     if v not in vp.index:
                         break
                     rest.append(vp.index[v])
-                path = keep_to_plan(rest, path, value, times, commit=opts.get("commit", DEFAULT_COMMIT),
-                                    objective=objective)
+                path = keep_to_plan(rest, path, value, times, commit=commit, objective=objective)
             nxt = int(path[1]) if len(path) > 1 else start
             plan_ids = [vp.ids[i] for i in path[1:]]
         else:

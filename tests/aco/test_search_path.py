@@ -79,16 +79,21 @@ def kernel_instance(seed, n, steps, k):
     return rng, values, times, nb, ptr, cand, allowed, path
 
 
+def block_unused(rng, n, path):
+    """Two viewpoints the path does not use, blocked (they may not be moved to)."""
+    blocked = np.zeros(n, dtype=bool)
+    free = np.setdiff1d(np.arange(n), path)
+    blocked[rng.choice(free, min(2, free.size), replace=False)] = True
+    return blocked
+
+
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), width=st.integers(2, 4),
        include_start=st.booleans())
 def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, width, include_start):
     n = 14
     rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 8, 5)
-    # viewpoints the path does not use may be blocked
-    blocked = np.zeros(n, dtype=bool)
-    free = np.setdiff1d(np.arange(n), path)
-    blocked[rng.choice(free, min(2, free.size), replace=False)] = True
+    blocked = block_unused(rng, n, path)
     mass = values.sum()
     length = int((path >= 0).sum())
     before = K.path_score(path, length, values, times, code, include_start, mass)
@@ -106,9 +111,7 @@ def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, w
 def test_drop_and_insert_ends_where_no_such_move_helps(seed, code, include_start):
     n = 12
     rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 7, 4)
-    blocked = np.zeros(n, dtype=bool)
-    free = np.setdiff1d(np.arange(n), path)
-    blocked[rng.choice(free, min(2, free.size), replace=False)] = True
+    blocked = block_unused(rng, n, path)
     mass = values.sum()
     length = int((path >= 0).sum())
     before = K.path_score(path, length, values, times, code, include_start, mass)
@@ -200,6 +203,7 @@ def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), per_end=0), "per_end: expected an integer of at least 1, got 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), beam=-1), "beam: expected an integer of at least 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), reroute=2.5), "reroute: expected an integer"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), relocate="yes"), "relocate: expected True, False or None"),
     ],
 )
 def test_bad_inputs(kwargs, match):
