@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/search.py            # 12 houses x 5 trials, all methods, 2 jobs
     .venv/bin/python benchmarks/search.py --replan   # one replan's model and inference, against
-                                                     # building the model one call at a time
+                                                     # building the model one call at a time, and
+                                                     # the E/O form against looks as likelihoods
     .venv/bin/python benchmarks/search.py --skip-replan --methods chain-graph --option strength=0.5
 
 The reduced experiment prints the paper's Tables 1-2 per method (mean and SD of search time and
@@ -108,6 +109,25 @@ def replan_cost(repeats: int) -> None:
     print(f"{'':28s}{'ours':>10s}{'one call each':>16s}{'ratio':>8s}")
     print(f"{'build the model (ms)':28s}{t_build * 1e3:10.1f}{t_build_ref * 1e3:16.1f}{t_build_ref / t_build:8.2f}")
     print(f"{'build + sample (ms)':28s}{t_ours * 1e3:10.1f}{t_ref * 1e3:16.1f}{t_ref / t_ours:8.2f}")
+
+    # the form the search uses: each look as a likelihood potential on its room
+    def short_model():
+        return environment_model(ids, links, params, target="toothbrush", detections=obs)
+
+    def short():
+        return cs.sample(short_model(), n_samples=60, n_chains=2, burn_in=20, seed=0)
+
+    c = short()
+    rooms = [f"V[{v}]" for v in ids]
+    cols = [list(r.kept_variables).index(v) for r in (a, c) for v in rooms]
+    np.testing.assert_array_equal(a.kept_draws[:, :, cols[:n]], c.kept_draws[:, :, cols[n:]])
+    g1 = short_model()
+    print(f"detections as likelihoods: {len(g1)} variables, {len(g1.factors())} factors, the same room draws")
+    t_short_build = median_time(short_model, repeats=repeats)
+    t_short = median_time(short, repeats=repeats)
+    print(f"{'':28s}{'E/O form':>10s}{'likelihoods':>16s}{'ratio':>8s}")
+    print(f"{'build the model (ms)':28s}{t_build * 1e3:10.1f}{t_short_build * 1e3:16.1f}{t_build / t_short_build:8.2f}")
+    print(f"{'build + sample (ms)':28s}{t_ours * 1e3:10.1f}{t_short * 1e3:16.1f}{t_ours / t_short:8.2f}")
 
 
 def main() -> None:

@@ -209,10 +209,16 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         links = vp.links(opts.get("links", "aligned"))
         obs = _observed_viewpoints(sim, vp)
         t = sim.lap("map", t)
-        g = environment_model(vp.ids, links, params, target=sim.target, observed=list(obs),
+        # each look enters as the likelihood of what it saw (the same posterior as E/O variables
+        # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
+        # builds the E/O form instead
+        as_variables = opts.get("evidence", "likelihood") == "variables"
+        g = environment_model(vp.ids, links, params, target=sim.target,
+                              observed=list(obs) if as_variables else (),
+                              detections=None if as_variables else obs,
                               pairwise=opts.get("pairwise", "ratio"),
                               strength=opts.get("strength", DEFAULT_STRENGTH))
-        ev = detection_evidence(obs, params.categories)
+        ev = detection_evidence(obs, params.categories) if as_variables else {}
         t = sim.lap("model", t)
         # with ``persist``, the chains go on from the last replan's final states (by variable
         # name: the viewpoints that are still there keep their rooms)

@@ -34,7 +34,7 @@ from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.viewpoints import viewpoints
-from chainsearch.search.model import detection_evidence, environment_model
+from chainsearch.search.model import environment_model
 
 __all__ = ["link_strength_scores", "fit_link_strength"]
 
@@ -139,10 +139,10 @@ def link_strength_scores(
             if rest.size == 0:
                 continue
             near = np.array([dist.get(vp.nodes[i], np.inf) <= ring for i in rest])
-            ev = detection_evidence(obs, cats)
             for s in strengths:
-                g = environment_model(vp.ids, pairs, params, target=cats[0], observed=list(obs), strength=s)
-                res = sample(g, ev, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
+                # the looks as likelihoods on their rooms, as the search has them
+                g = environment_model(vp.ids, pairs, params, target=cats[0], detections=obs, strength=s)
+                res = sample(g, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
                 names = [f"V[{vp.ids[i]}]" for i in rest]
                 marg = res.marginals(names)
                 m = np.array([marg[name] for name in names])  # (U, R)

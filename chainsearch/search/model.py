@@ -13,19 +13,34 @@ seen = 1, not seen = 0); unobserved viewpoints carry only the target's ``E`` (th
 infer). The other categories' ``E``/``O`` at unobserved viewpoints would be barren leaves whose
 sum is one, so leaving them out changes no posterior; the mutual-information term of the value
 is computed from the same tables in :mod:`chainsearch.search.value`.
+
+**Detections as likelihoods.** Given the detections themselves (``detections=``), each look
+enters instead as one potential on its room variable, the likelihood of what it saw:
+
+    look_v(r) = prod_c sum_e P(E_c = e | V = r) P(O_c = o_c | E_c = e)
+
+This is the same model with each look's ``E``/``O`` leaves summed out in advance (what the
+compiler does to them anyway, :mod:`chainsearch.inference.compile`): the posterior of every room
+variable and of the target's ``E`` at the unobserved viewpoints is the same, with ``2 C`` fewer
+variables per look (80 with the shipped parameters). The search uses this form; a model of 150
+looks drops from some 12,500 variables to some 600.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from chainsearch.exceptions import ModelError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.model.chain_graph import ChainGraph
 from chainsearch.model.document import build_model
 
-__all__ = ["ENVIRONMENT_TEMPLATE", "environment_model", "environment_inputs", "pairwise_table", "detection_evidence"]
+__all__ = [
+    "ENVIRONMENT_TEMPLATE", "environment_model", "environment_inputs", "pairwise_table", "detection_evidence",
+    "look_likelihood",
+]
 
 #: The template document; index sets and tables are filled in per node map.
 ENVIRONMENT_TEMPLATE = {
@@ -41,6 +56,7 @@ ENVIRONMENT_TEMPLATE = {
     "potentials": [
         {"variables": ["V[{v}]"], "for": {"v": "viewpoints"}, "table": "@room_prior"},
         {"variables": ["V[{a}]", "V[{b}]"], "for": {"a,b": "links"}, "table": "@room_pair"},
+        {"variables": ["V[{v}]"], "for": {"v": "looked"}, "table": "@look[{v}]"},
     ],
     "cpds": [
         {"child": "E[{c},{v}]", "parents": ["V[{v}]"], "for": {"v": "observed", "c": "categories"}, "table": "@E|V[{c}]"},
@@ -59,7 +75,7 @@ def pairwise_table(params: SearchParameters, kind: str = "ratio", *, strength: f
         marg = joint.sum(axis=1)
         table = joint / np.outer(marg, marg)
     else:
-        raise ValueError(f'pairwise kind: expected "ratio" or "joint", got {kind!r}')
+        raise ModelError(f'pairwise kind: expected "ratio" or "joint", got {kind!r}')
     return table**strength
 
 
@@ -70,6 +86,7 @@ def environment_model(
     *,
     target: str,
     observed: Sequence[str] = (),
+    detections: Mapping[str, Iterable[str]] | None = None,
     pairwise: str = "ratio",
     strength: float = 1.0,
 ) -> ChainGraph:
@@ -84,12 +101,33 @@ def environment_model(
     target : str
         The target category (must be one of ``params.categories``).
     observed : sequence of str
-        Viewpoints with detections: they get ``E`` and ``O`` for every category.
+        Viewpoints with detections: they get ``E`` and ``O`` for every category, and the
+        detections are evidence on ``O`` (:func:`detection_evidence`).
+    detections : mapping of str to a set of str, optional
+        Instead of ``observed``: the categories seen from each viewpoint looked from. Each look
+        becomes a likelihood potential on its room variable (see the module docstring), and the
+        model needs no evidence.
     pairwise, strength
         The link potential (see :func:`pairwise_table`).
+
+    Examples
+    --------
+    >>> from chainsearch.search import default_parameters
+    >>> params = default_parameters()
+    >>> ids, links = ["a#0", "a#1", "b#0"], [(0, 1), (1, 2)]
+    >>> full = environment_model(ids, links, params, target="towel", observed=["a#0"])
+    >>> short = environment_model(ids, links, params, target="towel", detections={"a#0": {"toilet"}})
+    >>> len(full.variables), len(short.variables)
+    (85, 5)
+    >>> from chainsearch import exact_marginals
+    >>> ev = detection_evidence({"a#0": {"toilet"}}, params.categories)
+    >>> a = exact_marginals(full, evidence=ev, variables=["E[towel,b#0]"])["E[towel,b#0]"]
+    >>> b = exact_marginals(short, variables=["E[towel,b#0]"])["E[towel,b#0]"]
+    >>> bool(np.allclose(a, b))
+    True
     """
     index, tables = environment_inputs(viewpoint_ids, links, params, target=target, observed=observed,
-                                       pairwise=pairwise, strength=strength)
+                                       detections=detections, pairwise=pairwise, strength=strength)
     return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
 
 
@@ -100,23 +138,39 @@ def environment_inputs(
     *,
     target: str,
     observed: Sequence[str] = (),
+    detections: Mapping[str, Iterable[str]] | None = None,
     pairwise: str = "ratio",
     strength: float = 1.0,
 ) -> tuple[dict, dict]:
     """The index sets and tables that fill :data:`ENVIRONMENT_TEMPLATE` (arguments as for
     :func:`environment_model`)."""
     if target not in params.categories:
-        raise ValueError(f"target: {target!r} is not one of the {len(params.categories)} categories of the parameters")
-    seen = set(observed)
+        raise ModelError(f"target: {target!r} is not one of the {len(params.categories)} categories of the parameters")
     ids = list(viewpoint_ids)
+    looked: list[str] = []
+    if detections is not None:
+        if len(observed):
+            raise ModelError("observed and detections: give one of them, not both (detections names the "
+                             f"viewpoints looked from), got {len(observed)} observed viewpoints as well")
+        known = set(ids)
+        stray = [v for v in detections if v not in known]
+        if stray:
+            raise ModelError(f"detections: {len(stray)} viewpoints are not among the viewpoint ids, "
+                             f"e.g. {stray[0]!r}")
+        looked = [v for v in ids if v in detections]
+    seen = set(observed) | set(looked)
     tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, pairwise, strength=strength),
               "O|E": params.detection}
     p = params.object_given_room
     for c, cat in enumerate(params.categories):
         tables[f"E|V[{cat}]"] = np.stack([1 - p[:, c], p[:, c]], axis=1)
+    if looked:
+        lik = look_likelihood([detections[v] for v in looked], params)
+        tables.update({f"look[{v}]": row for v, row in zip(looked, lik)})
     index = {
         "viewpoints": ids,
-        "observed": [v for v in ids if v in seen],
+        "observed": [v for v in ids if v in seen and v not in set(looked)],
+        "looked": looked,
         "unobserved": [v for v in ids if v not in seen],
         "categories": list(params.categories),
         "target": [target],
@@ -124,6 +178,32 @@ def environment_inputs(
         "links": [[ids[i], ids[j]] for i, j in links],
     }
     return index, tables
+
+
+def look_likelihood(detections: Sequence[Iterable[str]], params: SearchParameters) -> np.ndarray:
+    """``(L, R)``: for each look's detected categories, the likelihood of what it saw given each
+    room, ``prod_c sum_e P(E_c = e | r) P(O_c = o_c | e)`` (``o_c = 1`` for the categories
+    seen), scaled to a largest entry of 1 per look.
+
+    >>> from chainsearch.search import default_parameters
+    >>> params = default_parameters()
+    >>> lik = look_likelihood([{"toilet", "towel"}, set()], params)
+    >>> params.rooms[int(np.argmax(lik[0]))], lik.shape
+    ('bathroom', (2, 7))
+    """
+    cats = list(params.categories)
+    pos = {c: k for k, c in enumerate(cats)}
+    seen = np.zeros((len(detections), len(cats)))
+    for i, d in enumerate(detections):
+        for c in d:
+            if c not in pos:
+                raise ModelError(f"detections: {c!r} is not one of the {len(cats)} categories of the parameters")
+            seen[i, pos[c]] = 1.0
+    p, det = params.object_given_room, params.detection
+    g = (1 - p) * det[0, 1] + p * det[1, 1]  # (R, C): P(O_c = 1 | r)
+    with np.errstate(divide="ignore"):
+        log_lik = seen @ np.log(g).T + (1 - seen) @ np.log1p(-g).T  # (L, R)
+    return np.exp(log_lik - log_lik.max(axis=1, keepdims=True))
 
 
 def detection_evidence(observations: Mapping[str, frozenset], categories: Sequence[str]) -> dict:

@@ -58,15 +58,18 @@ def viewpoint_values(
     Returns
     -------
     value, p_target, mi : ndarray (N,)
-        ``value = p_target + mi`` (zero at observed viewpoints).
+        ``value = p_target + mi``; all three are zero at observed viewpoints.
     """
     ids = list(viewpoint_ids)
     n = len(ids)
     t = params.categories.index(target)
-    names = [f"E[{target},{v}]" for v in ids]
-    marg = result.marginals(names)
-    p_target = np.array([marg[nm][1] for nm in names])
     seen = np.isin(ids, list(observed))
+    # the target's E at the viewpoints not looked from (a model built with ``detections=`` has
+    # none at the others)
+    names = [f"E[{target},{v}]" for v, s in zip(ids, seen) if not s]
+    marg = result.marginals(names)
+    p_target = np.zeros(n)
+    p_target[~seen] = [marg[nm][1] for nm in names]
     mi = np.zeros(n)
     if mutual_information and n:
         R = len(params.rooms)

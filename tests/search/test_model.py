@@ -1,0 +1,66 @@
+"""The environment model: the E/O form and the likelihood form agree exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import chainsearch as cs
+from chainsearch.search import default_parameters, environment_model
+from chainsearch.search.model import detection_evidence, look_likelihood
+from chainsearch.world import generate_house
+
+PARAMS = default_parameters()
+IDS = [f"n{i}#{k}" for i in range(3) for k in range(2)]
+LINKS = [(0, 1), (2, 3), (4, 5), (0, 2), (1, 3), (2, 4), (3, 5)]
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    looked=st.sets(st.sampled_from(IDS), min_size=1, max_size=3),
+    seen=st.lists(st.sets(st.sampled_from(PARAMS.categories), max_size=4), min_size=3, max_size=3),
+    target=st.sampled_from(["toothbrush", "bed", "mug"]),
+)
+def test_detections_as_likelihoods_give_the_posterior_of_detections_as_evidence(looked, seen, target):
+    detections = {v: frozenset(s) for v, s in zip(sorted(looked), seen)}
+    full = environment_model(IDS, LINKS, PARAMS, target=target, observed=list(detections))
+    short = environment_model(IDS, LINKS, PARAMS, target=target, detections=detections)
+    names = [f"V[{v}]" for v in IDS] + [f"E[{target},{v}]" for v in IDS if v not in detections]
+    a = cs.exact_marginals(full, evidence=detection_evidence(detections, PARAMS.categories), variables=names)
+    b = cs.exact_marginals(short, variables=names)
+    for name in names:
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12)
+    # every look is one potential on its room, and no E/O variable is left at it
+    assert len(short.variables) == len(IDS) + len(IDS) - len(detections)
+    assert len(short.potentials) == len(IDS) + len(LINKS) + len(detections)
+
+
+def test_a_look_is_likeliest_in_the_room_its_detections_belong_to():
+    lik = look_likelihood([{"toilet", "towel", "toothpaste"}, {"bed", "pillow"}, set()], PARAMS)
+    assert lik.shape == (3, len(PARAMS.rooms))
+    assert PARAMS.rooms[int(np.argmax(lik[0]))] == "bathroom"
+    assert PARAMS.rooms[int(np.argmax(lik[1]))] == "bedroom"
+    assert (lik > 0).all() and np.allclose(lik.max(axis=1), 1.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"observed": ["n0#0"], "detections": {"n0#0": set()}}, "not both"),
+        ({"detections": {"elsewhere#0": set()}}, "not among the viewpoint ids"),
+        ({"detections": {"n0#0": {"unicorn"}}}, "unicorn"),
+    ],
+)
+def test_bad_detections_are_named(kwargs, match):
+    with pytest.raises(cs.ModelError, match=match):
+        environment_model(IDS, LINKS, PARAMS, target="mug", **kwargs)
+
+
+def test_the_search_takes_the_same_course_with_either_form():
+    house = generate_house(0, seed=21)
+    a = cs.search.run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=40)
+    b = cs.search.run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=40,
+                            evidence="variables")
+    assert a.replans > 3 and a.path == b.path and a.time_s == b.time_s
