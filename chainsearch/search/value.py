@@ -9,8 +9,10 @@ the room variables (pairwise histograms over linked pairs) and the fitted tables
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
+import numba as nb
 import numpy as np
 
 from chainsearch.learning.search_parameters import SearchParameters
@@ -120,8 +122,9 @@ def view_novelty(
     """The fraction of the floor a look from each pose would see that no look has seen yet.
 
     Rays fan out over the camera's field of view on the occupancy grid and stop at the first
-    occupied cell; their sample points that are not occupied count, and the novelty is the
-    share of them outside ``seen``. A pose whose fan is all seen has novelty 0.
+    occupied cell (or the grid's edge); their sample points before it count, and the novelty is
+    the share of them outside ``seen``. A pose whose fan is all seen has novelty 0. The rays are
+    marched in a compiled loop that stops at the first occupied cell.
 
     Parameters
     ----------
@@ -146,15 +149,37 @@ def view_novelty(
     ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]  # (N, A)
     step = grid.resolution if step is None else step
     dist = np.arange(step, range_m + 1e-9, step)  # (D,): the rays start at the camera
-    counts = dist >= near  # the floor nearer than ``near`` is out of view, but still blocks
-    x = poses[:, 0, None, None] + np.cos(ang)[:, :, None] * dist  # (N, A, D)
-    y = poses[:, 1, None, None] + np.sin(ang)[:, :, None] * dist
-    rc = grid.world_to_cell(np.stack([x.ravel(), y.ravel()], axis=1))
-    rows, cols = rc[:, 0].reshape(x.shape), rc[:, 1].reshape(x.shape)
-    inside = (rows >= 0) & (rows < grid.shape[0]) & (cols >= 0) & (cols < grid.shape[1])
-    r, c = np.clip(rows, 0, grid.shape[0] - 1), np.clip(cols, 0, grid.shape[1] - 1)
-    occupied = (grid.data[r, c] >= 50) | ~inside
-    open_ = (np.cumsum(occupied, axis=2) == 0) & counts  # before the first occupied cell of the ray
-    new = open_ & ~seen[r, c]
-    counted = open_.sum(axis=(1, 2))
-    return np.where(counted > 0, new.sum(axis=(1, 2)) / np.maximum(counted, 1), 0.0)
+    ox, oy, yaw = (float(v) for v in grid.origin)
+    return _novelty(poses[:, 0].copy(), poses[:, 1].copy(), np.cos(ang), np.sin(ang), dist, float(near),
+                    ox, oy, yaw, float(grid.resolution), np.ascontiguousarray(grid.data >= 50),
+                    np.ascontiguousarray(seen, dtype=np.bool_))
+
+
+@nb.njit(cache=True, nogil=True)
+def _novelty(x0, y0, cos_a, sin_a, dist, near, ox, oy, yaw, res, occupied, seen):  # pragma: no cover - compiled
+    # Marches each ray point by point (as OccupancyGrid.world_to_cell maps points to cells) and
+    # stops at the first occupied cell or the grid's edge.
+    n, n_rays = cos_a.shape
+    h, w = occupied.shape
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = np.zeros(n)
+    for i in range(n):
+        counted = 0
+        new = 0
+        for a in range(n_rays):
+            for d in dist:
+                dx = x0[i] + cos_a[i, a] * d - ox
+                dy = y0[i] + sin_a[i, a] * d - oy
+                if yaw != 0.0:
+                    dx, dy = dx * c + dy * s, -dx * s + dy * c
+                row = int(math.floor(dy / res))
+                col = int(math.floor(dx / res))
+                if row < 0 or row >= h or col < 0 or col >= w or occupied[row, col]:
+                    break
+                if d >= near:
+                    counted += 1
+                    if not seen[row, col]:
+                        new += 1
+        if counted > 0:
+            out[i] = new / counted
+    return out

@@ -1,0 +1,42 @@
+"""Viewpoint values: the compiled ray march of view novelty against a plain numpy recount."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from chainsearch.maps import OccupancyGrid
+from chainsearch.search.value import view_novelty
+
+
+def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7):
+    """Every sample point of every ray at once; a ray's points count up to its first blocked cell."""
+    ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]
+    dist = np.arange(grid.resolution, range_m + 1e-9, grid.resolution)
+    x = poses[:, 0, None, None] + np.cos(ang)[:, :, None] * dist
+    y = poses[:, 1, None, None] + np.sin(ang)[:, :, None] * dist
+    rc = grid.world_to_cell(np.stack([x.ravel(), y.ravel()], axis=1))
+    rows, cols = rc[:, 0].reshape(x.shape), rc[:, 1].reshape(x.shape)
+    inside = grid.contains(rc).reshape(x.shape)
+    r, c = np.clip(rows, 0, grid.shape[0] - 1), np.clip(cols, 0, grid.shape[1] - 1)
+    blocked = (grid.data[r, c] >= 50) | ~inside
+    open_ = (np.cumsum(blocked, axis=2) == 0) & (dist >= near)
+    counted = open_.sum(axis=(1, 2))
+    new = (open_ & ~seen[r, c]).sum(axis=(1, 2))
+    return np.where(counted > 0, new / np.maximum(counted, 1), 0.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), yaw=st.sampled_from([0.0, 0.4, -2.0]),
+       near=st.floats(0.0, 1.5), walls=st.floats(0.0, 0.1))
+def test_the_ray_march_counts_what_a_recount_of_every_point_counts(seed, yaw, near, walls):
+    rng = np.random.default_rng(seed)
+    data = np.where(rng.random((60, 80)) < walls, 100, 0).astype(np.int8)
+    data[rng.random(data.shape) < 0.1] = -1  # unknown cells do not block
+    grid = OccupancyGrid(data, 0.05, (-0.5, 0.25, yaw))
+    seen = rng.random(grid.shape) < 0.5
+    poses = np.column_stack([rng.uniform(-1, 4, 40), rng.uniform(-1, 4, 40), rng.uniform(-4, 4, 40)])
+    got = view_novelty(poses, grid, seen, fov=0.8, range_m=2.0, near=near)
+    np.testing.assert_array_equal(got, novelty_by_numpy(poses, grid, seen, fov=0.8, range_m=2.0, near=near))
+    assert ((got >= 0) & (got <= 1)).all()
