@@ -22,6 +22,34 @@ __all__ = [
 
 
 @nb.njit(cache=True)
+def nearest(dist, k):  # pragma: no cover - compiled
+    """(n, k): each row's k smallest off-diagonal entries' columns, smallest first, ties by index
+    (a stable argsort's first k), by insertion into a sorted list of k."""
+    n = dist.shape[0]
+    out = np.empty((n, k), dtype=np.int64)
+    best = np.empty(k)
+    for i in range(n):
+        m = 0
+        for j in range(n):
+            if j == i:
+                continue
+            d = dist[i, j]
+            if m == k and not d < best[k - 1]:
+                continue
+            p = m if m < k else k - 1
+            while p > 0 and best[p - 1] > d:  # after every entry equal to d: stable
+                if p < k:
+                    best[p] = best[p - 1]
+                    out[i, p] = out[i, p - 1]
+                p -= 1
+            best[p] = d
+            out[i, p] = j
+            if m < k:
+                m += 1
+    return out
+
+
+@nb.njit(cache=True)
 def choice_info(tau, eta_beta, alpha):
     """``tau ** alpha * eta ** beta`` for every edge (``eta_beta`` already raised to beta)."""
     n = tau.shape[0]

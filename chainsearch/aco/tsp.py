@@ -62,13 +62,27 @@ def _check_dist(dist) -> np.ndarray:
 
 
 def nearest_neighbours(dist: np.ndarray, k: int) -> np.ndarray:
-    """(n, k) indices of each city's k nearest other cities, nearest first (ties by index)."""
-    n = dist.shape[0]
-    k = min(k, n - 1)
-    d = dist.astype(np.float64, copy=True)
-    np.fill_diagonal(d, np.inf)
-    order = np.argsort(d, axis=1, kind="stable")
-    return np.ascontiguousarray(order[:, :k])
+    """(n, k) indices of each city's k nearest other cities, nearest first (ties by index).
+
+    ``dist`` is any finite square matrix (row ``i`` holds the distances from ``i``); the diagonal
+    is ignored.
+
+    >>> d = np.array([[0, 2, 1, 2], [2, 0, 3, 1], [1, 3, 0, 1], [2, 1, 1, 0]], float)
+    >>> nearest_neighbours(d, 2).tolist()
+    [[2, 1], [3, 0], [0, 3], [1, 2]]
+    """
+    d = np.asarray(dist, dtype=np.float64)
+    if d.ndim != 2 or d.shape[0] != d.shape[1]:
+        raise ACOError(f"dist: expected a square matrix, got shape {d.shape}")
+    n = d.shape[0]
+    if not np.isfinite(d[~np.eye(n, dtype=bool)]).all():
+        raise ACOError("dist: expected finite distances off the diagonal, got NaN or infinity")
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
+        raise ACOError(f"k: expected a non-negative integer, got {k!r}")
+    k = min(int(k), n - 1)
+    if k <= 0:
+        return np.zeros((n, 0), dtype=np.int64)
+    return K.nearest(np.ascontiguousarray(d), k)
 
 
 def tour_length(tour, dist) -> float:

@@ -53,23 +53,27 @@ class Viewpoints:
         if mode not in ("all", "aligned"):
             raise MapError(f'links mode: expected "all" or "aligned", got {mode!r}')
         n = self.per_node
-        first = {}
+        first: dict[str, int] = {}
         for i, node in enumerate(self.nodes):
             first.setdefault(node, i)
-        out = []
-        for node, base in first.items():
-            for a in range(n):
-                for b in range(a + 1, n):
-                    if mode == "all" or (b - a) in (1, n - 1):
-                        out.append((base + a, base + b))
-        for u, v in self.node_map.edges:
-            bu, bv = first[u], first[v]
-            for a in range(n):
-                for b in range(n):
-                    if mode == "all" or min((a - b) % n, (b - a) % n) <= 1:
-                        i, j = bu + a, bv + b
-                        out.append((min(i, j), max(i, j)))
-        return sorted(set(out))
+        a, b = np.triu_indices(n, 1)  # headings of one node
+        if mode == "aligned":
+            keep = np.isin(b - a, (1, n - 1))
+            a, b = a[keep], b[keep]
+        bases = np.fromiter(first.values(), dtype=np.int64, count=len(first))
+        same_i, same_j = (bases[:, None] + a).ravel(), (bases[:, None] + b).ravel()
+        ha, hb = np.divmod(np.arange(n * n), n)  # headings of connected nodes
+        if mode == "aligned":
+            keep = np.minimum((ha - hb) % n, (hb - ha) % n) <= 1
+            ha, hb = ha[keep], hb[keep]
+        ends = np.array([(first[u], first[v]) for u, v in self.node_map.edges], dtype=np.int64).reshape(-1, 2)
+        i = (ends[:, :1] + ha).ravel()
+        j = (ends[:, 1:] + hb).ravel()
+        lo = np.concatenate([same_i, np.minimum(i, j)])
+        hi = np.concatenate([same_j, np.maximum(i, j)])
+        codes = np.unique(lo * max(len(self.ids), 1) + hi)  # sorted, without repeats
+        lo, hi = np.divmod(codes, max(len(self.ids), 1))
+        return list(zip(lo.tolist(), hi.tolist()))
 
     def neighbours(self, mode: str = "all") -> list[np.ndarray]:
         """Adjacency lists over viewpoints, from :meth:`links`."""
@@ -115,9 +119,11 @@ class Viewpoints:
         if not (linear_speed > 0 and angular_speed > 0):
             raise MapError(f"speeds must be positive, got linear {linear_speed!r} m/s and angular {angular_speed!r} rad/s")
         dist = self.travel_distances()
-        yaw = self.poses[:, 2]
-        turn = np.abs((yaw[:, None] - yaw[None, :] + math.pi) % (2 * math.pi) - math.pi)
-        return dist / linear_speed + turn / angular_speed
+        # the turn between each two headings, worked out once per pair of distinct headings
+        yaw, which = np.unique(self.poses[:, 2], return_inverse=True)
+        turn = np.abs((yaw[:, None] - yaw[None, :] + math.pi) % (2 * math.pi) - math.pi) / angular_speed
+        which = which.reshape(-1)
+        return dist / linear_speed + turn[which[:, None], which[None, :]]
 
 
 def viewpoints(node_map: nx.Graph, n: int = 8) -> Viewpoints:

@@ -300,50 +300,58 @@ class ChainGraph:
         factors: list[Factor] = []
         cpd_of: dict[str, int] = {}
         cards = {v: len(st) for v, st in states_of.items()}
-        with self._bulk():
-            for scope, table in potentials:
-                scope = tuple(scope)
-                if not scope or len(set(scope)) != len(scope) or not cards.keys() >= set(scope):
-                    raise ModelError(f"potential {scope!r}: bad variables")
-                arr = self._table(table, "potential", False)[0]
-                if arr.shape != tuple(map(cards.__getitem__, scope)) or not arr.any():
-                    raise ModelError(f"potential {scope!r}: bad table")
-                factors.append(Factor("potential", scope, arr))
-            for child, parents, table in cpds:
-                variables_ = (*parents, child)
-                names = set(variables_)
-                if len(names) != len(variables_) or not cards.keys() >= names or child in cpd_of:
-                    raise ModelError(f"CPD of {child!r}: bad variables")
-                arr, rows_ok = self._table(table, "CPD", True)
-                if arr.shape != tuple(map(cards.__getitem__, variables_)) or not rows_ok:
-                    raise ModelError(f"CPD of {child!r}: bad table")
-                cpd_of[child] = len(factors)
-                factors.append(Factor("cpd", variables_, arr, child))
-        self._states = states_of
-        self._position = {v: i for i, v in enumerate(states_of)}
-        self._factors = factors
-        self._cpd_of = cpd_of
         comps = self._components
         comps.parent = {v: v for v in states_of}
         comps.members = {v: [v] for v in states_of}
         edges: list[tuple[str, str, bool]] = []
-        for f in factors:
-            vs = f.variables
-            if f.kind == "cpd":
-                edges.extend((p, f.child, False) for p in vs[:-1])
-            else:
-                for i, a in enumerate(vs):
-                    for b in vs[i + 1 :]:
-                        edges.append((a, b, True))
-                        edges.append((b, a, True))
-                        comps.union(a, b)
+        directed: list[tuple[str, str]] = []
+        # each table object is validated once: (the object, its array, a flag) by id
+        seen_tables: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] = {}
+
+        def checked(table, cpd: bool) -> tuple[np.ndarray, bool]:
+            hit = seen_tables.get((id(table), cpd))
+            if hit is None or hit[0] is not table:
+                arr, rows_ok = self._table(table, "CPD" if cpd else "potential", cpd)
+                hit = (table, arr, rows_ok if cpd else bool(arr.any()))
+                seen_tables[(id(table), cpd)] = hit
+            return hit[1], hit[2]
+
+        for scope, table in potentials:
+            scope = tuple(scope)
+            if not scope or len(set(scope)) != len(scope) or not all(v in cards for v in scope):
+                raise ModelError(f"potential {scope!r}: bad variables")
+            arr, nonzero = checked(table, False)
+            if not nonzero or arr.shape != tuple([cards[v] for v in scope]):
+                raise ModelError(f"potential {scope!r}: bad table")
+            factors.append(Factor("potential", scope, arr))
+            for i, a in enumerate(scope):
+                for b in scope[i + 1 :]:
+                    edges.append((a, b, True))
+                    edges.append((b, a, True))
+                    comps.union(a, b)
+        for child, parents, table in cpds:
+            variables_ = (*parents, child)
+            if (len(set(variables_)) != len(variables_) or not all(v in cards for v in variables_)
+                    or child in cpd_of):
+                raise ModelError(f"CPD of {child!r}: bad variables")
+            arr, rows_ok = checked(table, True)
+            if not rows_ok or arr.shape != tuple([cards[v] for v in variables_]):
+                raise ModelError(f"CPD of {child!r}: bad table")
+            cpd_of[child] = len(factors)
+            factors.append(Factor("cpd", variables_, arr, child))
+            directed.extend((p, child) for p in parents)
+        self._states = states_of
+        self._position = {v: i for i, v in enumerate(states_of)}
+        self._factors = factors
+        self._cpd_of = cpd_of
+        edges.extend((u, v, False) for u, v in directed)
         self._nx, self._lazy_edges = None, edges  # type: ignore[assignment]
-        comps.emits = {comps.find(p) for f in factors if f.kind == "cpd" for p in f.variables[:-1]}
+        comps.emits = {comps.find(u) for u, _ in directed}
         self._version += 1
         # the structural checks, over the whole graph at once
         comp_index = {v: i for i, c in enumerate(self.chain_components()) for v in c}
-        for u, v, undirected in edges:
-            if not undirected and comp_index[u] == comp_index[v]:
+        for u, v in directed:
+            if comp_index[u] == comp_index[v]:
                 raise ModelError(f"directed edge {u} -> {v} lies inside a chain component")
 
     def _commit(self, factor: Factor) -> None:

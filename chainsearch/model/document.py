@@ -74,6 +74,12 @@ def _expand(entry: Mapping, where: str, index: Mapping[str, list]) -> list[dict[
         names = [k.strip() for k in str(key).split(",")]
         keys.append(names)
         pools.append(pool)
+    if len(keys) == 1:  # one index set (the common case): no product to form
+        names, pool = keys[0], pools[0]
+        if len(names) == 1:
+            return [{names[0]: value} for value in pool]
+        if all(isinstance(value, (list, tuple)) and len(value) == len(names) for value in pool):
+            return [dict(zip(names, value)) for value in pool]
     bindings = []
     for combo in itertools.product(*pools):
         b: dict[str, Any] = {}
@@ -210,6 +216,26 @@ def _resolve(document: Mapping[str, Any], idx: dict, tabs: dict) -> dict[str, li
     return out
 
 
+def _fill_names(texts, bindings, where: str) -> list[tuple[str, ...]]:
+    """``texts`` filled in for every binding: one tuple of names per binding.
+
+    The common case runs as plain ``str.format_map`` calls; on any failure the names are filled
+    again one by one through :func:`_fill`, whose error names the entry and the template.
+    """
+    if not all(isinstance(t, str) for t in texts) or any(not b for b in bindings):
+        return [tuple(_fill(t, b, where) for t in texts) for b in bindings]
+    try:
+        if len(texts) == 1:
+            f0 = texts[0].format_map
+            return [(f0(b),) for b in bindings]
+        if len(texts) == 2:
+            f0, f1 = texts[0].format_map, texts[1].format_map
+            return [(f0(b), f1(b)) for b in bindings]
+        return [tuple(t.format_map(b) for t in texts) for b in bindings]
+    except (KeyError, IndexError, ValueError):
+        return [tuple(_fill(t, b, where) for t in texts) for b in bindings]
+
+
 def _entry_items(section, entry, bindings, where, idx, tabs) -> list[tuple]:
     """The items of one entry, one per binding of its ``for``.
 
@@ -217,12 +243,13 @@ def _entry_items(section, entry, bindings, where, idx, tabs) -> list[tuple]:
     placeholders) is checked and looked up once per entry; per binding only the names are filled.
     """
 
-    def once_or_per_binding(ref, resolve):
+    def per_binding(ref, resolve) -> list:
         # a reference without placeholders resolves the same for every binding
         if isinstance(ref, str) and "{" not in ref:
-            memo: list = []  # resolved on first use, so an empty family resolves nothing
-            return lambda b: memo[0] if memo else memo.append(resolve(ref, {})) or memo[0]
-        return lambda b: resolve(ref, b)
+            if not bindings:
+                return []  # an empty family resolves nothing
+            return [resolve(ref, {})] * len(bindings)
+        return [resolve(ref, b) for b in bindings]
 
     if section == "variables":
         name = entry.get("name")
@@ -237,19 +264,20 @@ def _entry_items(section, entry, bindings, where, idx, tabs) -> list[tuple]:
                 raise FormatError(f"{where}.states: expected a list of state labels, got {ref!r}")
             return ref
 
-        states = once_or_per_binding(entry.get("states"), states_of)
-        return [(_fill(name, b, f"{where}.name"), states(b)) for b in bindings]
-    table = once_or_per_binding(entry.get("table"), lambda ref, b: _table(ref, b, where, tabs))
+        names = _fill_names([name], bindings, f"{where}.name")
+        return [(n, st) for (n,), st in zip(names, per_binding(entry.get("states"), states_of))]
+    table = per_binding(entry.get("table"), lambda ref, b: _table(ref, b, where, tabs))
     if section == "cpds":
         child, parents = entry.get("child"), entry.get("parents") or []
         if not isinstance(parents, (list, tuple)):
             raise FormatError(f"{where}.parents: expected a list of names, got {parents!r}")
-        return [(_fill(child, b, f"{where}.child"), tuple(_fill(p, b, f"{where}.parents") for p in parents), table(b))
-                for b in bindings]
+        children = _fill_names([child], bindings, f"{where}.child")
+        parent_names = _fill_names(list(parents), bindings, f"{where}.parents")
+        return [(c, ps, t) for (c,), ps, t in zip(children, parent_names, table)]
     names = entry.get("variables")
     if not isinstance(names, (list, tuple)):
         raise FormatError(f"{where}.variables: expected a list of names, got {names!r}")
-    return [(tuple(_fill(n, b, f"{where}.variables") for n in names), table(b)) for b in bindings]
+    return list(zip(_fill_names(list(names), bindings, f"{where}.variables"), table))
 
 
 def _plain_state(s: Any, var: str) -> Any:

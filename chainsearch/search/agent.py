@@ -241,9 +241,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         t = sim.lap("value", t)
         if use_aco:
             k_nb = min(opts.get("candidates", 16), len(value) - 1)
-            order = np.argsort(times + np.diag(np.full(len(value), np.inf)), axis=1, kind="stable")[:, :k_nb]
             # the planner's moves: the quickest viewpoints, and every valuable one from the start
-            nb = [row for row in order]
+            nb = list(aco.nearest_neighbours(times, k_nb))
             nb[start] = np.flatnonzero((value > 0) & (np.arange(len(value)) != start))
             # the last plan's rest competes with the new plans, so the robot keeps to its course
             # unless the new posterior offers a better one

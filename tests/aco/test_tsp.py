@@ -118,3 +118,24 @@ def test_nothing_under_aco_imports_other_chainsearch_code():
             if node.level == 0 and mod.startswith("chainsearch"):
                 assert mod.startswith("chainsearch.aco"), f"{path.name} imports {mod}"
             assert mod.split(".")[0] in {"chainsearch", "numpy", "numba", "__future__", "time", "os", "pathlib", "collections", "typing"}, f"{path.name} imports {mod}"
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 40), k=st.integers(0, 45), seed=st.integers(0, 2**32 - 1), levels=st.integers(1, 6))
+def test_nearest_neighbours_are_a_stable_argsorts_first_k(n, k, seed, levels):
+    rng = np.random.default_rng(seed)
+    d = rng.integers(0, levels, (n, n)).astype(float)  # few levels: many ties
+    got = aco.nearest_neighbours(d, k)
+    np.fill_diagonal(d, np.inf)
+    expected = np.argsort(d, axis=1, kind="stable")[:, : min(k, n - 1)]
+    np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize(("dist", "k", "match"), [
+    (np.zeros((2, 3)), 1, "square"),
+    (np.array([[0.0, np.nan], [1.0, 0.0]]), 1, "finite"),
+    (np.zeros((3, 3)), -1, "non-negative"),
+])
+def test_nearest_neighbours_bad_input(dist, k, match):
+    with pytest.raises(aco.ACOError, match=match):
+        aco.nearest_neighbours(dist, k)
