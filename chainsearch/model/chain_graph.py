@@ -130,7 +130,7 @@ class ChainGraph:
         self._factors: list[Factor] = []
         self._cpd_of: dict[str, int] = {}
         self._nx = nx.DiGraph()
-        self._lazy_edges: list[tuple[str, str, bool]] | None = None  # see _graph
+        self._lazy = False  # the graph is made from the factors on first use: see _graph
         self._components = _Components()
         self._version = 0  # bumped on every change; caches key on it
         self._memo: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
@@ -140,16 +140,29 @@ class ChainGraph:
     def _graph(self) -> nx.DiGraph:
         # A model filled in one pass (_add_many) makes its networkx graph on first use: inference
         # reads the factors, so the graph of a model built only to be sampled is never made.
-        if self._lazy_edges is not None:
+        if self._lazy:
             g = nx.DiGraph()
             g.add_nodes_from((v, {"states": st}) for v, st in self._states.items())
-            g.add_edges_from((u, v, {"undirected": und}) for u, v, und in self._lazy_edges)
-            self._nx, self._lazy_edges = g, None
+            g.add_edges_from(self._factor_edges())
+            self._nx, self._lazy = g, False
         return self._nx
+
+    def _factor_edges(self):
+        # the graph's edges, factor by factor: a potential's pairs both ways, a CPD's parents
+        for f in self._factors:
+            vs = f.variables
+            if f.kind == "cpd":
+                for p in vs[:-1]:
+                    yield p, f.child, {"undirected": False}
+            else:
+                for i, a in enumerate(vs):
+                    for b in vs[i + 1 :]:
+                        yield a, b, {"undirected": True}
+                        yield b, a, {"undirected": True}
 
     @_graph.setter
     def _graph(self, g: nx.DiGraph) -> None:
-        self._nx, self._lazy_edges = g, None
+        self._nx, self._lazy = g, False
 
     @contextmanager
     def _bulk(self):
@@ -300,11 +313,10 @@ class ChainGraph:
         factors: list[Factor] = []
         cpd_of: dict[str, int] = {}
         cards = {v: len(st) for v, st in states_of.items()}
-        comps = self._components
-        comps.parent = {v: v for v in states_of}
-        comps.members = {v: [v] for v in states_of}
-        edges: list[tuple[str, str, bool]] = []
-        directed: list[tuple[str, str]] = []
+        position = {v: i for i, v in enumerate(states_of)}
+        tie_a: list[int] = []  # the variable pairs the potentials tie into one component
+        tie_b: list[int] = []
+        parents_all: list[str] = []
         # each table object is validated once: (the object, its array, a flag) by id
         seen_tables: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] = {}
 
@@ -318,41 +330,74 @@ class ChainGraph:
 
         for scope, table in potentials:
             scope = tuple(scope)
-            if not scope or len(set(scope)) != len(scope) or not all(v in cards for v in scope):
-                raise ModelError(f"potential {scope!r}: bad variables")
+            if len(scope) == 2:  # the common case, checked without building sets
+                a, b = scope
+                shape = (cards.get(a), cards.get(b))
+                if a == b or None in shape:
+                    raise ModelError(f"potential {scope!r}: bad variables")
+            else:
+                if not scope or len(set(scope)) != len(scope) or not all(v in cards for v in scope):
+                    raise ModelError(f"potential {scope!r}: bad variables")
+                shape = tuple([cards[v] for v in scope])
             arr, nonzero = checked(table, False)
-            if not nonzero or arr.shape != tuple([cards[v] for v in scope]):
+            if not nonzero or arr.shape != shape:
                 raise ModelError(f"potential {scope!r}: bad table")
             factors.append(Factor("potential", scope, arr))
-            for i, a in enumerate(scope):
-                for b in scope[i + 1 :]:
-                    edges.append((a, b, True))
-                    edges.append((b, a, True))
-                    comps.union(a, b)
+            if len(scope) > 1:
+                first = position[scope[0]]
+                for v in scope[1:]:
+                    tie_a.append(first)
+                    tie_b.append(position[v])
         for child, parents, table in cpds:
             variables_ = (*parents, child)
-            if (len(set(variables_)) != len(variables_) or not all(v in cards for v in variables_)
-                    or child in cpd_of):
-                raise ModelError(f"CPD of {child!r}: bad variables")
+            if len(variables_) == 2:
+                shape = (cards.get(variables_[0]), cards.get(child))
+                if variables_[0] == child or None in shape or child in cpd_of:
+                    raise ModelError(f"CPD of {child!r}: bad variables")
+            else:
+                if (len(set(variables_)) != len(variables_) or not all(v in cards for v in variables_)
+                        or child in cpd_of):
+                    raise ModelError(f"CPD of {child!r}: bad variables")
+                shape = tuple([cards[v] for v in variables_])
             arr, rows_ok = checked(table, True)
-            if not rows_ok or arr.shape != tuple([cards[v] for v in variables_]):
+            if not rows_ok or arr.shape != shape:
                 raise ModelError(f"CPD of {child!r}: bad table")
             cpd_of[child] = len(factors)
             factors.append(Factor("cpd", variables_, arr, child))
-            directed.extend((p, child) for p in parents)
+            parents_all.extend(parents)
         self._states = states_of
-        self._position = {v: i for i, v in enumerate(states_of)}
+        self._position = position
         self._factors = factors
         self._cpd_of = cpd_of
-        edges.extend((u, v, False) for u, v in directed)
-        self._nx, self._lazy_edges = None, edges  # type: ignore[assignment]
-        comps.emits = {comps.find(u) for u, _ in directed}
+        # chain components: the connected components of the potentials' ties, each rooted at
+        # its first variable
+        names = list(states_of)
+        comps = self._components
+        if tie_a:
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import connected_components
+
+            n = len(names)
+            ties = coo_matrix((np.ones(len(tie_a), dtype=np.int8), (tie_a, tie_b)), shape=(n, n))
+            labels = connected_components(ties, directed=False)[1].tolist()
+            root_of: dict[int, str] = {}
+            comps.parent, comps.members = {}, {}
+            for v, lab in zip(names, labels):
+                root = root_of.setdefault(lab, v)
+                comps.parent[v] = root
+                comps.members.setdefault(root, []).append(v)
+        else:
+            comps.parent = {v: v for v in names}
+            comps.members = {v: [v] for v in names}
+        comps.emits = {comps.parent[p] for p in parents_all}
+        self._nx, self._lazy = None, True  # type: ignore[assignment]
         self._version += 1
         # the structural checks, over the whole graph at once
         comp_index = {v: i for i, c in enumerate(self.chain_components()) for v in c}
-        for u, v in directed:
-            if comp_index[u] == comp_index[v]:
-                raise ModelError(f"directed edge {u} -> {v} lies inside a chain component")
+        for f in factors[len(factors) - len(cpd_of):]:
+            for u in f.variables[:-1]:
+                if comp_index[u] == comp_index[f.child]:
+                    raise ModelError(f"directed edge {u} -> {f.child} lies inside a chain component")
 
     def _commit(self, factor: Factor) -> None:
         # Only reached once every check has passed: the model changes here and nowhere else.
