@@ -198,6 +198,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     params: SearchParameters = opts["params"]
     if sim.target not in params.categories:
         raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
+    if opts.get("evidence", "likelihood") not in ("likelihood", "variables"):
+        raise ChainsearchError(f'option evidence: expected "likelihood" or "variables", got {opts["evidence"]!r}')
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     persist = opts.get("persist", DEFAULT_PERSIST)
@@ -212,7 +214,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         # each look enters as the likelihood of what it saw (the same posterior as E/O variables
         # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
         # builds the E/O form instead
-        as_variables = opts.get("evidence", "likelihood") == "variables"
+        as_variables = opts.get("evidence") == "variables"
         g = environment_model(vp.ids, links, params, target=sim.target,
                               observed=list(obs) if as_variables else (),
                               detections=None if as_variables else obs,
@@ -471,7 +473,9 @@ def run_trial(
     options
         Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``strength`` (the
         link potential's exponent, :data:`DEFAULT_STRENGTH` by default), ``persist`` (each
-        replan's chains go on from the last one's final states), ``horizon``,
+        replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
+        the default: each look is one potential on its room; ``"variables"``: ``E``/``O``
+        variables with the detections as evidence, the same posterior), ``horizon``,
         ``objective``, ``commit`` (hysteresis between plans, see :func:`keep_to_plan`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).

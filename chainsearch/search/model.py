@@ -158,7 +158,8 @@ def environment_inputs(
             raise ModelError(f"detections: {len(stray)} viewpoints are not among the viewpoint ids, "
                              f"e.g. {stray[0]!r}")
         looked = [v for v in ids if v in detections]
-    seen = set(observed) | set(looked)
+    observed_set = set(observed)
+    seen = observed_set | set(looked)
     tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, pairwise, strength=strength),
               "O|E": params.detection}
     p = params.object_given_room
@@ -169,7 +170,7 @@ def environment_inputs(
         tables.update({f"look[{v}]": row for v, row in zip(looked, lik)})
     index = {
         "viewpoints": ids,
-        "observed": [v for v in ids if v in seen and v not in set(looked)],
+        "observed": [v for v in ids if v in observed_set],
         "looked": looked,
         "unobserved": [v for v in ids if v not in seen],
         "categories": list(params.categories),

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from chainsearch.exceptions import MapError
 from chainsearch.learning.search_parameters import SearchParameters
 
 __all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty"]
@@ -144,6 +145,9 @@ def view_novelty(
         resolution, so that no wall one cell thick is stepped over).
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    seen = np.asarray(seen)
+    if seen.shape != grid.shape:
+        raise MapError(f"seen: expected a mask of the grid's shape {grid.shape}, got shape {seen.shape}")
     if not len(poses):
         return np.zeros(0)
     ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]  # (N, A)

@@ -64,3 +64,9 @@ def test_the_search_takes_the_same_course_with_either_form():
     b = cs.search.run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=40,
                             evidence="variables")
     assert a.replans > 3 and a.path == b.path and a.time_s == b.time_s
+
+
+def test_an_unknown_evidence_form_is_named():
+    with pytest.raises(cs.ChainsearchError, match="option evidence"):
+        cs.search.run_trial(generate_house(0, seed=21), target="mug", method="chain-graph", evidence="pixels",
+                            time_limit=5)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import chainsearch as cs
 from chainsearch.maps import OccupancyGrid
 from chainsearch.search.value import view_novelty
 
@@ -40,3 +42,9 @@ def test_the_ray_march_counts_what_a_recount_of_every_point_counts(seed, yaw, ne
     got = view_novelty(poses, grid, seen, fov=0.8, range_m=2.0, near=near)
     np.testing.assert_array_equal(got, novelty_by_numpy(poses, grid, seen, fov=0.8, range_m=2.0, near=near))
     assert ((got >= 0) & (got <= 1)).all()
+
+
+def test_a_seen_mask_of_another_shape_is_named():
+    grid = OccupancyGrid(np.zeros((10, 10), dtype=np.int8), 0.05)
+    with pytest.raises(cs.MapError, match="seen"):
+        view_novelty(np.zeros((1, 3)), grid, np.zeros((10, 11), dtype=bool), fov=0.8, range_m=1.0)
