@@ -334,6 +334,24 @@ def or_opt(tour, dist, nn_list, max_segment):
 
 
 @nb.njit(cache=True)
+def update_trails(tau, cand_ptr, cand, dep, amount, rho, tau_min, tau_max):
+    """Eq. 5 on the candidate moves, in place: evaporate each, deposit ``amount`` on the moves of
+    path ``dep`` (any move of it), then clamp each to ``[tau_min, tau_max]`` (as ``np.clip``)."""
+    keep = 1.0 - rho
+    n = cand_ptr.shape[0] - 1
+    for i in range(n):
+        for k in range(cand_ptr[i], cand_ptr[i + 1]):
+            tau[i, cand[k]] *= keep
+    for s in range(dep.shape[0] - 1):
+        tau[dep[s], dep[s + 1]] += amount
+    for i in range(n):
+        for k in range(cand_ptr[i], cand_ptr[i + 1]):
+            x = tau[i, cand[k]]
+            x = max(x, tau_min)
+            tau[i, cand[k]] = min(x, tau_max)
+
+
+@nb.njit(cache=True)
 def construct_paths(values, times, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, visited_init):
     """Open search paths from ``start``, one per ant: (ants, max_steps + 1), -1 padded.
 

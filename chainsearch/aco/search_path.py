@@ -112,6 +112,33 @@ def _best_prefixes(paths: np.ndarray, values: np.ndarray, times: np.ndarray, inc
     return q[np.arange(m), k], k + 1
 
 
+def _candidate_lists(neighbours, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validated adjacency lists as CSR arrays ``(ptr, flat)``: each row without its own index
+    and without repeats (the first of each kept, in the given order)."""
+    if len(neighbours) != n:
+        raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")
+    rows = [nb if isinstance(nb, np.ndarray) else list(nb) for nb in neighbours]
+    try:
+        lists = [np.asarray(nb, dtype=np.int64).reshape(-1) for nb in rows]
+    except (TypeError, ValueError) as exc:
+        raise ACOError(f"neighbours: expected sequences of integer indices ({exc})") from None
+    sizes = np.array([a.size for a in lists], dtype=np.int64)
+    flat = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
+    row = np.repeat(np.arange(n, dtype=np.int64), sizes)
+    bad = (flat < 0) | (flat >= n)
+    if bad.any():
+        i = int(row[np.argmax(bad)])
+        raise ACOError(f"neighbours[{i}]: expected indices in [0, {n}), got {lists[i].tolist()}")
+    keep = flat != row
+    _, first = np.unique(row * n + flat, return_index=True)
+    once = np.zeros(flat.size, dtype=bool)
+    once[first] = True
+    keep &= once
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(row[keep], minlength=n), out=ptr[1:])
+    return ptr, flat[keep]
+
+
 def plan_search_path(
     values,
     times,
@@ -277,14 +304,7 @@ def plan_search_path(
     else:
         if len(neighbours) != n:
             raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")
-        lists = []
-        for i, nb in enumerate(neighbours):
-            arr = np.asarray(list(nb), dtype=np.int64)
-            if arr.size and (arr.min() < 0 or arr.max() >= n):
-                raise ACOError(f"neighbours[{i}]: expected indices in [0, {n}), got {arr.tolist()}")
-            lists.append(arr[arr != i])
-        cand_ptr = np.concatenate([[0], np.cumsum([a.size for a in lists])]).astype(np.int64)
-        cand = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
+        cand_ptr, cand = _candidate_lists(neighbours, n)
     seen0 = np.zeros(n, dtype=np.bool_)
     value = v.copy()
     if visited is not None:
@@ -422,9 +442,7 @@ def plan_search_path(
         dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
         dep_q = best_q if it % 5 == 0 else float(q[ib])
         # only candidate moves carry trails: evaporate, deposit and clamp just those
-        tau[cand_rows, cand] *= 1.0 - rho
-        tau[dep[:-1], dep[1:]] += dep_q
-        tau[cand_rows, cand] = np.clip(tau[cand_rows, cand], tau_min, tau_max)
+        K.update_trails(tau, cand_ptr, cand, dep, dep_q, rho, tau_min, tau_max)
     if regrow > 0 and best_path.size > 2:
         # large-neighbourhood moves: keep a prefix, let a small beam grow the rest again
         for _ in range(3):

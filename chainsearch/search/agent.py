@@ -125,12 +125,7 @@ class _Sim:
 
     def node_map(self):
         nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
-        # keep the part the robot is in
-        here = np.array(self.robot.pose[:2])
-        nodes = list(nm.nodes)
-        xy = np.array([nm.nodes[n]["xy"] for n in nodes])
-        near = nodes[int(np.argmin(((xy - here) ** 2).sum(1)))]
-        return nm.subgraph(nx.node_connected_component(nm, near)).copy(), near
+        return robot_component(nm, self.robot.pose[:2])
 
     def go(self, nm, start_node, node, yaw) -> None:
         """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
@@ -140,6 +135,28 @@ class _Sim:
 
     def area(self) -> float:
         return float(self.seen.sum()) * self.grid.resolution**2
+
+
+def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
+    """The part of node map ``nm`` the robot at ``xy`` is in (in place), and the node nearest it.
+
+    The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
+    component is under half the graph, networkx copies it in the order of the component's set,
+    which for string nodes changes with Python's hash seed, and so would a search's course.)
+
+    >>> nm = nx.Graph([("c", "b"), ("x", "y"), ("y", "z"), ("z", "w"), ("w", "v")])
+    >>> nx.set_node_attributes(nm, {n: (float(i), 0.0) for i, n in enumerate(nm)}, "xy")
+    >>> part, near = robot_component(nm, (0.2, 0.0))
+    >>> list(part), near
+    (['c', 'b'], 'c')
+    """
+    nodes = list(nm.nodes)
+    pts = np.array([nm.nodes[n]["xy"] for n in nodes])
+    near = nodes[int(np.argmin(((pts - np.asarray(xy, dtype=float)) ** 2).sum(1)))]
+    keep = nx.node_connected_component(nm, near)
+    if len(keep) < len(nodes):
+        nm.remove_nodes_from([n for n in nodes if n not in keep])
+    return nm, near
 
 
 def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:

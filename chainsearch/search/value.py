@@ -23,14 +23,48 @@ __all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty"]
 
 def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
     """Mutual information (nats) of 2 x 2 joints given entrywise (arrays of equal shape)."""
+    p11, p10, p01, p00 = (np.asarray(x, dtype=np.float64) for x in np.broadcast_arrays(p11, p10, p01, p00))
     pe1, pe0 = p11 + p10, p01 + p00
     po1, po0 = p11 + p01, p10 + p00
-    out = np.zeros(np.shape(p11))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    out = np.zeros(p11.shape)
+    term = np.empty(p11.shape)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for p, a, b in ((p11, pe1, po1), (p10, pe1, po0), (p01, pe0, po1), (p00, pe0, po0)):
-            term = np.where(p > 0, p * np.log(p / (a * b)), 0.0)
-            out += np.nan_to_num(term)
+            # p log(p / (a b)) where p > 0, else 0; in place, one buffer
+            pos = p > 0
+            np.multiply(a, b, out=term)
+            np.divide(p, term, out=term, where=pos)
+            np.log(term, out=term, where=pos)
+            np.multiply(p, term, out=term, where=pos)
+            np.copyto(term, 0.0, where=~pos)
+            if not np.isfinite(term).all():
+                np.nan_to_num(term, copy=False)
+            out += term
     return np.maximum(out, 0.0)
+
+
+@nb.njit(cache=True)
+def _room_counts(draws, R):
+    """``m[i, r]``: how many of the draws (S, N) have viewpoint ``i`` in room ``r``."""
+    S, N = draws.shape
+    m = np.zeros((N, R))
+    for s in range(S):
+        for i in range(N):
+            m[i, draws[s, i]] += 1.0
+    return m
+
+
+@nb.njit(cache=True)
+def _pair_counts(draws, pairs, R):
+    """``J[p, r, s]``: how many of the draws (S, N) have ``pairs[p, 0]`` in room ``r`` and
+    ``pairs[p, 1]`` in room ``s``."""
+    S = draws.shape[0]
+    P = pairs.shape[0]
+    J = np.zeros((P, R, R))
+    for s in range(S):
+        for k in range(P):
+            J[k, draws[s, pairs[k, 0]], draws[s, pairs[k, 1]]] += 1.0
+    return J
 
 
 def viewpoint_values(
@@ -84,7 +118,7 @@ def viewpoint_values(
         cols = np.array([kpos[f"V[{v}]"] for v in ids])
         draws = result.kept_draws[:, :, cols].reshape(-1, n).astype(np.int64)  # (S, N)
         S = draws.shape[0]
-        m = np.stack([np.bincount(draws[:, i], minlength=R) for i in range(n)]) / S  # (N, R)
+        m = _room_counts(draws, R) / S  # (N, R)
         # same viewpoint: E_t and O_c share V (and, for c = t, E itself)
         p11 = (m * q) @ g  # (N, C)
         p11[:, t] = (m * q).sum(1) * det[1, 1]
@@ -96,8 +130,7 @@ def viewpoint_values(
         if len(links):
             pairs = np.asarray(links, dtype=np.int64)
             both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
-            codes = draws[:, both[:, 0]] * R + draws[:, both[:, 1]] + np.arange(len(both)) * R * R
-            J = np.bincount(codes.ravel(), minlength=len(both) * R * R).reshape(len(both), R, R) / S
+            J = _pair_counts(draws, both, R) / S  # (P, R, R) joint room frequencies
             a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
             p11 = a @ g  # (P, C)
             pEv = a.sum(1, keepdims=True)

@@ -170,3 +170,21 @@ def test_keep_to_plan_switches_only_for_a_clearly_better_plan():
     assert keep_to_plan(rest, new, values * [1, 1, 1, 10], times, commit=0.5).tolist() == new.tolist()
     assert keep_to_plan([0], new, values, times, commit=0.5).tolist() == new.tolist()
     assert keep_to_plan([1, 2], new, values, times, commit=0.5).tolist() == new.tolist()
+
+
+def test_the_robots_part_of_the_node_map_keeps_the_node_order():
+    # a small part near the robot and a larger one elsewhere: networkx's subgraph copy would
+    # order the small part by its set of names, which changes with the hash seed
+    import networkx as nx
+
+    from chainsearch.search.agent import robot_component
+
+    nm = nx.Graph()
+    names = [f"{i * 37 % 101}:{i}" for i in range(120)]
+    nm.add_nodes_from((n, {"xy": (float(i), 0.0 if i < 30 else 50.0)}) for i, n in enumerate(names))
+    nm.add_edges_from(zip(names[:29], names[1:30]))
+    nm.add_edges_from(zip(names[30:-1], names[31:]))
+    part, near = robot_component(nm, (3.1, 0.0))
+    assert near == names[3]
+    assert list(part) == names[:30]
+    assert list(part.edges) == list(zip(names[:29], names[1:30]))
