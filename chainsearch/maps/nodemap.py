@@ -379,7 +379,8 @@ def _spur(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, cell, add_node):
 
 
 def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_threshold: int) -> None:
-    from scipy.ndimage import binary_dilation, distance_transform_edt
+    from scipy.ndimage import binary_dilation
+    from scipy.spatial import cKDTree
 
     unknown = grid.unknown()
     free = grid.free(free_threshold)
@@ -388,6 +389,12 @@ def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_thr
         for n in nm.nodes:
             nm.nodes[n]["frontier"] = False
         return
-    dist = distance_transform_edt(~frontier_cells) * grid.resolution
-    for n, d in nm.nodes(data=True):
-        d["frontier"] = bool(dist[d["cell"]] <= distance)
+    # each node's distance to its nearest frontier cell (in cells: the same numbers as a distance
+    # transform of the grid gives at the node, for a fraction of the work)
+    nodes = list(nm.nodes(data=True))
+    if not nodes:
+        return
+    cells = np.array([d["cell"] for _, d in nodes], dtype=np.float64)
+    near, _ = cKDTree(np.argwhere(frontier_cells).astype(np.float64)).query(cells, k=1)
+    for (_, d), r in zip(nodes, near * grid.resolution):
+        d["frontier"] = bool(r <= distance)
