@@ -176,7 +176,7 @@ def environment_inputs(
         "categories": list(params.categories),
         "target": [target],
         "rooms": list(params.rooms),
-        "links": [[ids[i], ids[j]] for i, j in links],
+        "links": [[ids[i], ids[j]] for i, j in np.asarray(links, dtype=np.int64).reshape(-1, 2).tolist()],
     }
     return index, tables
 
