@@ -98,7 +98,11 @@ class Viewpoints:
         m = len(names)
         graph = coo_matrix((w, (rows, cols)), shape=(m, m)).tocsr()
         node_dist = shortest_path(graph, method="D", directed=False)
-        which = np.array([idx[n] for n in self.nodes])
+        which = np.array([idx[n] for n in self.nodes], dtype=np.int64)
+        k = len(which) // max(m, 1)
+        if k * m == len(which) and np.array_equal(which, np.repeat(np.arange(m), k)):
+            # node-major with k headings each (as :func:`viewpoints` makes them): blocks of k
+            return np.repeat(np.repeat(node_dist, k, axis=0), k, axis=1)
         return node_dist[np.ix_(which, which)]
 
     def travel_times(self, *, linear_speed: float = 1.0, angular_speed: float = math.radians(45)) -> np.ndarray:
@@ -123,6 +127,10 @@ class Viewpoints:
         yaw, which = np.unique(self.poses[:, 2], return_inverse=True)
         turn = np.abs((yaw[:, None] - yaw[None, :] + math.pi) % (2 * math.pi) - math.pi) / angular_speed
         which = which.reshape(-1)
+        k = len(yaw)
+        if len(which) % k == 0 and np.array_equal(which, np.tile(np.arange(k), len(which) // k)):
+            # every node with the same k headings in the same order: the turn table tiles
+            return dist / linear_speed + np.tile(turn, (len(which) // k, len(which) // k))
         return dist / linear_speed + turn[which[:, None], which[None, :]]
 
 

@@ -128,8 +128,10 @@ def viewpoint_values(
         same = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
         mi += same
         if len(links):
-            pairs = np.asarray(links, dtype=np.int64)
+            pairs = np.asarray(links, dtype=np.int64).reshape(-1, 2)
             both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
+            # a look site already looked from has value 0 whatever its MI: skip its pairs
+            both = both[~seen[both[:, 1]]]
             J = _pair_counts(draws, both, R) / S  # (P, R, R) joint room frequencies
             a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
             p11 = a @ g  # (P, C)
