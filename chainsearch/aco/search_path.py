@@ -302,8 +302,6 @@ def plan_search_path(
         grid = np.broadcast_to(np.arange(n), (n, n))
         cand = grid[~np.eye(n, dtype=bool)].astype(np.int64)  # row i: every j != i
     else:
-        if len(neighbours) != n:
-            raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")
         cand_ptr, cand = _candidate_lists(neighbours, n)
     seen0 = np.zeros(n, dtype=np.bool_)
     value = v.copy()

@@ -215,8 +215,13 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     params: SearchParameters = opts["params"]
     if sim.target not in params.categories:
         raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
-    if opts.get("evidence", "likelihood") not in ("likelihood", "variables"):
-        raise ChainsearchError(f'option evidence: expected "likelihood" or "variables", got {opts["evidence"]!r}')
+    # each look enters as the likelihood of what it saw (the same posterior as E/O variables
+    # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
+    # builds the E/O form instead
+    evidence = opts.get("evidence", "likelihood")
+    if evidence not in ("likelihood", "variables"):
+        raise ChainsearchError(f'option evidence: expected "likelihood" or "variables", got {evidence!r}')
+    as_variables = evidence == "variables"
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     persist = opts.get("persist", DEFAULT_PERSIST)
@@ -228,10 +233,6 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         links = vp.links(opts.get("links", "aligned"))
         obs = _observed_viewpoints(sim, vp)
         t = sim.lap("map", t)
-        # each look enters as the likelihood of what it saw (the same posterior as E/O variables
-        # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
-        # builds the E/O form instead
-        as_variables = opts.get("evidence") == "variables"
         g = environment_model(vp.ids, links, params, target=sim.target,
                               observed=list(obs) if as_variables else (),
                               detections=None if as_variables else obs,

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from chainsearch import aco
 from chainsearch.aco import _kernels as K
-from chainsearch.aco.search_path import OBJECTIVES, _score
+from chainsearch.aco.search_path import OBJECTIVES, _candidate_lists, _score
 
 
 def instance(seed):
@@ -204,9 +204,37 @@ def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), beam=-1), "beam: expected an integer of at least 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), reroute=2.5), "reroute: expected an integer"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), relocate="yes"), "relocate: expected True, False or None"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[[1]]), "neighbours: expected 2 adjacency lists, got 1"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[[1], [3]]), r"neighbours\[1\]: expected indices in \[0, 2\), got \[3\]"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[["b"], [0]]), "neighbours: expected sequences of integer indices"),
     ],
 )
 def test_bad_inputs(kwargs, match):
     kwargs.setdefault("start", 0)
     with pytest.raises(aco.ACOError, match=match):
         aco.plan_search_path(seed=0, **kwargs)
+
+
+def test_candidate_lists_drop_self_moves_and_repeats_and_keep_the_order():
+    ptr, cand = _candidate_lists([[2, 0, 2, 1], np.array([1, 0]), [], (0, 1, 0)], 4)
+    rows = [cand[ptr[i]:ptr[i + 1]].tolist() for i in range(4)]
+    assert rows == [[2, 1], [0], [], [0, 1]]
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 6), steps=st.integers(1, 8))
+def test_the_compiled_trail_update_is_eq5_on_the_candidates(seed, k, steps):
+    # the same numbers as evaporating, depositing and clamping the candidate trails with numpy
+    rng = np.random.default_rng(seed)
+    n = 12
+    ptr, cand = _candidate_lists([rng.choice(n, size=k, replace=False) for _ in range(n)], n)
+    rows = np.repeat(np.arange(n), np.diff(ptr))
+    tau = rng.random((n, n)) * 2
+    dep = rng.permutation(n)[: steps + 1]
+    lo, hi = sorted(rng.random(2) * 1.5)
+    want = tau.copy()
+    want[rows, cand] *= 1.0 - 0.1
+    want[dep[:-1], dep[1:]] += 0.7
+    want[rows, cand] = np.clip(want[rows, cand], lo, hi)
+    K.update_trails(tau, ptr, cand, dep, 0.7, 0.1, lo, hi)
+    np.testing.assert_array_equal(tau, want)

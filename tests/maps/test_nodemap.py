@@ -148,3 +148,22 @@ def test_nodemap_command_writes_a_picture(tmp_path, capsys):
     assert main(["nodemap", str(HOUSE), "-o", str(tmp_path / "m.png")]) == 0
     assert "nodes" in capsys.readouterr().out
     assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_travel_times_do_not_depend_on_the_viewpoints_order():
+    # viewpoints() lays them out node-major (block repeats); any other order takes the general
+    # lookup, and both give the same matrix up to the permutation
+    from chainsearch.maps.viewpoints import Viewpoints
+
+    g = nx.Graph()
+    for name, xy in {"a": (0.0, 0.0), "b": (2.0, 0.0), "c": (2.0, 3.0)}.items():
+        g.add_node(name, xy=xy)
+    g.add_edge("a", "b", length=2.0)
+    g.add_edge("b", "c", length=3.0)
+    vp = viewpoints(g, n=4)
+    order = np.random.default_rng(0).permutation(len(vp))
+    shuffled = Viewpoints(tuple(vp.ids[i] for i in order), tuple(vp.nodes[i] for i in order), vp.poses[order],
+                          vp.per_node, g)
+    want = vp.travel_times()[np.ix_(order, order)]
+    np.testing.assert_array_equal(shuffled.travel_times(), want)
+    np.testing.assert_array_equal(shuffled.travel_distances(), vp.travel_distances()[np.ix_(order, order)])

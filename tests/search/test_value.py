@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import chainsearch as cs
 from chainsearch.maps import OccupancyGrid
-from chainsearch.search.value import view_novelty
+from chainsearch.search.value import _pair_counts, _room_counts, mutual_information_2x2, view_novelty
 
 
 def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7):
@@ -48,3 +48,37 @@ def test_a_seen_mask_of_another_shape_is_named():
     grid = OccupancyGrid(np.zeros((10, 10), dtype=np.int8), 0.05)
     with pytest.raises(cs.MapError, match="seen"):
         view_novelty(np.zeros((1, 3)), grid, np.zeros((10, 11), dtype=bool), fov=0.8, range_m=1.0)
+
+
+def mi_by_where(p11, p10, p01, p00):
+    """The plain form: ``p log(p / (a b))`` for each cell with ``p > 0``, NaN and infinities mapped."""
+    pe1, pe0, po1, po0 = p11 + p10, p01 + p00, p11 + p01, p10 + p00
+    out = np.zeros(np.shape(p11))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for p, a, b in ((p11, pe1, po1), (p10, pe1, po0), (p01, pe0, po1), (p00, pe0, po0)):
+            out += np.nan_to_num(np.where(p > 0, p * np.log(p / (a * b)), 0.0))
+    return np.maximum(out, 0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), zeros=st.floats(0, 0.5))
+def test_mutual_information_in_place_is_the_plain_form_bit_for_bit(seed, zeros):
+    rng = np.random.default_rng(seed)
+    cells = rng.dirichlet(np.ones(4), size=(30, 7)) * (rng.random((30, 7, 4)) >= zeros)
+    cells[0, 0, 1] = -1e-18  # rounding noise below zero
+    cells[1, 1, 2] = 1e-310  # subnormal
+    args = [cells[..., k] for k in range(4)]
+    np.testing.assert_array_equal(mutual_information_2x2(*args), mi_by_where(*args))
+    assert (mutual_information_2x2(*args) >= 0).all()
+
+
+def test_room_and_pair_counts_are_the_bincounts():
+    rng = np.random.default_rng(4)
+    R, draws = 5, rng.integers(0, 5, size=(40, 9))
+    pairs = rng.integers(0, 9, size=(13, 2))
+    want_m = np.stack([np.bincount(draws[:, i], minlength=R) for i in range(9)])
+    codes = draws[:, pairs[:, 0]] * R + draws[:, pairs[:, 1]] + np.arange(len(pairs)) * R * R
+    want_j = np.bincount(codes.ravel(), minlength=len(pairs) * R * R).reshape(len(pairs), R, R)
+    np.testing.assert_array_equal(_room_counts(draws, R), want_m)
+    np.testing.assert_array_equal(_pair_counts(draws, pairs, R), want_j)
+    assert _pair_counts(draws, pairs[:0], R).shape == (0, R, R)
