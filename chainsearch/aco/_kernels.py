@@ -412,7 +412,7 @@ def construct_paths(values, times, cand_ptr, cand, tau, alpha, beta, start, max_
 
 
 @nb.njit(cache=True)
-def path_score(path, length, values, times, objective, include_start, mass):
+def path_score(path, length, values, times, objective, include_start, mass, leftover):
     """Score of ``path[:length]`` (higher is better): 0 eq. 6 ratio, 1 best prefix, 2 1 / E[time]."""
     if length < 2:
         return -np.inf
@@ -436,13 +436,13 @@ def path_score(path, length, values, times, objective, include_start, mass):
         return v / t if t > 0 else np.inf
     if objective == 1:
         return best
-    expected += (1.0 - seen_p) * t
+    expected += (1.0 - seen_p) * (t + leftover)
     return 1.0 / expected if expected > 0 else np.inf
 
 
 @nb.njit(cache=True)
 def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start, mass,
-                 max_rounds):
+                 leftover, max_rounds):
     """Local search on one path, in place: replace a viewpoint by an unused one, swap two, or
     reverse a segment.
 
@@ -453,7 +453,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
     used = np.zeros(n, dtype=np.bool_)
     for k in range(length):
         used[path[k]] = True
-    best = path_score(path, length, values, times, objective, include_start, mass)
+    best = path_score(path, length, values, times, objective, include_start, mass, leftover)
     for _ in range(max_rounds):
         improved = False
         # replacements
@@ -468,7 +468,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                 if nxt >= 0 and not allowed[j, nxt]:
                     continue
                 path[i] = j
-                s = path_score(path, length, values, times, objective, include_start, mass)
+                s = path_score(path, length, values, times, objective, include_start, mass, leftover)
                 if s > best + 1e-12:
                     best = s
                     used[old] = False
@@ -488,7 +488,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                         ok = False
                     if k + 1 < length and not allowed[path[k], path[k + 1]]:
                         ok = False
-                s = path_score(path, length, values, times, objective, include_start, mass) if ok else -np.inf
+                s = path_score(path, length, values, times, objective, include_start, mass, leftover) if ok else -np.inf
                 if s > best + 1e-12:
                     best = s
                     improved = True
@@ -504,7 +504,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                         if not allowed[path[k], path[k + 1]]:
                             ok = False
                             break
-                s = path_score(path, length, values, times, objective, include_start, mass) if ok else -np.inf
+                s = path_score(path, length, values, times, objective, include_start, mass, leftover) if ok else -np.inf
                 if s > best + 1e-12:
                     best = s
                     improved = True
@@ -534,7 +534,7 @@ def _drop_insert(path, length, i, j, w, out):
 
 @nb.njit(cache=True)
 def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start, mass,
-                  max_rounds):
+                  leftover, max_rounds):
     """Drop-and-insert local search on one path, in place: remove one viewpoint and insert one
     (the same one elsewhere, or an unused one) at any position, so the path keeps its length.
     Best improvement per round; returns the final score.
@@ -547,7 +547,7 @@ def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked,
     used = np.zeros(n, dtype=np.bool_)
     for k in range(length):
         used[path[k]] = True
-    best = path_score(path, length, values, times, objective, include_start, mass)
+    best = path_score(path, length, values, times, objective, include_start, mass, leftover)
     if length < 3:
         return best
     m = length - 1  # the length of the path with one viewpoint dropped
@@ -587,7 +587,7 @@ def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked,
                         s = (v_drop + values[w]) / t_new if t_new > 0 else np.inf
                     else:
                         _drop_insert(path, length, i, j, w, scratch)
-                        s = path_score(scratch, length, values, times, objective, include_start, mass)
+                        s = path_score(scratch, length, values, times, objective, include_start, mass, leftover)
                     if s > b_s + 1e-12:
                         b_s, b_i, b_j, b_w = s, i, j, w
             used[x] = True
@@ -641,7 +641,7 @@ def perturb_path(path, length, allowed, blocked, u):
 
 
 @nb.njit(cache=True)
-def _window_score(objective, total, e_total, c_end_old, c_end_new, dt_rest, p_rest, d_mass, d_pc):
+def _window_score(objective, total, e_total, c_end_old, c_end_new, dt_rest, p_rest, d_mass, d_pc, leftover):
     """The ratio (0) or expected-time (2) score after a window of a path changes.
 
     ``total``: the path's value (ratio) or probability mass (expected time), ``e_total`` its
@@ -652,12 +652,13 @@ def _window_score(objective, total, e_total, c_end_old, c_end_new, dt_rest, p_re
     if objective == 0:
         return (total + d_mass) / c_end_new if c_end_new > 0 else np.inf
     e = e_total + d_pc + dt_rest * p_rest + (1.0 - total - d_mass) * c_end_new - (1.0 - total) * c_end_old
+    e -= leftover * d_mass  # the mass the window adds is no longer charged the leftover time
     return 1.0 / e if e > 0 else np.inf
 
 
 @nb.njit(cache=True)
 def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, objective, include_start,
-                 mass, width, max_rounds):
+                 mass, leftover, width, max_rounds):
     """Re-route windows of a path, in place: for every stretch of ``width`` moves, the best
     replacement through unused viewpoints with the same end points (the last stretch with a free
     end), found by exhaustive search over the candidate lists. Returns the final score.
@@ -669,7 +670,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
     used = np.zeros(n, dtype=np.bool_)
     for k in range(length):
         used[path[k]] = True
-    best = path_score(path, length, values, times, objective, include_start, mass)
+    best = path_score(path, length, values, times, objective, include_start, mass, leftover)
     if length < 3 or width < 2:
         return best
     cum = np.zeros(length)
@@ -702,7 +703,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                     v_total += pv[k]
                     e_total += pv[k] * cum[k]
                 c_end = cum[length - 1]
-                e_total += (1.0 - v_total) * c_end
+                e_total += (1.0 - v_total) * (c_end + leftover)
                 stale = False
             j = i + width
             tail = j >= length - 1
@@ -741,12 +742,12 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                         if objective == 1:
                             for k in range(1, free + 1):
                                 scratch[i + k] = node[k]
-                            s = path_score(scratch, length, values, times, objective, include_start, mass)
+                            s = path_score(scratch, length, values, times, objective, include_start, mass, leftover)
                         else:
                             dt = c_new - cum[j] if not tail else 0.0
                             c_end_new = c_end + dt if not tail else c_new
                             s = _window_score(objective, v_total, e_total, c_end, c_end_new, dt, p_rest,
-                                              av[depth] - old_v, apc[depth] - old_pc)
+                                              av[depth] - old_v, apc[depth] - old_pc, leftover)
                         if s > best_here + 1e-12:
                             best_here = s
                             found = True
@@ -790,7 +791,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 @nb.njit(cache=True)
 def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, per_end, objective, rank, lam,
-              include_start, mass, zobrist):
+              include_start, mass, leftover, zobrist):
     """A beam search for a search path: the ``width`` best partial paths of each length survive.
 
     Partial paths are ranked by ``value - lam * time`` (objectives 0 and 1: for the optimal
@@ -881,7 +882,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
                 cP[nc] = P[b] + p
                 cH[nc] = H[b] ^ zobrist[x]
                 if rank == 2:
-                    cs[nc] = -(cS[nc] + (1.0 - cP[nc]) * t)
+                    cs[nc] = -(cS[nc] + (1.0 - cP[nc]) * (t + leftover))
                 else:
                     cs[nc] = cV[nc] - lam * t
                 nc += 1
@@ -934,7 +935,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
         for s in range(level, -1, -1):
             path[s] = nodes[s, bb]
             bb = par[s, bb]
-        sc = path_score(path, level + 1, values, times, objective, include_start, mass)
+        sc = path_score(path, level + 1, values, times, objective, include_start, mass, leftover)
         if sc > best:
             best = sc
             for s in range(level + 1):

@@ -36,7 +36,8 @@ class PathPlan(tuple):
 OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 
 
-def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio") -> float:
+def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio",
+                 leftover_time: float = 0.0) -> float:
     """A path's score under ``objective``: eq. 6 (``"ratio"``, the sum of the path's values, each
     once, over the sum of its move times), its best prefix's eq. 6 (``"best-prefix"``), or one over
     the expected time to find the target (``"expected-time"``), as :func:`plan_search_path`
@@ -55,7 +56,7 @@ def path_quality(path: Sequence[int], values, times, *, include_start: bool = Tr
     if p.size < 2:
         return 0.0
     if objective != "ratio":
-        return float(_score(p[None], v, t, include_start, objective)[0][0])
+        return float(_score(p[None], v, t, include_start, objective, float(leftover_time))[0][0])
     seen = p if include_start else p[1:]
     total_time = float(t[p[:-1], p[1:]].sum())
     value = float(v[np.unique(seen)].sum())
@@ -76,7 +77,8 @@ def _path_arrays(paths: np.ndarray, values: np.ndarray, times: np.ndarray, inclu
 
 
 
-def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool, objective: str):
+def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool, objective: str,
+           leftover: float = 0.0):
     """Each ant's score (higher is better) and the length of the path it stands for."""
     if objective == "best-prefix":
         return _best_prefixes(paths, values, times, include_start)
@@ -93,7 +95,7 @@ def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_sta
         mass = max(float(values.sum()), 1e-300)
         p = vals / mass
         t_end = cum_t[np.arange(m), length - 1]
-        expected = (p * cum_t).sum(axis=1) + (1.0 - p.sum(axis=1)) * t_end
+        expected = (p * cum_t).sum(axis=1) + (1.0 - p.sum(axis=1)) * (t_end + leftover)
         with np.errstate(divide="ignore"):
             q = np.where(expected > 0, 1.0 / np.where(expected > 0, expected, 1.0), np.inf)
         return np.where(length > 1, q, -np.inf), length
@@ -167,6 +169,7 @@ def plan_search_path(
     regrow: int | None = None,
     relocate: bool | None = None,
     warm_start=None,
+    leftover_time: float = 0.0,
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
 
@@ -211,6 +214,10 @@ def plan_search_path(
     include_start : bool
         Whether the start's own value counts in eq. 6 (the paper's sum runs over the whole path).
     objective : {'ratio', 'best-prefix', 'expected-time'}
+    leftover_time : float
+        With ``"expected-time"``: the seconds the mass a path leaves off is charged on top of the
+        path's own time (the time still needed to find it after the path). 0, the default,
+        charges only the path's time, which makes paths that find little prefer to be short.
     local_search : bool
         Improve the iteration's ``ls_ants`` best paths by replacing a viewpoint with an unused
         one, swapping two or reversing a segment, until no such move helps.
@@ -286,6 +293,12 @@ def plan_search_path(
                                  ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
+    if isinstance(leftover_time, bool) or not isinstance(leftover_time, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(leftover_time) and leftover_time >= 0):
+        raise ACOError(f"leftover_time: expected a finite number of seconds of at least 0, got {leftover_time!r}")
+    if leftover_time and objective != "expected-time":
+        raise ACOError(f'leftover_time: applies to objective "expected-time" only, got objective {objective!r}')
+    leftover = float(leftover_time)
     if relocate is not None and not isinstance(relocate, (bool, np.bool_)):
         raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
@@ -325,7 +338,7 @@ def plan_search_path(
     code = OBJECTIVES.index(objective)
 
     def scored(padded):  # a -1-padded path's (score, length), as the colony scores it
-        q, k = _score(padded[None], value, t, include_start, objective)
+        q, k = _score(padded[None], value, t, include_start, objective, leftover)
         return float(q[0]), int(k[0])
 
     def better(q1, k1, q0, k0):
@@ -366,14 +379,14 @@ def plan_search_path(
 
     def improve(path, length):  # the local search, in place; returns the new score
         return K.improve_path(path, length, value, t, cand_ptr, by_index, allowed, seen0, code, include_start, mass,
-                              50)
+                              leftover, 50)
 
     def relocate_(path, length):  # drop-and-insert moves, in place
-        return K.relocate_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, 50)
+        return K.relocate_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, leftover, 50)
 
     def reroute_(path, length, width):  # exhaustive re-routing of stretches, in place
         return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,
-                              width, 20)
+                              leftover, width, 20)
 
     # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
     rank = 2 if code == 2 else 0
@@ -385,7 +398,7 @@ def plan_search_path(
 
     def grown(prefix, width):  # a beam's completion of ``prefix`` and its (score, length)
         bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), per_end, code, rank,
-                         best_q if np.isfinite(best_q) else 0.0, include_start, mass, zobrist)
+                         best_q if np.isfinite(best_q) else 0.0, include_start, mass, leftover, zobrist)
         return bp, *scored(bp)
 
     if beam > 0:
@@ -412,7 +425,7 @@ def plan_search_path(
         it += 1
         u = rng.random((n_ants, max_steps))
         paths = K.construct_paths(value, t, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, seen0)
-        q, k = _score(paths, value, t, include_start, objective)
+        q, k = _score(paths, value, t, include_start, objective, leftover)
         full = (k == k.max()) | (code == 1)  # a path cut short by a dead end ranks below full ones
         if local_search:
             order = np.argsort(-q) if full.all() else np.lexsort((-q, ~full))

@@ -1,8 +1,10 @@
 """The search: sense, map, model, value, plan, move, until the target is reported.
 
 Every method runs through :func:`run_trial` in the same simulation (lidar mapping, the logical
-camera, the paper's motion time). A report needs two frames in a row that name the target (a
-second look from the same pose), which makes a false report from the 1% false positives rare; a
+camera, the paper's motion time). A report needs three frames in a row from the same pose that
+name the target (the first and two more to confirm it), so a false report from the camera's 1%
+false positives takes three at once (one in a million per look, against one in ten thousand with
+a single confirming frame, which misreported 3 of 600 experiment trials); a
 trial succeeds only if the target is truly in view when it is reported, and ends unsuccessfully
 at the time limit.
 """
@@ -33,6 +35,9 @@ from chainsearch.world.training import is_free, sample_free_pose
 __all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_parameters"]
 
 _METHODS: dict[str, Callable] = {}
+
+#: Frames after a detection of the target that must name it too before the robot reports it.
+CONFIRM_FRAMES = 2
 
 
 def register_method(name: str, fn: Callable) -> None:
@@ -95,6 +100,7 @@ class _Sim:
         self.compute = 0.0  # seconds spent modelling and planning
         self.timings: dict[str, float] = {}  # the same, by phase of the replan
         self.last_node_map = None
+        self.elsewhere = np.zeros((0, 2))  # the nodes of the node map's other parts (node_map)
         self.on_look = None
 
     def lap(self, phase: str, since: float) -> float:
@@ -108,7 +114,7 @@ class _Sim:
         return self.done or self.robot.time_s >= self.time_limit
 
     def look(self) -> frozenset:
-        """Scan, look, and report the target if two frames in a row name it."""
+        """Scan, look, and report the target if it and :data:`CONFIRM_FRAMES` more frames name it."""
         pose = self.robot.pose
         self.lidar.update(self.grid, pose, self.lidar.scan(self.world, pose))
         seen_floor(self.world, pose, self.camera, self.grid, self.seen)
@@ -117,15 +123,53 @@ class _Sim:
         if self.on_look is not None:
             self.on_look(self, det)
         if self.target in det.categories and not self.done:
-            again = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
-            if self.target in again.categories:
+            frames = [det]
+            for _ in range(CONFIRM_FRAMES):
+                frames.append(self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab))
+                if self.target not in frames[-1].categories:
+                    break
+            else:
                 self.done = self.reported = True
-                self.found = self.target in det.visible_categories or self.target in again.visible_categories
+                self.found = any(self.target in f.visible_categories for f in frames)
         return det.categories
 
     def node_map(self):
+        """The node map of the robot's map, cut to the robot's part, and the node nearest it.
+
+        The places of the other parts' nodes are kept in ``elsewhere`` (for :meth:`retrace`)."""
         nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
-        return robot_component(nm, self.robot.pose[:2])
+        everywhere = dict(nm.nodes(data="xy"))
+        part, near = robot_component(nm, self.robot.pose[:2])
+        self.elsewhere = np.array([xy for n, xy in everywhere.items() if n not in part], dtype=float).reshape(-1, 2)
+        return part, near
+
+    def retrace(self, nm) -> bool:
+        """Drive back along the robot's own track to the nearest place of it that lies nearer
+        another part of the node map than the robot's part ``nm``; whether there was one.
+
+        The way out of a pocket: the robot can end up in a small part of the node map (a gap it
+        drove through closes as the map fills in, or odometry noise puts it behind furniture),
+        and once the pocket has nothing left to see, no plan leads out. The track it came by is
+        free, so it drives back along it.
+        """
+        if not len(self.elsewhere):
+            return False
+        mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
+        here = self.robot.pose[:2]
+        back: list[tuple[float, float]] = []
+        for x, y, _ in reversed(self.robot.trajectory[:-1]):
+            if (x, y) == (back[-1] if back else here):
+                continue
+            back.append((x, y))
+            p = np.array([x, y])
+            if ((self.elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
+                break
+        else:
+            return False
+        (x0, y0), (x1, y1) = (back[-2] if len(back) > 1 else here), back[-1]
+        self.robot.move(np.array(back), math.atan2(y1 - y0, x1 - x0),
+                        is_free=lambda x, y: is_free(self.house, x, y, 0.15))
+        return True
 
     def go(self, nm, start_node, node, yaw) -> None:
         """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
@@ -185,6 +229,9 @@ DEFAULT_COMMIT = 0.0
 #: potential stays as it is.
 DEFAULT_STRENGTH = 1.0
 
+#: The seconds a plan's left-off mass is charged beyond the plan's time (option ``leftover``).
+DEFAULT_LEFTOVER = 0.0
+
 #: Whether each replan's chains start from the last replan's final states (option ``persist``).
 DEFAULT_PERSIST = False
 
@@ -243,7 +290,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         # with ``persist``, the chains go on from the last replan's final states (by variable
         # name: the viewpoints that are still there keep their rooms)
         r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
-                   n_chains=2, burn_in=opts.get("burn_in", 20), seed=sim.rng,
+                   n_chains=opts.get("chains", 2), burn_in=opts.get("burn_in", 20), seed=sim.rng,
                    initial=last.last_states() if last is not None else None)
         last = r if persist else None
         t = sim.lap("inference", t)
@@ -279,7 +326,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         # (docs/design-decisions.md): off unless asked for
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
                                         polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
-                                        relocate=opts.get("aco_relocate", False))
+                                        relocate=opts.get("aco_relocate", False),
+                                        leftover_time=opts.get("leftover", DEFAULT_LEFTOVER) if objective == "expected-time" else 0.0)
             path = plan.path
             commit = opts.get("commit", DEFAULT_COMMIT)
             if commit > 0 and plan_ids and plan_ids[0] == vp.ids[start]:
@@ -300,8 +348,10 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         sim.compute += _time.perf_counter() - t0
         sim.replans += 1
         if nxt == start or value.max() <= 0:
-            # nothing worth a move: turn to the next heading
-            sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
+            # nothing worth a move here: out of a pocket by the way the robot came, if it is
+            # in one, else turn to the next heading
+            if not sim.retrace(nm):
+                sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
         else:
             node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
             sim.go(nm, here, node, yaw)

@@ -19,7 +19,7 @@ def instance(seed):
     return rng.random(n) ** 2, times, int(rng.integers(2, n))
 
 
-def optimum(values, times, start, steps, objective):
+def optimum(values, times, start, steps, objective, leftover=0.0):
     others = [i for i in range(len(values)) if i != start]
     lengths = range(1, steps + 1) if objective == "best-prefix" else [steps]
     best = -np.inf
@@ -27,7 +27,7 @@ def optimum(values, times, start, steps, objective):
         perms = np.array(list(itertools.permutations(others, length)), dtype=np.int64)
         paths = np.hstack([np.full((len(perms), 1), start), perms])
         score = "ratio" if objective == "best-prefix" else objective
-        best = max(best, float(_score(paths, values, times, True, score)[0].max()))
+        best = max(best, float(_score(paths, values, times, True, score, leftover)[0].max()))
     return best
 
 
@@ -39,6 +39,32 @@ def test_planner_finds_the_enumerated_optimum_in_most_seeds(objective):
         plan = aco.plan_search_path(values, times, start=0, max_steps=steps, seed=seed, objective=objective)
         hits += plan.quality >= optimum(values, times, 0, steps, objective) - 1e-9
     assert hits >= 38  # >= 95%
+
+
+def test_planner_finds_the_enumerated_optimum_with_a_leftover_time():
+    hits = 0
+    for seed in range(40):
+        values, times, steps = instance(seed)
+        plan = aco.plan_search_path(values, times, start=0, max_steps=steps, seed=seed, objective="expected-time",
+                                    leftover_time=25.0)
+        assert plan.quality == pytest.approx(aco.path_quality(plan.path, values, times, objective="expected-time",
+                                                              leftover_time=25.0))
+        hits += plan.quality >= optimum(values, times, 0, steps, "expected-time", 25.0) - 1e-9
+    assert hits >= 38
+
+
+def test_a_leftover_time_makes_a_path_that_finds_little_worth_less_than_a_longer_one_that_finds_more():
+    # from 0: viewpoint 1 is a second away and nearly worthless; 2 is ten seconds away and holds
+    # a third of the mass (3, elsewhere, the rest). Charged only its own time, the quick move
+    # wins; charged 60 s more for the mass it leaves, the long move does.
+    values = np.array([0.0, 0.01, 0.33, 0.66])
+    times = np.array([[0, 1, 10, 50], [1, 0, 10, 50], [10, 10, 0, 50], [50, 50, 50, 0]], float)
+    quick = aco.plan_search_path(values, times, start=0, max_steps=1, seed=0, objective="expected-time")
+    far = aco.plan_search_path(values, times, start=0, max_steps=1, seed=0, objective="expected-time",
+                               leftover_time=60.0)
+    assert quick.path.tolist() == [0, 1] and far.path.tolist() == [0, 2]
+    # E[time] = p * t + (1 - p) * (t + leftover), with p the share of the mass found
+    assert 1 / far.quality == pytest.approx(10 + (1 - 0.33) * 60)
 
 
 @settings(max_examples=40, deadline=None)
@@ -89,17 +115,18 @@ def block_unused(rng, n, path):
 
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), width=st.integers(2, 4),
-       include_start=st.booleans())
-def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, width, include_start):
+       include_start=st.booleans(), leftover=st.sampled_from([0.0, 7.5]))
+def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, width, include_start, leftover):
     n = 14
     rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 8, 5)
     blocked = block_unused(rng, n, path)
     mass = values.sum()
     length = int((path >= 0).sum())
-    before = K.path_score(path, length, values, times, code, include_start, mass)
-    after = K.reroute_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, width, 20)
+    before = K.path_score(path, length, values, times, code, include_start, mass, leftover)
+    after = K.reroute_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, leftover,
+                           width, 20)
     # the O(width) incremental scores agree with scoring the final path from scratch
-    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass), rel=1e-9)
+    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass, leftover), rel=1e-9)
     assert after >= before - 1e-12
     p = path[:length]
     assert p[0] == 0 and len(set(p.tolist())) == length and not blocked[p].any()
@@ -107,17 +134,19 @@ def test_rerouting_scores_match_a_rescore_and_never_break_the_path(seed, code, w
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), include_start=st.booleans())
-def test_drop_and_insert_ends_where_no_such_move_helps(seed, code, include_start):
+@given(seed=st.integers(0, 10_000), code=st.sampled_from([0, 1, 2]), include_start=st.booleans(),
+       leftover=st.sampled_from([0.0, 7.5]))
+def test_drop_and_insert_ends_where_no_such_move_helps(seed, code, include_start, leftover):
     n = 12
     rng, values, times, nb, ptr, cand, allowed, path = kernel_instance(seed, n, 7, 4)
     blocked = block_unused(rng, n, path)
     mass = values.sum()
     length = int((path >= 0).sum())
-    before = K.path_score(path, length, values, times, code, include_start, mass)
-    after = K.relocate_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, 50)
+    before = K.path_score(path, length, values, times, code, include_start, mass, leftover)
+    after = K.relocate_path(path, length, values, times, ptr, cand, allowed, blocked, code, include_start, mass, leftover,
+                            50)
     p = path[:length].tolist()
-    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass), rel=1e-9)
+    assert after == pytest.approx(K.path_score(path, length, values, times, code, include_start, mass, leftover), rel=1e-9)
     assert after >= before - 1e-12
     assert p[0] == 0 and len(set(p)) == length and not blocked[p].any()
     assert all(allowed[i, j] for i, j in zip(p[:-1], p[1:]))
@@ -129,12 +158,12 @@ def test_drop_and_insert_ends_where_no_such_move_helps(seed, code, include_start
                 moved = rest[:j] + [w] + rest[j:]
                 if w in rest or blocked[w] or not all(allowed[a, b] for a, b in zip(moved[:-1], moved[1:])):
                     continue
-                s = K.path_score(np.array(moved), length, values, times, code, include_start, mass)
+                s = K.path_score(np.array(moved), length, values, times, code, include_start, mass, leftover)
                 assert s <= after + 1e-9
 
 
-@pytest.mark.parametrize("objective", ["ratio", "expected-time"])
-def test_a_wide_beam_is_exact(objective):
+@pytest.mark.parametrize(("objective", "leftover"), [("ratio", 0.0), ("expected-time", 0.0), ("expected-time", 20.0)])
+def test_a_wide_beam_is_exact(objective, leftover):
     # Partial paths with the same visited set and end differ in the final score by a constant
     # (the accrued expected time, or value - q * time), so keeping the best of each is the
     # dynamic programme over subsets: a beam wider than the number of such states is exact.
@@ -144,13 +173,13 @@ def test_a_wide_beam_is_exact(objective):
         n = len(values)
         zob = np.random.default_rng(seed).integers(0, 2**62, n, dtype=np.int64)
         code = OBJECTIVES.index(objective)
-        q = optimum(values, times, 0, steps, objective)
+        q = optimum(values, times, 0, steps, objective, leftover)
         # for the ratio, rank by value - q * time at the optimal q (Dinkelbach)
         bp = K.beam_path(values, times, np.arange(n + 1, dtype=np.int64) * (n - 1),
                          np.array([j for i in range(n) for j in range(n) if j != i], dtype=np.int64),
                          np.zeros(n, dtype=bool), np.array([0]), steps, 4096, 4096, code, 2 if code == 2 else 0, q, True,
-                         values.sum(), zob)
-        hits += _score(bp[None], values, times, True, objective)[0][0] >= q - 1e-9
+                         values.sum(), leftover, zob)
+        hits += _score(bp[None], values, times, True, objective, leftover)[0][0] >= q - 1e-9
     assert hits == 20
 
 
@@ -162,7 +191,7 @@ def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
     blocked = np.zeros(n, dtype=bool)
     zob = rng.integers(0, 2**62, n, dtype=np.int64)
     prefix = base[: min(cut, int((base >= 0).sum()) - 1) + 1].copy()
-    out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, 8, 2, rank, rank, 0.1, True, values.sum(), zob)
+    out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, 8, 2, rank, rank, 0.1, True, values.sum(), 0.0, zob)
     p = out[out >= 0]
     np.testing.assert_array_equal(p[: prefix.size], prefix)
     assert len(set(p.tolist())) == p.size <= steps + 1
@@ -204,6 +233,11 @@ def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), beam=-1), "beam: expected an integer of at least 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), reroute=2.5), "reroute: expected an integer"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), relocate="yes"), "relocate: expected True, False or None"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), objective="expected-time", leftover_time=-1.0),
+         "leftover_time: expected a finite number of seconds of at least 0, got -1.0"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), objective="expected-time", leftover_time=np.inf), "leftover_time"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), leftover_time=5.0),
+         "leftover_time: applies to objective \"expected-time\" only, got objective 'ratio'"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[[1]]), "neighbours: expected 2 adjacency lists, got 1"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[[1], [3]]), r"neighbours\[1\]: expected indices in \[0, 2\), got \[3\]"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), neighbours=[["b"], [0]]), "neighbours: expected sequences of integer indices"),

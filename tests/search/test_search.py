@@ -188,3 +188,61 @@ def test_the_robots_part_of_the_node_map_keeps_the_node_order():
     assert near == names[3]
     assert list(part) == names[:30]
     assert list(part.edges) == list(zip(names[:29], names[1:30]))
+
+
+def pocket_sim(house, track):
+    """A noiseless simulated robot that drove along ``track`` ((x, y) points) and stands at its end."""
+    from chainsearch.search.agent import _Sim
+
+    sim = _Sim(house, "bed", (*track[0], 0.0), 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
+    sim.robot.move(np.array(track[1:]), 0.0)
+    sim.robot.turn(math.pi / 2)  # turning in place adds poses at the same place
+    return sim
+
+
+def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
+    import networkx as nx
+
+    from chainsearch.world.training import sample_free_pose
+
+    rng = np.random.default_rng(3)
+    a, b = (np.array(sample_free_pose(house, rng)[:2]) for _ in range(2))
+    track = [tuple(a + (b - a) * f) for f in np.linspace(0, 1, 11)]
+    sim = pocket_sim(house, track)
+    pocket = nx.Graph()
+    pocket.add_node("p", xy=tuple(b))
+    # the rest of the map lies around the track's first three points
+    sim.elsewhere = np.array(track[:3]) + 0.01
+    t0, steps = sim.robot.time_s, len(sim.robot.trajectory)
+    assert sim.retrace(pocket)
+    # back to the last point of the track nearer the rest than the pocket, facing the way back
+    np.testing.assert_allclose(sim.robot.pose[:2], track[5], atol=1e-9)
+    back = np.subtract(track[4], track[5])
+    assert math.cos(sim.robot.pose[2] - math.atan2(back[1], back[0])) > 0.999
+    assert sim.robot.time_s > t0 and len(sim.robot.trajectory) > steps
+    # no other part, or a track that never comes nearer it: nowhere to go
+    sim.elsewhere = np.zeros((0, 2))
+    assert not sim.retrace(pocket)
+    sim.elsewhere = np.array([b + 100.0])
+    assert not sim.retrace(pocket)
+
+
+def test_a_report_needs_three_frames_naming_the_target(house):
+    # the target is nowhere in the house, and the camera names each category in 60% of frames:
+    # a look reports it only when the two confirming frames name it too, at a rate of 0.6 ** 3
+    from chainsearch.search.agent import CONFIRM_FRAMES, _Sim
+    from chainsearch.world.training import sample_free_pose
+
+    absent = "no such thing"
+    start = sample_free_pose(house, np.random.default_rng(0))
+    sim = _Sim(house, absent, start, 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
+    sim.camera = Camera(false_positive=0.6)
+    sim.vocab = [*sim.vocab, absent]
+    reports = 0
+    for _ in range(300):
+        sim.look()
+        reports += sim.reported
+        assert not sim.found
+        sim.done = sim.reported = False
+    assert CONFIRM_FRAMES == 2
+    assert 0.15 < reports / 300 < 0.29  # 0.216 expected; a single confirming frame would give 0.36
