@@ -369,6 +369,9 @@ def construct_paths(values, times, cand_ptr, cand, tau, alpha, beta, start, max_
         if w > width:
             width = w
     probs = np.empty(max(width, 1))
+    first = np.empty(max(width, 1))  # the first move's weights: the same for every ant
+    s_first = -1.0
+    plain = alpha == 1.0 and beta == 1.0  # x ** 1.0 is x: skip the powers
     for a in range(m):
         for i in range(n):
             visited[i] = visited_init[i]
@@ -377,32 +380,38 @@ def construct_paths(values, times, cand_ptr, cand, tau, alpha, beta, start, max_
         visited[cur] = True
         for step in range(1, max_steps + 1):
             lo, hi = cand_ptr[cur], cand_ptr[cur + 1]
-            s = 0.0
-            for k in range(lo, hi):
-                j = cand[k]
-                p = 0.0
-                if not visited[j]:
-                    t = times[cur, j]
-                    eta = values[j] / t if t > 0 else values[j] * 1e9
-                    if eta > 0:
-                        p = (tau[cur, j] ** alpha) * (eta ** beta)
-                    else:
-                        p = 1e-300  # a worthless viewpoint may still be passed through
-                probs[k - lo] = p
-                s += p
+            w = first if step == 1 else probs
+            if step == 1 and s_first >= 0.0:
+                s = s_first
+            else:
+                s = 0.0
+                for k in range(lo, hi):
+                    j = cand[k]
+                    p = 0.0
+                    if not visited[j]:
+                        t = times[cur, j]
+                        eta = values[j] / t if t > 0 else values[j] * 1e9
+                        if eta > 0:
+                            p = tau[cur, j] * eta if plain else (tau[cur, j] ** alpha) * (eta ** beta)
+                        else:
+                            p = 1e-300  # a worthless viewpoint may still be passed through
+                    w[k - lo] = p
+                    s += p
+                if step == 1:
+                    s_first = s
             if s <= 0.0:
                 break
             r = u[a, step - 1] * s
             acc = 0.0
             nxt = -1
             for k in range(lo, hi):
-                acc += probs[k - lo]
-                if probs[k - lo] > 0 and r < acc:
+                acc += w[k - lo]
+                if w[k - lo] > 0 and r < acc:
                     nxt = cand[k]
                     break
             if nxt < 0:
                 for k in range(hi - 1, lo - 1, -1):
-                    if probs[k - lo] > 0:
+                    if w[k - lo] > 0:
                         nxt = cand[k]
                         break
             paths[a, step] = nxt

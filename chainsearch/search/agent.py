@@ -539,12 +539,14 @@ def run_trial(
     on_look : callable, optional
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
-        Method options: ``sampler``, ``n_samples``, ``links``, ``pairwise``, ``strength`` (the
+        Method options: ``sampler``, ``n_samples``, ``chains`` (2), ``links``, ``pairwise``, ``strength`` (the
         link potential's exponent, :data:`DEFAULT_STRENGTH` by default), ``persist`` (each
         replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
         the default: each look is one potential on its room; ``"variables"``: ``E``/``O``
         variables with the detections as evidence, the same posterior), ``horizon``,
-        ``objective``, ``commit`` (hysteresis between plans, see :func:`keep_to_plan`),
+        ``objective``, ``leftover`` (with ``"expected-time"``: the seconds a plan's left-off mass
+        is charged beyond the plan's own time, :data:`DEFAULT_LEFTOVER`), ``commit``
+        (hysteresis between plans, see :func:`keep_to_plan`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
     """

@@ -272,3 +272,52 @@ def test_the_compiled_trail_update_is_eq5_on_the_candidates(seed, k, steps):
     want[rows, cand] = np.clip(want[rows, cand], lo, hi)
     K.update_trails(tau, ptr, cand, dep, 0.7, 0.1, lo, hi)
     np.testing.assert_array_equal(tau, want)
+
+
+def construct_reference(values, times, ptr, cand, tau, alpha, beta, start, steps, u, visited_init):
+    """Eq. 3-4 read plainly, one ant and one move at a time (the compiled kernel's reference)."""
+    paths = np.full((len(u), steps + 1), -1, dtype=np.int64)
+    for a in range(len(u)):
+        visited = visited_init.copy()
+        cur = start
+        paths[a, 0] = cur
+        visited[cur] = True
+        for step in range(1, steps + 1):
+            moves = cand[ptr[cur]:ptr[cur + 1]]
+            w = []
+            for j in moves:
+                eta = values[j] / times[cur, j] if times[cur, j] > 0 else values[j] * 1e9
+                w.append(0.0 if visited[j] else (tau[cur, j] ** alpha) * (eta ** beta) if eta > 0 else 1e-300)
+            if sum(w) <= 0:
+                break
+            r, acc, nxt = u[a, step - 1] * sum(w), 0.0, -1
+            for j, p in zip(moves, w):
+                acc += p
+                if p > 0 and r < acc:
+                    nxt = j
+                    break
+            if nxt < 0:
+                nxt = [j for j, p in zip(moves, w) if p > 0][-1]
+            paths[a, step] = nxt
+            visited[nxt] = True
+            cur = nxt
+    return paths
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), plain=st.booleans())
+def test_ants_choose_their_moves_as_eq_3_and_4_say(seed, plain):
+    # the kernel reuses the first move's weights for every ant and skips the powers at
+    # alpha = beta = 1: the same paths as computing every weight afresh, draw for draw
+    rng = np.random.default_rng(seed)
+    n, steps = int(rng.integers(3, 25)), int(rng.integers(1, 8))
+    rng_, values, times, nb, ptr, cand, allowed, _ = kernel_instance(seed, n, steps, min(n - 1, 4))
+    values[rng.random(n) < 0.3] = 0.0
+    times[rng.random((n, n)) < 0.05] = 0.0
+    tau = rng.random((n, n)) + 0.01
+    alpha, beta = (1.0, 1.0) if plain else (float(rng.random() * 2), float(rng.random() * 3))
+    u = rng.random((6, steps))
+    vis = rng.random(n) < 0.2
+    vis[0] = False
+    got = K.construct_paths(values, times, ptr, cand, tau, alpha, beta, 0, steps, u, vis)
+    np.testing.assert_array_equal(got, construct_reference(values, times, ptr, cand, tau, alpha, beta, 0, steps, u, vis))
