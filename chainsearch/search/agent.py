@@ -1,10 +1,11 @@
 """The search: sense, map, model, value, plan, move, until the target is reported.
 
 Every method runs through :func:`run_trial` in the same simulation (lidar mapping, the logical
-camera, the paper's motion time). A report needs three frames in a row from the same pose that
-name the target (the first and two more to confirm it), so a false report from the camera's 1%
-false positives takes three at once (one in a million per look, against one in ten thousand with
-a single confirming frame, which misreported 3 of 600 experiment trials); a
+camera, the paper's motion time). A sighting of the target is reported once two more frames from
+the same pose name it, with one miss among them allowed (:func:`confirmed`): a false report takes
+three of the camera's 1% false positives within four frames (three in a million per look, against
+one in ten thousand with a single confirming frame, which misreported 3 of 600 experiment
+trials), and a target in view is confirmed 99.3% of the time; a
 trial succeeds only if the target is truly in view when it is reported, and ends unsuccessfully
 at the time limit.
 """
@@ -36,8 +37,34 @@ __all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_pa
 
 _METHODS: dict[str, Callable] = {}
 
-#: Frames after a detection of the target that must name it too before the robot reports it.
+#: Frames after a sighting of the target that must name it too before the robot reports it ...
 CONFIRM_FRAMES = 2
+#: ... of which at most this many may miss it (see :func:`confirmed`).
+CONFIRM_MISSES = 1
+
+
+def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses: int = CONFIRM_MISSES) -> bool:
+    """Whether a sighting of the target is confirmed: ``named()`` takes one more frame from the
+    same pose and says whether it names the target; frames are taken until ``frames`` of them do
+    (confirmed) or more than ``misses`` do not (not confirmed).
+
+    With the camera's 5% misses a target in view is confirmed 99.3% of the time (two frames in a
+    row: 90%), and with its 1% false positives a false sighting 0.03% of the time.
+
+    >>> frames = iter([True, False, True])
+    >>> confirmed(lambda: next(frames))
+    True
+    >>> frames = iter([False, True, False])
+    >>> confirmed(lambda: next(frames))
+    False
+    """
+    hit = miss = 0
+    while hit < frames and miss <= misses:
+        if named():
+            hit += 1
+        else:
+            miss += 1
+    return hit >= frames
 
 
 def register_method(name: str, fn: Callable) -> None:
@@ -114,7 +141,8 @@ class _Sim:
         return self.done or self.robot.time_s >= self.time_limit
 
     def look(self) -> frozenset:
-        """Scan, look, and report the target if it and :data:`CONFIRM_FRAMES` more frames name it."""
+        """Scan, look, and report the target if a frame names it and more frames confirm it
+        (:func:`confirmed`)."""
         pose = self.robot.pose
         self.lidar.update(self.grid, pose, self.lidar.scan(self.world, pose))
         seen_floor(self.world, pose, self.camera, self.grid, self.seen)
@@ -124,11 +152,12 @@ class _Sim:
             self.on_look(self, det)
         if self.target in det.categories and not self.done:
             frames = [det]
-            for _ in range(CONFIRM_FRAMES):
+
+            def named() -> bool:
                 frames.append(self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab))
-                if self.target not in frames[-1].categories:
-                    break
-            else:
+                return self.target in frames[-1].categories
+
+            if confirmed(named):
                 self.done = self.reported = True
                 self.found = any(self.target in f.visible_categories for f in frames)
         return det.categories

@@ -227,22 +227,34 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     assert not sim.retrace(pocket)
 
 
-def test_a_report_needs_three_frames_naming_the_target(house):
-    # the target is nowhere in the house, and the camera names each category in 60% of frames:
-    # a look reports it only when the two confirming frames name it too, at a rate of 0.6 ** 3
-    from chainsearch.search.agent import CONFIRM_FRAMES, _Sim
+@pytest.mark.parametrize(("frames", "ok", "taken"), [
+    ([True, True], True, 2), ([False, True, True], True, 3), ([True, False, True], True, 3),
+    ([False, False], False, 2), ([True, False, False], False, 3), ([False, True, False], False, 3)])
+def test_a_sighting_is_confirmed_by_two_more_frames_with_one_miss_allowed(frames, ok, taken):
+    from chainsearch.search.agent import confirmed
+
+    seq = iter(frames)
+    calls = []
+    assert confirmed(lambda: calls.append(1) or next(seq)) is ok
+    assert len(calls) == taken
+
+
+def test_a_false_report_needs_three_false_sightings_within_four_frames(house):
+    # the target is nowhere in the house, and the camera names each category in 30% of frames:
+    # a look reports it at a rate of 0.3 * (0.3 ** 2 + 2 * 0.3 ** 2 * 0.7) = 0.065 (0.09 if one
+    # confirming frame were enough)
+    from chainsearch.search.agent import _Sim
     from chainsearch.world.training import sample_free_pose
 
     absent = "no such thing"
     start = sample_free_pose(house, np.random.default_rng(0))
     sim = _Sim(house, absent, start, 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
-    sim.camera = Camera(false_positive=0.6)
+    sim.camera = Camera(false_positive=0.3)
     sim.vocab = [*sim.vocab, absent]
     reports = 0
-    for _ in range(300):
+    for _ in range(2000):
         sim.look()
         reports += sim.reported
         assert not sim.found
         sim.done = sim.reported = False
-    assert CONFIRM_FRAMES == 2
-    assert 0.15 < reports / 300 < 0.29  # 0.216 expected; a single confirming frame would give 0.36
+    assert 0.05 < reports / 2000 < 0.08
