@@ -36,12 +36,22 @@ class PathPlan(tuple):
 OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 
 
+def _checked_leftover(leftover_time, objective: str) -> float:
+    """``leftover_time`` as a float, checked: finite, at least 0, and only with "expected-time"."""
+    if isinstance(leftover_time, bool) or not isinstance(leftover_time, (int, float, np.integer, np.floating)) \
+            or not (np.isfinite(leftover_time) and leftover_time >= 0):
+        raise ACOError(f"leftover_time: expected a finite number of seconds of at least 0, got {leftover_time!r}")
+    if leftover_time and objective != "expected-time":
+        raise ACOError(f'leftover_time: applies to objective "expected-time" only, got objective {objective!r}')
+    return float(leftover_time)
+
+
 def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio",
                  leftover_time: float = 0.0) -> float:
     """A path's score under ``objective``: eq. 6 (``"ratio"``, the sum of the path's values, each
     once, over the sum of its move times), its best prefix's eq. 6 (``"best-prefix"``), or one over
-    the expected time to find the target (``"expected-time"``), as :func:`plan_search_path`
-    scores paths.
+    the expected time to find the target (``"expected-time"``, the mass left off the path charged
+    ``leftover_time`` seconds beyond it), as :func:`plan_search_path` scores paths.
 
     >>> times = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]], float)
     >>> values = [0.0, 0.2, 0.6]
@@ -50,13 +60,14 @@ def path_quality(path: Sequence[int], values, times, *, include_start: bool = Tr
     """
     if objective not in OBJECTIVES:
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    leftover = _checked_leftover(leftover_time, objective)
     p = np.asarray(path, dtype=np.int64)
     v = np.asarray(values, dtype=np.float64)
     t = np.asarray(times, dtype=np.float64)
     if p.size < 2:
         return 0.0
     if objective != "ratio":
-        return float(_score(p[None], v, t, include_start, objective, float(leftover_time))[0][0])
+        return float(_score(p[None], v, t, include_start, objective, leftover)[0][0])
     seen = p if include_start else p[1:]
     total_time = float(t[p[:-1], p[1:]].sum())
     value = float(v[np.unique(seen)].sum())
@@ -293,12 +304,7 @@ def plan_search_path(
                                  ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
-    if isinstance(leftover_time, bool) or not isinstance(leftover_time, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(leftover_time) and leftover_time >= 0):
-        raise ACOError(f"leftover_time: expected a finite number of seconds of at least 0, got {leftover_time!r}")
-    if leftover_time and objective != "expected-time":
-        raise ACOError(f'leftover_time: applies to objective "expected-time" only, got objective {objective!r}')
-    leftover = float(leftover_time)
+    leftover = _checked_leftover(leftover_time, objective)
     if relocate is not None and not isinstance(relocate, (bool, np.bool_)):
         raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:

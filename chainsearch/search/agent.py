@@ -127,7 +127,6 @@ class _Sim:
         self.compute = 0.0  # seconds spent modelling and planning
         self.timings: dict[str, float] = {}  # the same, by phase of the replan
         self.last_node_map = None
-        self.elsewhere = np.zeros((0, 2))  # the nodes of the node map's other parts (node_map)
         self.on_look = None
 
     def lap(self, phase: str, since: float) -> float:
@@ -163,25 +162,26 @@ class _Sim:
         return det.categories
 
     def node_map(self):
-        """The node map of the robot's map, cut to the robot's part, and the node nearest it.
-
-        The places of the other parts' nodes are kept in ``elsewhere`` (for :meth:`retrace`)."""
+        """The node map of the robot's map, cut to the robot's part, and the node nearest it."""
         nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
-        everywhere = dict(nm.nodes(data="xy"))
-        part, near = robot_component(nm, self.robot.pose[:2])
-        self.elsewhere = np.array([xy for n, xy in everywhere.items() if n not in part], dtype=float).reshape(-1, 2)
-        return part, near
+        return robot_component(nm, self.robot.pose[:2])
+
+    def drive(self, waypoints, yaw: float) -> None:
+        """Drive through ``waypoints`` to face ``yaw``, with the odometry noise kept off obstacles."""
+        self.robot.move(np.asarray(waypoints), yaw, is_free=lambda x, y: is_free(self.house, x, y, 0.15))
 
     def retrace(self, nm) -> bool:
         """Drive back along the robot's own track to the nearest place of it that lies nearer
-        another part of the node map than the robot's part ``nm``; whether there was one.
+        another part of the node map than the robot's part ``nm`` (their places are
+        ``nm.graph["elsewhere"]``, see :func:`robot_component`); whether there was one.
 
         The way out of a pocket: the robot can end up in a small part of the node map (a gap it
         drove through closes as the map fills in, or odometry noise puts it behind furniture),
         and once the pocket has nothing left to see, no plan leads out. The track it came by is
         free, so it drives back along it.
         """
-        if not len(self.elsewhere):
+        elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
+        if not len(elsewhere):
             return False
         mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
         here = self.robot.pose[:2]
@@ -191,20 +191,19 @@ class _Sim:
                 continue
             back.append((x, y))
             p = np.array([x, y])
-            if ((self.elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
+            if ((elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
                 break
         else:
             return False
         (x0, y0), (x1, y1) = (back[-2] if len(back) > 1 else here), back[-1]
-        self.robot.move(np.array(back), math.atan2(y1 - y0, x1 - x0),
-                        is_free=lambda x, y: is_free(self.house, x, y, 0.15))
+        self.drive(back, math.atan2(y1 - y0, x1 - x0))
         return True
 
     def go(self, nm, start_node, node, yaw) -> None:
         """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
         path = nx.shortest_path(nm, start_node, node, weight="length")
         pts = [nm.nodes[n]["xy"] for n in path[1:]] if len(path) > 1 else [nm.nodes[node]["xy"]]
-        self.robot.move(np.array(pts), yaw, is_free=lambda x, y: is_free(self.house, x, y, 0.15))
+        self.drive(pts, yaw)
 
     def area(self) -> float:
         return float(self.seen.sum()) * self.grid.resolution**2
@@ -213,22 +212,25 @@ class _Sim:
 def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     """The part of node map ``nm`` the robot at ``xy`` is in (in place), and the node nearest it.
 
-    The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
+    The places of the nodes cut off are kept as ``nm.graph["elsewhere"]`` ((k, 2) metres), the
+    way out of a pocket (:meth:`_Sim.retrace`). The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
     component is under half the graph, networkx copies it in the order of the component's set,
     which for string nodes changes with Python's hash seed, and so would a search's course.)
 
     >>> nm = nx.Graph([("c", "b"), ("x", "y"), ("y", "z"), ("z", "w"), ("w", "v")])
     >>> nx.set_node_attributes(nm, {n: (float(i), 0.0) for i, n in enumerate(nm)}, "xy")
     >>> part, near = robot_component(nm, (0.2, 0.0))
-    >>> list(part), near
-    (['c', 'b'], 'c')
+    >>> list(part), near, part.graph["elsewhere"][:, 0].tolist()
+    (['c', 'b'], 'c', [2.0, 3.0, 4.0, 5.0, 6.0])
     """
     nodes = list(nm.nodes)
-    pts = np.array([nm.nodes[n]["xy"] for n in nodes])
+    pts = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float).reshape(-1, 2)
     near = nodes[int(np.argmin(((pts - np.asarray(xy, dtype=float)) ** 2).sum(1)))]
     keep = nx.node_connected_component(nm, near)
-    if len(keep) < len(nodes):
-        nm.remove_nodes_from([n for n in nodes if n not in keep])
+    cut = np.array([n not in keep for n in nodes], dtype=bool)
+    nm.graph["elsewhere"] = pts[cut]
+    if cut.any():
+        nm.remove_nodes_from([n for n, c in zip(nodes, cut) if c])
     return nm, near
 
 
@@ -356,7 +358,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
                                         polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
                                         relocate=opts.get("aco_relocate", False),
-                                        leftover_time=opts.get("leftover", DEFAULT_LEFTOVER) if objective == "expected-time" else 0.0)
+                                        leftover_time=opts.get("leftover", DEFAULT_LEFTOVER))
             path = plan.path
             commit = opts.get("commit", DEFAULT_COMMIT)
             if commit > 0 and plan_ids and plan_ids[0] == vp.ids[start]:
@@ -512,7 +514,7 @@ def _oracle(sim: _Sim, opts: dict) -> None:
             return
         _, pts, yaw, key = min(options, key=lambda o: o[0])
         tried.add(key)
-        sim.robot.move(np.array(pts), yaw, is_free=lambda x, y: is_free(sim.house, x, y, 0.15))
+        sim.drive(pts, yaw)
         if not sees(sim.robot.pose):  # the noisy move lost it: face the nearest target
             aim = min(targets, key=lambda o: math.hypot(o.x - sim.robot.pose[0], o.y - sim.robot.pose[1]))
             sim.robot.turn(facing(sim.robot.pose, aim))

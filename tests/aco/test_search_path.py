@@ -220,6 +220,14 @@ def test_visited_viewpoints_are_skipped_and_warm_start_is_accepted():
     assert int(first.path[1]) not in skip.path.tolist()
 
 
+def test_path_quality_checks_its_leftover_time():
+    times = np.ones((3, 3))
+    with pytest.raises(aco.ACOError, match="leftover_time: expected a finite number"):
+        aco.path_quality([0, 1], [0.0, 1.0, 1.0], times, objective="expected-time", leftover_time=-2.0)
+    with pytest.raises(aco.ACOError, match="applies to objective"):
+        aco.path_quality([0, 1], [0.0, 1.0, 1.0], times, leftover_time=2.0)
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

@@ -203,6 +203,7 @@ def pocket_sim(house, track):
 def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     import networkx as nx
 
+    from chainsearch.search.agent import robot_component
     from chainsearch.world.training import sample_free_pose
 
     rng = np.random.default_rng(3)
@@ -212,7 +213,7 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     pocket = nx.Graph()
     pocket.add_node("p", xy=tuple(b))
     # the rest of the map lies around the track's first three points
-    sim.elsewhere = np.array(track[:3]) + 0.01
+    pocket.graph["elsewhere"] = np.array(track[:3]) + 0.01
     t0, steps = sim.robot.time_s, len(sim.robot.trajectory)
     assert sim.retrace(pocket)
     # back to the last point of the track nearer the rest than the pocket, facing the way back
@@ -221,10 +222,17 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     assert math.cos(sim.robot.pose[2] - math.atan2(back[1], back[0])) > 0.999
     assert sim.robot.time_s > t0 and len(sim.robot.trajectory) > steps
     # no other part, or a track that never comes nearer it: nowhere to go
-    sim.elsewhere = np.zeros((0, 2))
+    pocket.graph["elsewhere"] = np.zeros((0, 2))
     assert not sim.retrace(pocket)
-    sim.elsewhere = np.array([b + 100.0])
+    pocket.graph["elsewhere"] = np.array([b + 100.0])
     assert not sim.retrace(pocket)
+    # the node map's cut itself says where the rest lies
+    whole = nx.Graph([("p", "q"), ("r", "s")])
+    nx.set_node_attributes(whole, {"p": tuple(b), "q": tuple(b + 0.1), "r": track[0], "s": track[1]}, "xy")
+    part, near = robot_component(whole, b)
+    assert list(part) == ["p", "q"] and near == "p"
+    np.testing.assert_allclose(part.graph["elsewhere"], [track[0], track[1]])
+    assert sim.retrace(part)
 
 
 @pytest.mark.parametrize(("frames", "ok", "taken"), [
@@ -258,3 +266,11 @@ def test_a_false_report_needs_three_false_sightings_within_four_frames(house):
         assert not sim.found
         sim.done = sim.reported = False
     assert 0.05 < reports / 2000 < 0.08
+
+
+def test_bad_leftover_options_are_refused():
+    house = generate_house(0, seed=21)
+    with pytest.raises(cs.ChainsearchError, match="leftover_time: expected a finite number of seconds of at least 0"):
+        run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, leftover=-1.0)
+    with pytest.raises(cs.ChainsearchError, match='applies to objective "expected-time" only'):
+        run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, leftover=5.0, objective="ratio")
