@@ -799,6 +799,23 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
+def _next_ranked(score, n, k, taken):  # pragma: no cover - compiled
+    """The indices of the ``k`` highest of ``score[:n]`` not yet ``taken`` (and any tied with
+    the k-th), best first, ties by index, marked taken: successive calls give the chunks of a
+    stable descending sort without sorting the rest."""
+    rest = np.flatnonzero(~taken[:n])
+    neg = -score[rest]
+    if rest.size > k:
+        cut = np.partition(neg, k - 1)[k - 1]
+        keep = neg <= cut
+        rest = rest[keep]
+        neg = neg[keep]
+    head = rest[np.argsort(neg, kind="mergesort")]
+    taken[head] = True
+    return head
+
+
+@nb.njit(cache=True)
 def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, per_end, objective, rank, lam,
               include_start, mass, leftover, zobrist):
     """A beam search for a search path: the ``width`` best partial paths of each length survive.
@@ -824,6 +841,9 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     S = np.zeros(width)
     P = np.zeros(width)
     H = np.zeros(width, dtype=np.int64)
+    words = (n + 63) // 64  # each partial path's viewpoints as a bit set, for O(1) membership
+    bits = np.zeros((width, words), dtype=np.int64)
+    nbits = np.zeros((width, words), dtype=np.int64)
     m = width * deg
     cb = np.empty(m, dtype=np.int64)
     cx = np.empty(m, dtype=np.int64)
@@ -833,6 +853,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     cP = np.empty(m)
     cH = np.empty(m, dtype=np.int64)
     cs = np.empty(m)
+    taken = np.zeros(m, dtype=np.bool_)
     chosen = np.empty(width, dtype=np.int64)
     size = 1
     while size < 4 * width:
@@ -848,8 +869,10 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     v0 = values[prefix[0]] if include_start else 0.0
     h0 = zobrist[prefix[0]]
     nodes[0, 0] = prefix[0]
+    bits[0, prefix[0] >> 6] |= np.int64(1) << (prefix[0] & 63)
     for k in range(1, plen):
         nodes[k, 0] = prefix[k]
+        bits[0, prefix[k] >> 6] |= np.int64(1) << (prefix[k] & 63)
         par[k, 0] = 0
         t0 += times[prefix[k - 1], prefix[k]]
         v0 += values[prefix[k]]
@@ -868,18 +891,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
             u = nodes[step - 1, b]
             for k in range(cand_ptr[u], cand_ptr[u + 1]):
                 x = cand[k]
-                if blocked[x]:
-                    continue
-                s = step - 1
-                bb = b
-                inpath = False
-                while s >= 0:
-                    if nodes[s, bb] == x:
-                        inpath = True
-                        break
-                    bb = par[s, bb]
-                    s -= 1
-                if inpath:
+                if blocked[x] or (bits[b, x >> 6] >> (x & 63)) & 1:
                     continue
                 t = T[b] + times[u, x]
                 p = values[x] / mass
@@ -897,10 +909,16 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
                 nc += 1
         if nc == 0:
             break
-        order = np.argsort(-cs[:nc])
+        taken[:nc] = False
+        order = _next_ranked(cs, nc, 2 * width, taken)
         kept = 0
+        at = 0
         for r in range(nc):
-            c = order[r]
+            if at == order.shape[0]:  # the best ones ran out before the beam filled: the next
+                order = _next_ranked(cs, nc, 2 * width, taken)
+                at = 0
+            c = order[at]
+            at += 1
             h = cH[c]
             slot = (h ^ (cx[c] * 0x5BD1E995)) & (size - 1)
             dup = False
@@ -934,6 +952,11 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
             S[b] = cS[c]
             P[b] = cP[c]
             H[b] = cH[c]
+            x = cx[c]
+            for w in range(words):
+                nbits[b, w] = bits[cb[c], w]
+            nbits[b, x >> 6] |= np.int64(1) << (x & 63)
+        bits, nbits = nbits, bits
         count = kept
         level = step
     out = np.full(max_steps + 1, -1, dtype=np.int64)

@@ -201,6 +201,75 @@ def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
         assert all(j in set(p.tolist()) for j in nb[p[-1]])
 
 
+def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, objective, rank, lam, leftover):
+    """The beam of :func:`K.beam_path` as its docstring states it, in plain Python: children in
+    the order of their parents and neighbour lists, a stable sort by rank, one partial path per
+    (visited set, end), at most ``per_end`` per end, ``width`` kept; the best complete path."""
+    mass = values.sum()
+    p = list(prefix)
+    t = sum(times[a, b] for a, b in zip(p[:-1], p[1:]))
+    acc = sum(values[x] / mass * sum(times[a, b] for a, b in zip(p[:k], p[1 : k + 1])) for k, x in enumerate(p[1:], 1))
+    beam = [(p, values[p].sum(), t, acc, values[p].sum() / mass)]
+    for _ in range(len(p), steps + 1):
+        kids = []
+        for path, v, t, acc, pm in beam:
+            for x in nb[path[-1]]:
+                if blocked[x] or x in path:
+                    continue
+                t2 = t + times[path[-1], x]
+                pm2 = pm + values[x] / mass
+                acc2 = acc + values[x] / mass * t2
+                score = -(acc2 + (1 - pm2) * (t2 + leftover)) if rank == 2 else v + values[x] - lam * t2
+                kids.append((score, (path + [int(x)], v + values[x], t2, acc2, pm2)))
+        if not kids:
+            break
+        kids.sort(key=lambda kid: -kid[0])  # stable: ties keep their order
+        beam, states, per = [], set(), {}
+        for _, kid in kids:
+            key = (frozenset(kid[0]), kid[0][-1])
+            if key in states or per.get(kid[0][-1], 0) >= per_end:
+                continue
+            states.add(key)
+            per[kid[0][-1]] = per.get(kid[0][-1], 0) + 1
+            beam.append(kid)
+            if len(beam) == width:
+                break
+    scores = [_score(np.array([b[0]]), values, times, True, objective, leftover)[0][0] for b in beam]
+    return beam[int(np.argmax(scores))][0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(60, 140), width=st.integers(1, 24), per_end=st.integers(1, 4),
+       rank=st.sampled_from([0, 2]), cut=st.integers(0, 3))
+def test_the_compiled_beam_is_the_plain_beam(seed, n, width, per_end, rank, cut):
+    # viewpoint sets of one to three 64-bit words; the kernel's chunked ranking and bit sets
+    # must give exactly the beam that sorts every child and searches the paths
+    steps = 10
+    rng, values, times, nb, ptr, cand, allowed, base = kernel_instance(seed, n, steps, 6)
+    blocked = block_unused(rng, n, base)
+    prefix = base[: cut + 1].copy()
+    zob = rng.integers(0, 2**62, n, dtype=np.int64)
+    objective = "expected-time" if rank == 2 else "ratio"
+    out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, width, per_end, OBJECTIVES.index(objective),
+                      rank, 0.2, True, values.sum(), 3.0, zob)
+    want = reference_beam(values, times, nb, blocked, prefix.tolist(), steps, width, per_end, objective, rank, 0.2, 3.0)
+    assert out[out >= 0].tolist() == want
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 300), k=st.integers(1, 40), ties=st.booleans())
+def test_ranked_chunks_are_a_stable_descending_sort(seed, n, k, ties):
+    rng = np.random.default_rng(seed)
+    score = rng.integers(0, 5, n).astype(float) if ties else rng.random(n)
+    taken = np.zeros(n, dtype=bool)
+    chunks = []
+    while not taken.all():
+        chunk = K._next_ranked(score, n, k, taken)
+        assert chunk.size >= min(k, n - sum(map(len, chunks)))
+        chunks.append(chunk)
+    np.testing.assert_array_equal(np.concatenate(chunks), np.argsort(-score, kind="stable"))
+
+
 @pytest.mark.parametrize("objective", ["ratio", "best-prefix", "expected-time"])
 def test_path_quality_scores_a_plan_as_the_planner_did(objective):
     for seed in range(5):
