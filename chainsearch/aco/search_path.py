@@ -175,8 +175,8 @@ def plan_search_path(
     kicks: int = 1,
     reroute: int = 3,
     polish: int = 4,
-    beam: int = 256,
-    per_end: int = 4,
+    beam: int | None = None,
+    per_end: int | None = None,
     regrow: int | None = None,
     relocate: bool | None = None,
     warm_start=None,
@@ -243,14 +243,17 @@ def plan_search_path(
     polish : int
         The same re-routing, with stretches of ``polish`` moves, alternated with the local search
         on the final best path until neither helps. 0 turns it off.
-    beam : int
+    beam : int, optional
         Width of the beam search that seeds the colony: partial paths ranked by the expected
         time accrued so far (``"expected-time"``) or by ``value - q * time`` with ``q`` the best
         eq. 6 quality known (the others, three passes); the same visited set ending at the same
-        viewpoint is kept once. 0 turns it off.
-    per_end : int
+        viewpoint is kept once. 0 turns it off. By default 192 for ``"ratio"`` and 256 for the
+        others.
+    per_end : int, optional
         At most this many partial paths per end viewpoint survive a beam step, so the beam keeps
-        distinct routes rather than variations of one.
+        distinct routes rather than variations of one. By default 2 for ``"ratio"``, where the
+        narrower beam with more distinct routes measured better at no more time
+        (docs/design-decisions.md), and 4 for the others.
     regrow : int, optional
         After the colony, every prefix of the best path is completed again by a beam of this
         width (a large-neighbourhood move), until no completion helps. By default 16 for
@@ -300,6 +303,9 @@ def plan_search_path(
         raise ACOError("times: expected finite, non-negative times")
     if objective not in OBJECTIVES:
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    ratio = objective == "ratio"
+    beam = (192 if ratio else 256) if beam is None else beam
+    per_end = (2 if ratio else 4) if per_end is None else per_end
     for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", beam, 0),
                                  ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
