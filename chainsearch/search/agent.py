@@ -199,6 +199,61 @@ class _Sim:
         self.drive(back, math.atan2(y1 - y0, x1 - x0))
         return True
 
+    def cross(self, nm, here, reach: float = 3.0) -> bool:
+        """Drive from the robot's part ``nm`` to the nearest place of another part (see
+        :func:`robot_component`) that a node of it sees within ``reach`` metres along a straight
+        line of free cells of the robot's map; whether there was one.
+
+        A doorway the lidar saw through only from one side can leave the space beyond it a part
+        of its own, joined to the robot's part by free cells too narrow for the node map's
+        inflated obstacles. The straight line is the way through.
+        """
+        elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
+        if not len(elsewhere):
+            return False
+        names = list(nm.nodes)
+        mine = np.array([nm.nodes[n]["xy"] for n in names], dtype=float).reshape(-1, 2)
+        d = np.sqrt(((mine[:, None, :] - elsewhere[None]) ** 2).sum(-1))  # (mine, elsewhere)
+        free = self.grid.free()
+        for k in np.argsort(d, axis=None, kind="stable"):
+            i, j = np.unravel_index(k, d.shape)
+            if d[i, j] > reach:
+                break
+            steps = max(2, int(math.ceil(d[i, j] / self.grid.resolution)) + 1)
+            line = mine[i] + np.linspace(0.0, 1.0, steps)[:, None] * (elsewhere[j] - mine[i])
+            cells = self.grid.world_to_cell(line)
+            if not self.grid.contains(cells).all() or not free[cells[:, 0], cells[:, 1]].all():
+                continue
+            x0, y0 = mine[i]
+            x1, y1 = elsewhere[j]
+            yaw = math.atan2(y1 - y0, x1 - x0)
+            self.go(nm, here, names[i], yaw)
+            self.drive([(float(x1), float(y1))], yaw)
+            return True
+        return False
+
+    def wander(self, nm, here, min_gap: float = 0.5) -> bool:
+        """Drive to the node of the robot's part ``nm`` farthest from every place a look was taken
+        from, if one lies more than ``min_gap`` metres from all of them; whether there was one.
+
+        The way on when nothing is worth a move and there is no pocket to leave: a doorway the
+        lidar has mapped only as a thin wedge from one place leaves no node beyond it, and turning
+        in place scans it from that place again. Looks from the other places of the part can open
+        it.
+        """
+        nodes = [n for n in nm.nodes if n != here]
+        if not nodes or not self.observations:
+            return False
+        looks = np.array([pose[:2] for pose, _ in self.observations], dtype=float)
+        xy = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float)
+        gap = np.sqrt(((xy[:, None, :] - looks[None]) ** 2).sum(-1).min(1))
+        far = int(np.argmax(gap))
+        if gap[far] <= min_gap:
+            return False
+        x0, y0 = nm.nodes[here]["xy"]
+        self.go(nm, here, nodes[far], math.atan2(xy[far, 1] - y0, xy[far, 0] - x0))
+        return True
+
     def go(self, nm, start_node, node, yaw) -> None:
         """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
         path = nx.shortest_path(nm, start_node, node, weight="length")
@@ -265,6 +320,12 @@ DEFAULT_LEFTOVER = 0.0
 
 #: Whether each replan's chains start from the last replan's final states (option ``persist``).
 DEFAULT_PERSIST = False
+
+#: Whether a robot with nothing worth a move and no pocket to leave crosses to another part of
+#: the node map along free cells, or else drives to its part's place farthest from every look,
+#: before it turns in place (option ``wander``; :meth:`_Sim.cross`, :meth:`_Sim.wander`). On the
+#: 600 experiment trials it changed one: the one trial the robot never left its start room.
+DEFAULT_WANDER = True
 
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
@@ -380,8 +441,10 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         sim.replans += 1
         if nxt == start or value.max() <= 0:
             # nothing worth a move here: out of a pocket by the way the robot came, if it is
-            # in one, else turn to the next heading
-            if not sim.retrace(nm):
+            # in one, else across free cells to another part, else to the part's place farthest
+            # from every look (option ``wander``), else turn to the next heading
+            wander = opts.get("wander", DEFAULT_WANDER)
+            if not sim.retrace(nm) and not (wander and (sim.cross(nm, here) or sim.wander(nm, here))):
                 sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
         else:
             node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
@@ -577,7 +640,9 @@ def run_trial(
         variables with the detections as evidence, the same posterior), ``horizon``,
         ``objective``, ``leftover`` (with ``"expected-time"``: the seconds a plan's left-off mass
         is charged beyond the plan's own time, :data:`DEFAULT_LEFTOVER`), ``commit``
-        (hysteresis between plans, see :func:`keep_to_plan`),
+        (hysteresis between plans, see :func:`keep_to_plan`), ``wander`` (with nothing worth a
+        move, cross to another part of the node map or look from elsewhere in the robot's part
+        before turning in place, :data:`DEFAULT_WANDER`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
     """

@@ -235,6 +235,52 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     assert sim.retrace(part)
 
 
+def test_a_robot_with_nothing_left_crosses_to_another_part_along_free_cells(house):
+    import networkx as nx
+
+    from chainsearch.world.training import sample_free_pose
+
+    rng = np.random.default_rng(5)
+    a = np.array(sample_free_pose(house, rng)[:2])
+    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
+    part = nx.Graph()
+    part.add_node("p", xy=tuple(a))
+    b = a + np.array([1.2, 0.0])
+    part.graph["elsewhere"] = np.array([b + [9.0, 9.0], b])
+    # the robot's map shows no free line to it yet: it stays
+    assert not sim.cross(part, "p")
+    line = sim.grid.world_to_cell(a + np.linspace(0, 1, 50)[:, None] * (b - a))
+    sim.grid.data[line[:, 0], line[:, 1]] = 0
+    assert not sim.cross(part, "p", reach=1.0)  # too far
+    t0 = sim.robot.time_s
+    assert sim.cross(part, "p")
+    np.testing.assert_allclose(sim.robot.pose[:2], b, atol=1e-9)
+    assert sim.robot.time_s > t0
+    # an occupied cell on the line blocks it
+    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
+    sim.grid.data[line[:, 0], line[:, 1]] = 0
+    sim.grid.data[line[25, 0], line[25, 1]] = 100
+    assert not sim.cross(part, "p")
+
+
+def test_a_robot_with_nothing_left_looks_from_the_place_farthest_from_its_looks(house):
+    import networkx as nx
+
+    from chainsearch.world.training import sample_free_pose
+
+    rng = np.random.default_rng(6)
+    a = np.array(sample_free_pose(house, rng)[:2])
+    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
+    part = nx.Graph([("p", "q"), ("q", "r")])
+    nx.set_node_attributes(part, {"p": tuple(a), "q": tuple(a + [0.3, 0.0]), "r": tuple(a + [0.6, 0.0])}, "xy")
+    assert not sim.wander(part, "p")  # no look yet
+    sim.observations.append(((*a, 0.0), frozenset()))
+    assert sim.wander(part, "p")
+    np.testing.assert_allclose(sim.robot.pose[:2], a + [0.6, 0.0], atol=1e-9)
+    sim.observations.append((tuple(sim.robot.pose), frozenset()))
+    assert not sim.wander(part, "r")  # every place within 0.5 m of a look
+
+
 @pytest.mark.parametrize(("frames", "ok", "taken"), [
     ([True, True], True, 2), ([False, True, True], True, 3), ([True, False, True], True, 3),
     ([False, False], False, 2), ([True, False, False], False, 3), ([False, True, False], False, 3)])
