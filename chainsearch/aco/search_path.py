@@ -303,15 +303,18 @@ def plan_search_path(
         raise ACOError("times: expected finite, non-negative times")
     if objective not in OBJECTIVES:
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    # the settings whose defaults depend on the objective (see the parameters)
     ratio = objective == "ratio"
     beam = (192 if ratio else 256) if beam is None else beam
     per_end = (2 if ratio else 4) if per_end is None else per_end
+    regrow = (16 if ratio else 0) if regrow is None else regrow
+    relocate = ratio if relocate is None else relocate
     for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", beam, 0),
-                                 ("per_end", per_end, 1), ("regrow", 0 if regrow is None else regrow, 0)):
+                                 ("per_end", per_end, 1), ("regrow", regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
     leftover = _checked_leftover(leftover_time, objective)
-    if relocate is not None and not isinstance(relocate, (bool, np.bool_)):
+    if not isinstance(relocate, (bool, np.bool_)):
         raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
         raise ACOError(f"start: expected an index in [0, {n}), got {start!r}")
@@ -402,10 +405,6 @@ def plan_search_path(
 
     # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
     rank = 2 if code == 2 else 0
-    if regrow is None:
-        regrow = 16 if code == 0 else 0
-    if relocate is None:
-        relocate = code == 0
     zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
 
     def grown(prefix, width):  # a beam's completion of ``prefix`` and its (score, length)

@@ -107,6 +107,20 @@ class OccupancyGrid:
         h, w = self.shape
         return (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
 
+    def segment_in(self, mask: np.ndarray, start, end, n: int) -> bool:
+        """Whether ``n`` evenly spaced points from ``start`` to ``end`` ((x, y) metres, both
+        included) all fall in cells of the grid where ``mask`` is true.
+
+        >>> grid = OccupancyGrid(np.zeros((10, 10), dtype=np.int8), 0.1)
+        >>> free = grid.free()
+        >>> free[5, 5] = False
+        >>> grid.segment_in(free, (0.05, 0.55), (0.95, 0.55), 19), grid.segment_in(free, (0.05, 0.25), (0.95, 0.25), 19)
+        (False, True)
+        """
+        start, end = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+        rc = self.world_to_cell(start + (end - start) * np.linspace(0.0, 1.0, n)[:, None])
+        return bool(self.contains(rc).all() and mask[rc[:, 0], rc[:, 1]].all())
+
     # ------------------------------------------------------------------ classes of cells
     def free(self, threshold: int = 25) -> np.ndarray:
         """Cells known and below ``threshold`` percent occupancy (unknown is not free)."""

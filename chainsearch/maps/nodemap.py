@@ -366,9 +366,7 @@ def _spur(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, cell, add_node):
     for i in np.argsort(((xy - target) ** 2).sum(axis=1)):
         start = xy[i]
         steps = max(2, int(np.ceil(np.linalg.norm(target - start) / (grid.resolution / 2))))
-        line = start + (target - start) * np.linspace(0.0, 1.0, steps)[:, None]
-        rc = grid.world_to_cell(line)
-        if grid.contains(rc).all() and mask[rc[:, 0], rc[:, 1]].all():
+        if grid.segment_in(mask, start, target, steps):
             new = add_node(cell, "waypoint")
             if new == names[i]:
                 return None

@@ -220,9 +220,7 @@ class _Sim:
             if d[i, j] > reach:
                 break
             steps = max(2, int(math.ceil(d[i, j] / self.grid.resolution)) + 1)
-            line = mine[i] + np.linspace(0.0, 1.0, steps)[:, None] * (elsewhere[j] - mine[i])
-            cells = self.grid.world_to_cell(line)
-            if not self.grid.contains(cells).all() or not free[cells[:, 0], cells[:, 1]].all():
+            if not self.grid.segment_in(free, mine[i], elsewhere[j], steps):
                 continue
             x0, y0 = mine[i]
             x1, y1 = elsewhere[j]
@@ -364,6 +362,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     persist = opts.get("persist", DEFAULT_PERSIST)
+    wander = opts.get("wander", DEFAULT_WANDER)
     last = None  # with ``persist``, the last replan's sample
     while not sim.over:
         t0 = t = _time.perf_counter()
@@ -443,7 +442,6 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             # nothing worth a move here: out of a pocket by the way the robot came, if it is
             # in one, else across free cells to another part, else to the part's place farthest
             # from every look (option ``wander``), else turn to the next heading
-            wander = opts.get("wander", DEFAULT_WANDER)
             if not sim.retrace(nm) and not (wander and (sim.cross(nm, here) or sim.wander(nm, here))):
                 sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
         else:
