@@ -326,6 +326,14 @@ DEFAULT_PERSIST = False
 DEFAULT_WANDER = True
 
 
+#: What the novelty's rays make of cells the robot's map does not know (option ``unknown``, see
+#: :func:`~chainsearch.search.value.view_novelty`): an obstacle. Counted as unseen floor, the
+#: unknown inside furniture and past gaps in the lidar's walls kept looks toward them valuable
+#: however often they were taken (docs/design-decisions.md).
+DEFAULT_UNKNOWN = "block"
+NOVELTY_UNKNOWN = ("count", "skip", "block")
+
+
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
     """Hysteresis between plans: the last plan's ``rest`` (from the robot's viewpoint on) unless
     the ``new`` plan, over as many moves, scores more than ``1 + commit`` times as well under the
@@ -359,6 +367,14 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     if evidence not in ("likelihood", "variables"):
         raise ChainsearchError(f'option evidence: expected "likelihood" or "variables", got {evidence!r}')
     as_variables = evidence == "variables"
+    unknown = opts.get("unknown", DEFAULT_UNKNOWN)
+    if unknown not in NOVELTY_UNKNOWN:
+        raise ChainsearchError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
+    for name, default in (("persist", DEFAULT_PERSIST), ("wander", DEFAULT_WANDER)):
+        if not isinstance(opts.get(name, default), (bool, np.bool_)):
+            raise ChainsearchError(f"option {name}: expected True or False, got {opts[name]!r}")
+    cam = sim.camera
+    near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
     persist = opts.get("persist", DEFAULT_PERSIST)
@@ -388,9 +404,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
         if opts.get("novelty", True):
             # what a look would add: the share of its view no look has covered yet
-            cam = sim.camera
-            near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
-            value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near)
+            value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near,
+                                         unknown=unknown)
         times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
         k = int(round(sim.robot.pose[2] / (math.pi / 4))) % 8
         start = vp.index[f"{here}#{k}"]
@@ -640,7 +655,9 @@ def run_trial(
         is charged beyond the plan's own time, :data:`DEFAULT_LEFTOVER`), ``commit``
         (hysteresis between plans, see :func:`keep_to_plan`), ``wander`` (with nothing worth a
         move, cross to another part of the node map or look from elsewhere in the robot's part
-        before turning in place, :data:`DEFAULT_WANDER`),
+        before turning in place, :data:`DEFAULT_WANDER`), ``novelty`` (weigh each value by the
+        share of its view no look has seen, on by default), ``unknown`` (what the novelty makes
+        of cells the map does not know, :data:`DEFAULT_UNKNOWN`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
     """

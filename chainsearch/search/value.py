@@ -154,6 +154,7 @@ def view_novelty(
     near: float = 0.0,
     n_rays: int = 7,
     step: float | None = None,
+    unknown: str = "count",
 ) -> np.ndarray:
     """The fraction of the floor a look from each pose would see that no look has seen yet.
 
@@ -167,7 +168,7 @@ def view_novelty(
     poses : ndarray (N, 3)
         ``(x, y, yaw)`` of each viewpoint.
     grid : OccupancyGrid
-        The robot's map (occupied cells block the rays; unknown cells do not).
+        The robot's map (occupied cells block the rays).
     seen : ndarray of bool, grid-shaped
         Floor cells already in view of a past look.
     fov, range_m : float
@@ -178,7 +179,28 @@ def view_novelty(
     n_rays, step
         The fan's rays and the spacing of their sample points (default: the grid's
         resolution, so that no wall one cell thick is stepped over).
+    unknown : {'count', 'skip', 'block'}
+        What a ray makes of a cell the map does not know: unseen floor (``"count"``), nothing
+        (``"skip"``: it goes on through it), or an obstacle (``"block"``).
+
+    Examples
+    --------
+    A corridor 2 m wide, its walls mapped, and unknown space past its end at x = 3 m:
+
+    >>> from chainsearch.maps import OccupancyGrid
+    >>> data = np.zeros((40, 100), dtype=np.int8)
+    >>> data[[0, -1], :] = 100
+    >>> data[:, 60:] = -1
+    >>> grid = OccupancyGrid(data, 0.05)
+    >>> seen = data == 0  # all the known floor has been seen
+    >>> pose = [[1.0, 1.0, 0.0]]
+    >>> [round(float(view_novelty(pose, grid, seen, fov=0.8, range_m=4.0, unknown=u)[0]), 2)
+    ...  for u in ("count", "skip", "block")]
+    [0.42, 0.0, 0.0]
     """
+    modes = ("count", "skip", "block")
+    if unknown not in modes:
+        raise MapError(f"unknown: expected one of {modes}, got {unknown!r}")
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     seen = np.asarray(seen)
     if seen.shape != grid.shape:
@@ -191,13 +213,15 @@ def view_novelty(
     ox, oy, yaw = (float(v) for v in grid.origin)
     return _novelty(poses[:, 0].copy(), poses[:, 1].copy(), np.cos(ang), np.sin(ang), dist, float(near),
                     ox, oy, yaw, float(grid.resolution), np.ascontiguousarray(grid.data >= 50),
+                    np.ascontiguousarray(grid.data < 0), modes.index(unknown),
                     np.ascontiguousarray(seen, dtype=np.bool_))
 
 
 @nb.njit(cache=True, nogil=True)
-def _novelty(x0, y0, cos_a, sin_a, dist, near, ox, oy, yaw, res, occupied, seen):  # pragma: no cover - compiled
+def _novelty(x0, y0, cos_a, sin_a, dist, near, ox, oy, yaw, res, occupied, unknown, mode, seen):  # pragma: no cover - compiled
     # Marches each ray point by point (as OccupancyGrid.world_to_cell maps points to cells) and
-    # stops at the first occupied cell or the grid's edge.
+    # stops at the first occupied cell or the grid's edge. Unknown cells: mode 0 counts them as
+    # floor, 1 skips them, 2 stops there.
     n, n_rays = cos_a.shape
     h, w = occupied.shape
     c, s = math.cos(yaw), math.sin(yaw)
@@ -215,6 +239,10 @@ def _novelty(x0, y0, cos_a, sin_a, dist, near, ox, oy, yaw, res, occupied, seen)
                 col = int(math.floor(dx / res))
                 if row < 0 or row >= h or col < 0 or col >= w or occupied[row, col]:
                     break
+                if mode != 0 and unknown[row, col]:
+                    if mode == 2:
+                        break
+                    continue
                 if d >= near:
                     counted += 1
                     if not seen[row, col]:

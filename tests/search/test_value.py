@@ -12,8 +12,9 @@ from chainsearch.maps import OccupancyGrid
 from chainsearch.search.value import _pair_counts, _room_counts, mutual_information_2x2, view_novelty
 
 
-def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7):
-    """Every sample point of every ray at once; a ray's points count up to its first blocked cell."""
+def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7, unknown="count"):
+    """Every sample point of every ray at once; a ray's points count up to its first blocked cell
+    (unknown cells block with ``"block"``, and count only with ``"count"``)."""
     ang = poses[:, 2, None] + np.linspace(-fov / 2, fov / 2, n_rays)[None, :]
     dist = np.arange(grid.resolution, range_m + 1e-9, grid.resolution)
     x = poses[:, 0, None, None] + np.cos(ang)[:, :, None] * dist
@@ -22,8 +23,11 @@ def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7):
     rows, cols = rc[:, 0].reshape(x.shape), rc[:, 1].reshape(x.shape)
     inside = grid.contains(rc).reshape(x.shape)
     r, c = np.clip(rows, 0, grid.shape[0] - 1), np.clip(cols, 0, grid.shape[1] - 1)
-    blocked = (grid.data[r, c] >= 50) | ~inside
+    cell = grid.data[r, c]
+    blocked = (cell >= 50) | ~inside | ((cell < 0) & (unknown == "block"))
     open_ = (np.cumsum(blocked, axis=2) == 0) & (dist >= near)
+    if unknown != "count":
+        open_ &= cell >= 0
     counted = open_.sum(axis=(1, 2))
     new = (open_ & ~seen[r, c]).sum(axis=(1, 2))
     return np.where(counted > 0, new / np.maximum(counted, 1), 0.0)
@@ -31,17 +35,39 @@ def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7):
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), yaw=st.sampled_from([0.0, 0.4, -2.0]),
-       near=st.floats(0.0, 1.5), walls=st.floats(0.0, 0.1))
-def test_the_ray_march_counts_what_a_recount_of_every_point_counts(seed, yaw, near, walls):
+       near=st.floats(0.0, 1.5), walls=st.floats(0.0, 0.1), unknown=st.sampled_from(["count", "skip", "block"]))
+def test_the_ray_march_counts_what_a_recount_of_every_point_counts(seed, yaw, near, walls, unknown):
     rng = np.random.default_rng(seed)
     data = np.where(rng.random((60, 80)) < walls, 100, 0).astype(np.int8)
-    data[rng.random(data.shape) < 0.1] = -1  # unknown cells do not block
+    data[rng.random(data.shape) < 0.1] = -1
     grid = OccupancyGrid(data, 0.05, (-0.5, 0.25, yaw))
     seen = rng.random(grid.shape) < 0.5
     poses = np.column_stack([rng.uniform(-1, 4, 40), rng.uniform(-1, 4, 40), rng.uniform(-4, 4, 40)])
-    got = view_novelty(poses, grid, seen, fov=0.8, range_m=2.0, near=near)
-    np.testing.assert_array_equal(got, novelty_by_numpy(poses, grid, seen, fov=0.8, range_m=2.0, near=near))
+    got = view_novelty(poses, grid, seen, fov=0.8, range_m=2.0, near=near, unknown=unknown)
+    want = novelty_by_numpy(poses, grid, seen, fov=0.8, range_m=2.0, near=near, unknown=unknown)
+    np.testing.assert_array_equal(got, want)
     assert ((got >= 0) & (got <= 1)).all()
+
+
+def test_unknown_cells_count_as_unseen_floor_pass_or_block_as_asked():
+    """A fan toward a wall the lidar mapped with a gap, and unknown space behind it: counted as
+    unseen floor, the unknown keeps the look valuable after every known cell has been seen."""
+    data = np.zeros((60, 100), dtype=np.int8)
+    data[:, 50:] = -1  # unknown beyond x = 2.5 m (inside furniture, or outside the house)
+    data[:, 40] = 100  # a wall at x = 2 m ...
+    data[25:35, 40] = -1  # ... with a gap the lidar never closed
+    grid = OccupancyGrid(data, 0.05)
+    seen = data == 0  # every known free cell seen
+    pose = np.array([[1.0, 1.5, 0.0]])
+    kw = dict(fov=0.8, range_m=4.0)
+    assert view_novelty(pose, grid, seen, **kw, unknown="count")[0] > 0.2
+    assert view_novelty(pose, grid, seen, **kw, unknown="skip")[0] == 0.0
+    assert view_novelty(pose, grid, seen, **kw, unknown="block")[0] == 0.0
+    seen[25:35, 41:50] = False  # known floor behind the gap, not seen yet
+    assert view_novelty(pose, grid, seen, **kw, unknown="skip")[0] > 0.0  # reached through the gap
+    assert view_novelty(pose, grid, seen, **kw, unknown="block")[0] == 0.0  # the gap stops the ray
+    with pytest.raises(cs.MapError, match="unknown"):
+        view_novelty(pose, grid, seen, **kw, unknown="ignore")
 
 
 def test_a_seen_mask_of_another_shape_is_named():
