@@ -28,7 +28,7 @@ from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.viewpoints import viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
-from chainsearch.search.value import view_novelty, viewpoint_values
+from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_values
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor, true_grid
 from chainsearch.world.training import is_free, sample_free_pose
@@ -331,7 +331,6 @@ DEFAULT_WANDER = True
 #: unknown inside furniture and past gaps in the lidar's walls kept looks toward them valuable
 #: however often they were taken (docs/design-decisions.md).
 DEFAULT_UNKNOWN = "block"
-NOVELTY_UNKNOWN = ("count", "skip", "block")
 
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
@@ -370,15 +369,15 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     unknown = opts.get("unknown", DEFAULT_UNKNOWN)
     if unknown not in NOVELTY_UNKNOWN:
         raise ChainsearchError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
-    for name, default in (("persist", DEFAULT_PERSIST), ("wander", DEFAULT_WANDER)):
-        if not isinstance(opts.get(name, default), (bool, np.bool_)):
-            raise ChainsearchError(f"option {name}: expected True or False, got {opts[name]!r}")
+    persist = opts.get("persist", DEFAULT_PERSIST)
+    wander = opts.get("wander", DEFAULT_WANDER)
+    for name, setting in (("persist", persist), ("wander", wander)):
+        if not isinstance(setting, (bool, np.bool_)):
+            raise ChainsearchError(f"option {name}: expected True or False, got {setting!r}")
     cam = sim.camera
     near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
     sim.look()
     plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
-    persist = opts.get("persist", DEFAULT_PERSIST)
-    wander = opts.get("wander", DEFAULT_WANDER)
     last = None  # with ``persist``, the last replan's sample
     while not sim.over:
         t0 = t = _time.perf_counter()

@@ -18,7 +18,10 @@ import numpy as np
 from chainsearch.exceptions import MapError
 from chainsearch.learning.search_parameters import SearchParameters
 
-__all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty"]
+__all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty", "NOVELTY_UNKNOWN"]
+
+#: What :func:`view_novelty`'s rays can make of a cell the map does not know (its ``unknown``).
+NOVELTY_UNKNOWN = ("count", "skip", "block")
 
 
 def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
@@ -198,9 +201,8 @@ def view_novelty(
     ...  for u in ("count", "skip", "block")]
     [0.42, 0.0, 0.0]
     """
-    modes = ("count", "skip", "block")
-    if unknown not in modes:
-        raise MapError(f"unknown: expected one of {modes}, got {unknown!r}")
+    if unknown not in NOVELTY_UNKNOWN:
+        raise MapError(f"unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     seen = np.asarray(seen)
     if seen.shape != grid.shape:
@@ -213,7 +215,7 @@ def view_novelty(
     ox, oy, yaw = (float(v) for v in grid.origin)
     return _novelty(poses[:, 0].copy(), poses[:, 1].copy(), np.cos(ang), np.sin(ang), dist, float(near),
                     ox, oy, yaw, float(grid.resolution), np.ascontiguousarray(grid.data >= 50),
-                    np.ascontiguousarray(grid.data < 0), modes.index(unknown),
+                    np.ascontiguousarray(grid.data < 0), NOVELTY_UNKNOWN.index(unknown),
                     np.ascontiguousarray(seen, dtype=np.bool_))
 
 
