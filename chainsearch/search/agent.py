@@ -332,6 +332,13 @@ DEFAULT_WANDER = True
 #: however often they were taken (docs/design-decisions.md).
 DEFAULT_UNKNOWN = "block"
 
+#: Whether, once no look would add :data:`RECOUNT_BELOW` of its view under the ``unknown`` rule,
+#: the novelty counts unknown cells as unseen floor (option ``recount``; ``recount_below`` of
+#: :func:`~chainsearch.search.value.view_novelty`): the camera, above the lidar, may see floor
+#: the lidar never mapped (behind a bed). It changes only searches that have seen all they can.
+DEFAULT_RECOUNT = True
+RECOUNT_BELOW = 0.01
+
 
 def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "expected-time") -> np.ndarray:
     """Hysteresis between plans: the last plan's ``rest`` (from the robot's viewpoint on) unless
@@ -371,7 +378,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         raise ChainsearchError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
     persist = opts.get("persist", DEFAULT_PERSIST)
     wander = opts.get("wander", DEFAULT_WANDER)
-    for name, setting in (("persist", persist), ("wander", wander)):
+    recount = opts.get("recount", DEFAULT_RECOUNT)
+    for name, setting in (("persist", persist), ("wander", wander), ("recount", recount)):
         if not isinstance(setting, (bool, np.bool_)):
             raise ChainsearchError(f"option {name}: expected True or False, got {setting!r}")
     cam = sim.camera
@@ -403,8 +411,10 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
         value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
         if opts.get("novelty", True):
             # what a look would add: the share of its view no look has covered yet
+            # (with ``recount``, once every known cell in reach has been seen, the unknown counts
+            # as floor: the camera may see what the lidar did not, behind a bed)
             value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near,
-                                         unknown=unknown)
+                                         unknown=unknown, recount_below=RECOUNT_BELOW if recount else 0.0)
         times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
         k = int(round(sim.robot.pose[2] / (math.pi / 4))) % 8
         start = vp.index[f"{here}#{k}"]
@@ -656,7 +666,8 @@ def run_trial(
         move, cross to another part of the node map or look from elsewhere in the robot's part
         before turning in place, :data:`DEFAULT_WANDER`), ``novelty`` (weigh each value by the
         share of its view no look has seen, on by default), ``unknown`` (what the novelty makes
-        of cells the map does not know, :data:`DEFAULT_UNKNOWN`),
+        of cells the map does not know, :data:`DEFAULT_UNKNOWN`), ``recount`` (once no look would
+        add anything, count the unknown cells as floor, :data:`DEFAULT_RECOUNT`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
     """

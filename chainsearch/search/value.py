@@ -158,6 +158,7 @@ def view_novelty(
     n_rays: int = 7,
     step: float | None = None,
     unknown: str = "count",
+    recount_below: float = 0.0,
 ) -> np.ndarray:
     """The fraction of the floor a look from each pose would see that no look has seen yet.
 
@@ -185,6 +186,11 @@ def view_novelty(
     unknown : {'count', 'skip', 'block'}
         What a ray makes of a cell the map does not know: unseen floor (``"count"``), nothing
         (``"skip"``: it goes on through it), or an obstacle (``"block"``).
+    recount_below : float
+        If no pose's novelty reaches this under ``unknown`` (all the known floor in reach has
+        been seen), the novelties counted with ``unknown="count"`` instead: the camera, higher
+        than the lidar, may see floor the map does not know (behind a bed). 0 (the default)
+        never recounts.
 
     Examples
     --------
@@ -200,9 +206,14 @@ def view_novelty(
     >>> [round(float(view_novelty(pose, grid, seen, fov=0.8, range_m=4.0, unknown=u)[0]), 2)
     ...  for u in ("count", "skip", "block")]
     [0.42, 0.0, 0.0]
+    >>> round(float(view_novelty(pose, grid, seen, fov=0.8, range_m=4.0, unknown="block", recount_below=0.01)[0]), 2)
+    0.42
     """
     if unknown not in NOVELTY_UNKNOWN:
         raise MapError(f"unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
+    if not (isinstance(recount_below, (int, float, np.integer, np.floating)) and not isinstance(recount_below, bool)
+            and 0.0 <= recount_below <= 1.0):
+        raise MapError(f"recount_below: expected a share in [0, 1], got {recount_below!r}")
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     seen = np.asarray(seen)
     if seen.shape != grid.shape:
@@ -213,10 +224,13 @@ def view_novelty(
     step = grid.resolution if step is None else step
     dist = np.arange(step, range_m + 1e-9, step)  # (D,): the rays start at the camera
     ox, oy, yaw = (float(v) for v in grid.origin)
-    return _novelty(poses[:, 0].copy(), poses[:, 1].copy(), np.cos(ang), np.sin(ang), dist, float(near),
-                    ox, oy, yaw, float(grid.resolution), np.ascontiguousarray(grid.data >= 50),
-                    np.ascontiguousarray(grid.data < 0), NOVELTY_UNKNOWN.index(unknown),
-                    np.ascontiguousarray(seen, dtype=np.bool_))
+    args = (poses[:, 0].copy(), poses[:, 1].copy(), np.cos(ang), np.sin(ang), dist, float(near), ox, oy, yaw,
+            float(grid.resolution), np.ascontiguousarray(grid.data >= 50), np.ascontiguousarray(grid.data < 0))
+    seen = np.ascontiguousarray(seen, dtype=np.bool_)
+    out = _novelty(*args, NOVELTY_UNKNOWN.index(unknown), seen)
+    if unknown != "count" and out.max() < recount_below:
+        out = _novelty(*args, NOVELTY_UNKNOWN.index("count"), seen)
+    return out
 
 
 @nb.njit(cache=True, nogil=True)

@@ -326,8 +326,10 @@ def test_bad_leftover_options_are_refused():
     ("unknown", "ignore", "option unknown: expected one of"),
     ("persist", "yes", "option persist: expected True or False, got 'yes'"),
     ("wander", 1, "option wander: expected True or False, got 1"),
+    ("recount", "no", "option recount: expected True or False, got 'no'"),
 ])
 def test_bad_novelty_and_motion_options_are_named(option, value, message):
     house = generate_house(0, seed=21)
     with pytest.raises(cs.ChainsearchError, match=message):
         run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, **{option: value})
+

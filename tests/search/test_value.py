@@ -70,6 +70,26 @@ def test_unknown_cells_count_as_unseen_floor_pass_or_block_as_asked():
         view_novelty(pose, grid, seen, **kw, unknown="ignore")
 
 
+def test_once_all_known_floor_is_seen_the_unknown_can_be_counted_again():
+    """``recount_below``: when no look would add anything, the novelty counts the unknown."""
+    data = np.zeros((60, 100), dtype=np.int8)
+    data[:, 50:] = -1  # unknown beyond x = 2.5 m (past a bed the lidar could not see over)
+    grid = OccupancyGrid(data, 0.05)
+    seen = data == 0
+    poses = np.array([[1.0, 1.5, 0.0], [1.0, 1.5, np.pi]])  # toward the unknown, and away
+    kw = dict(fov=0.8, range_m=4.0, unknown="block")
+    counted = view_novelty(poses, grid, seen, fov=0.8, range_m=4.0, unknown="count")
+    assert (view_novelty(poses, grid, seen, **kw) == 0).all()
+    np.testing.assert_array_equal(view_novelty(poses, grid, seen, **kw, recount_below=0.01), counted)
+    assert counted[0] > 0.2 and counted[1] == 0.0
+    seen[25:35, 5:15] = False  # some known floor behind the robot still unseen: no recount
+    before = view_novelty(poses, grid, seen, **kw)
+    assert before.max() >= 0.01
+    np.testing.assert_array_equal(view_novelty(poses, grid, seen, **kw, recount_below=0.01), before)
+    with pytest.raises(cs.MapError, match=r"recount_below: expected a share in \[0, 1\], got 2"):
+        view_novelty(poses, grid, seen, **kw, recount_below=2)
+
+
 def test_a_seen_mask_of_another_shape_is_named():
     grid = OccupancyGrid(np.zeros((10, 10), dtype=np.int8), 0.05)
     with pytest.raises(cs.MapError, match="seen"):
