@@ -332,4 +332,3 @@ def test_bad_novelty_and_motion_options_are_named(option, value, message):
     house = generate_house(0, seed=21)
     with pytest.raises(cs.ChainsearchError, match=message):
         run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, **{option: value})
-
