@@ -2,10 +2,10 @@
 
 TSPLIB (../shared/data/real/tsplib, optima in optimal.txt): mean and best excess over the optimum
 over 5 seeds, without local search (5 s per run) and with 2-opt (2 s per run).
-Search paths: ten instances of 480 viewpoints with 16 neighbours each, five seeds each; the time of
-one plan of 30 moves and its quality against the best of two 20x longer runs of the same planner
-(the share of plans within 1%, the worst and the median), for each objective, for the default
-planner and for the colony alone.
+Search paths: twenty instances of 480 viewpoints with 16 neighbours each, five seeds each; the time
+of one plan of 30 moves and its quality against the best of two 20x longer runs of the same planner
+(the share of plans within 1%, overall and on each half of the instances, the worst, the mean and
+the median), for each objective, for the default planner and for the colony alone.
 """
 
 from __future__ import annotations
@@ -43,16 +43,17 @@ def tsplib_part() -> None:
               f"{statistics.median(when):>18.2f}")
 
 
-def path_part(n_instances: int = 10) -> None:
+def path_part(n_instances: int = 20) -> None:
     print(f"\nsearch paths: {n_instances} instances of 480 viewpoints, 16 neighbours each, 30 moves, 5 seeds each;"
           " quality / best of two 20x longer runs of the same planner")
-    print("(default: beam seed, re-routing and drop-and-insert; colony only: beam=0, reroute=0, polish=0, regrow=0,"
-          " relocate=False)")
+    print("(default: beam seeds, re-routing and drop-and-insert; colony only: beam=0, reroute=0, polish=0, regrow=0,"
+          " relocate=False. The ratio defaults were chosen on instances 0-9; 10-19 are held out)")
     print(f"{'planner':<13}{'objective':<15}{'iterations':>11}{'median ms':>11}{'max ms':>8}{'share >= 0.99':>15}"
-          f"{'worst':>8}{'median':>8}")
+          f"{'0-9':>6}{'10-19':>7}{'worst':>8}{'mean':>8}{'median':>8}")
     plain = dict(beam=0, reroute=0, polish=0, regrow=0, relocate=False)
-    for label, extra, its in (("default", {}, 25), ("colony only", plain, 40)):
+    for label, extra, iterations in (("default", {}, {"ratio": 5}), ("colony only", plain, {})):
         for objective in ("ratio", "best-prefix", "expected-time"):
+            its = iterations.get(objective, 25 if label == "default" else 40)
             ts, qs = [], []
             for inst in range(n_instances):
                 values, times, nb = viewpoint_instance(seed=inst)
@@ -65,9 +66,12 @@ def path_part(n_instances: int = 10) -> None:
                     plan = aco.plan_search_path(values, times, seed=seed, iterations=its, **kw)
                     ts.append(time.perf_counter() - t0)
                     qs.append(plan.quality / ref)
-            share = sum(q >= 0.99 for q in qs) / len(qs)
+            within = [q >= 0.99 for q in qs]
+            half = len(qs) // 2
             print(f"{label:<13}{objective:<15}{its:>11}{statistics.median(ts) * 1e3:>11.1f}{max(ts) * 1e3:>8.1f}"
-                  f"{share:>15.2f}{min(qs):>8.4f}{statistics.median(qs):>8.4f}")
+                  f"{statistics.mean(within):>15.2f}{statistics.mean(within[:half]):>6.2f}"
+                  f"{statistics.mean(within[half:]):>7.2f}{min(qs):>8.4f}{statistics.mean(qs):>8.4f}"
+                  f"{statistics.median(qs):>8.4f}")
 
 
 if __name__ == "__main__":

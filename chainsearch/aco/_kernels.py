@@ -799,23 +799,6 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
 
 
 @nb.njit(cache=True)
-def _next_ranked(score, n, k, taken):  # pragma: no cover - compiled
-    """The indices of the ``k`` highest of ``score[:n]`` not yet ``taken`` (and any tied with
-    the k-th), best first, ties by index, marked taken: successive calls give the chunks of a
-    stable descending sort without sorting the rest."""
-    rest = np.flatnonzero(~taken[:n])
-    neg = -score[rest]
-    if rest.size > k:
-        cut = np.partition(neg, k - 1)[k - 1]
-        keep = neg <= cut
-        rest = rest[keep]
-        neg = neg[keep]
-    head = rest[np.argsort(neg, kind="mergesort")]
-    taken[head] = True
-    return head
-
-
-@nb.njit(cache=True)
 def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, per_end, objective, rank, lam,
               include_start, mass, leftover, zobrist):
     """A beam search for a search path: the ``width`` best partial paths of each length survive.
@@ -823,17 +806,20 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     Partial paths are ranked by ``value - lam * time`` (objectives 0 and 1: for the optimal
     ratio ``lam`` this ranks complete paths exactly as eq. 6 does) or by the expected time
     accrued so far (objective 2: mass found x arrival time, the rest charged the time so far).
-    Paths that visit the same set of viewpoints and end at the same one are kept once (sets are
-    hashed with the ``zobrist`` keys). The paths grow from ``prefix`` (the start alone, or a path
-    to complete). Returns the best complete path, -1 padded to ``max_steps + 1``, shorter only
-    where no move was left.
+    Of the children of a step, taken best first (ties: the earlier child, children in the order
+    of their parents and of the neighbour lists), a child is kept unless a kept one ends at the
+    same viewpoint having visited the same keyed viewpoints (sets hashed with the ``zobrist``
+    keys; a viewpoint whose key is 0 is left out of the comparison, though never revisited),
+    ``per_end`` kept ones end at the same viewpoint, or ``width`` are kept. The paths grow from
+    ``prefix`` (the start alone, or a path to complete). Returns the best complete path, -1
+    padded to ``max_steps + 1``, shorter only where no move was left.
+
+    Each end's survivors are kept while the children stream in (a child displaces the kept one
+    with its set, if it is better, or else the end's worst), which gives the same survivors as
+    sorting all children first, without storing the children that cannot enter.
     """
     n = values.shape[0]
-    deg = 1
-    for i in range(n):
-        d = cand_ptr[i + 1] - cand_ptr[i]
-        if d > deg:
-            deg = d
+    per_end = min(per_end, width)  # more per end than the beam holds changes nothing
     par = np.full((max_steps + 1, width), -1, dtype=np.int64)
     nodes = np.full((max_steps + 1, width), -1, dtype=np.int64)
     V = np.zeros(width)
@@ -841,28 +827,32 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     S = np.zeros(width)
     P = np.zeros(width)
     H = np.zeros(width, dtype=np.int64)
+    nV = np.zeros(width)
+    nT = np.zeros(width)
+    nS = np.zeros(width)
+    nP = np.zeros(width)
+    nH = np.zeros(width, dtype=np.int64)
     words = (n + 63) // 64  # each partial path's viewpoints as a bit set, for O(1) membership
     bits = np.zeros((width, words), dtype=np.int64)
     nbits = np.zeros((width, words), dtype=np.int64)
-    m = width * deg
-    cb = np.empty(m, dtype=np.int64)
-    cx = np.empty(m, dtype=np.int64)
-    cV = np.empty(m)
-    cT = np.empty(m)
-    cS = np.empty(m)
-    cP = np.empty(m)
-    cH = np.empty(m, dtype=np.int64)
-    cs = np.empty(m)
-    taken = np.zeros(m, dtype=np.bool_)
-    chosen = np.empty(width, dtype=np.int64)
-    size = 1
-    while size < 4 * width:
-        size *= 2
-    table_h = np.zeros(size, dtype=np.int64)
-    table_x = np.full(size, -1, dtype=np.int64)
-    stamp = np.zeros(size, dtype=np.int64)
+    # each end's survivors so far, in place: parent slot, sums, set hash, score, arrival
+    bB = np.empty((n, per_end), dtype=np.int64)
+    bV = np.empty((n, per_end))
+    bT = np.empty((n, per_end))
+    bS = np.zeros((n, per_end))
+    bP = np.zeros((n, per_end))
+    bH = np.empty((n, per_end), dtype=np.int64)
+    bs = np.empty((n, per_end))
+    bq = np.empty((n, per_end), dtype=np.int64)
+    ends = np.empty(n, dtype=np.int64)
+    sx = np.empty(n * per_end, dtype=np.int64)
+    sr = np.empty(n * per_end, dtype=np.int64)
+    ss = np.empty(n * per_end)
+    sq = np.empty(n * per_end, dtype=np.int64)
     end_stamp = np.zeros(n, dtype=np.int64)
     end_count = np.zeros(n, dtype=np.int64)
+    end_worst = np.zeros(n, dtype=np.int64)
+    gate = np.zeros(n)  # a full end's worst score (else -inf): a child must beat it
     plen = prefix.shape[0]
     t0 = 0.0
     s0 = 0.0
@@ -870,6 +860,9 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     h0 = zobrist[prefix[0]]
     nodes[0, 0] = prefix[0]
     bits[0, prefix[0] >> 6] |= np.int64(1) << (prefix[0] & 63)
+    for x in range(n):  # blocked viewpoints count as visited
+        if blocked[x]:
+            bits[0, x >> 6] |= np.int64(1) << (x & 63)
     for k in range(1, plen):
         nodes[k, 0] = prefix[k]
         bits[0, prefix[k] >> 6] |= np.int64(1) << (prefix[k] & 63)
@@ -886,76 +879,94 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     count = 1
     level = plen - 1
     for step in range(plen, max_steps + 1):
-        nc = 0
+        seq = 0  # the children's order of arrival
+        ne = 0
         for b in range(count):
             u = nodes[step - 1, b]
             for k in range(cand_ptr[u], cand_ptr[u + 1]):
                 x = cand[k]
-                if blocked[x] or (bits[b, x >> 6] >> (x & 63)) & 1:
+                if (bits[b, x >> 6] >> (x & 63)) & 1:  # visited or blocked
                     continue
+                seq += 1
                 t = T[b] + times[u, x]
-                p = values[x] / mass
-                cb[nc] = b
-                cx[nc] = x
-                cV[nc] = V[b] + values[x]
-                cT[nc] = t
-                cS[nc] = S[b] + p * t
-                cP[nc] = P[b] + p
-                cH[nc] = H[b] ^ zobrist[x]
+                p = 0.0
                 if rank == 2:
-                    cs[nc] = -(cS[nc] + (1.0 - cP[nc]) * (t + leftover))
+                    p = values[x] / mass
+                    sc = -(S[b] + p * t + (1.0 - (P[b] + p)) * (t + leftover))
                 else:
-                    cs[nc] = cV[nc] - lam * t
-                nc += 1
-        if nc == 0:
+                    sc = V[b] + values[x] - lam * t
+                if end_stamp[x] != step:
+                    end_stamp[x] = step
+                    end_count[x] = 0
+                    gate[x] = -np.inf
+                    ends[ne] = x
+                    ne += 1
+                if sc <= gate[x]:  # later children lose ties
+                    continue
+                cnt = end_count[x]
+                h = H[b] ^ zobrist[x]
+                slot = -1
+                for r in range(cnt):
+                    if bH[x, r] == h:
+                        slot = r
+                        break
+                if slot >= 0:  # the same set: only a better child replaces the kept one
+                    if sc <= bs[x, slot]:
+                        continue
+                elif cnt < per_end:
+                    slot = cnt
+                    end_count[x] = cnt + 1
+                else:  # a new set at a full end displaces the end's worst
+                    slot = end_worst[x]
+                bB[x, slot] = b
+                bV[x, slot] = V[b] + values[x]
+                bT[x, slot] = t
+                if rank == 2:
+                    bS[x, slot] = S[b] + p * t
+                    bP[x, slot] = P[b] + p
+                bH[x, slot] = h
+                bs[x, slot] = sc
+                bq[x, slot] = seq
+                if end_count[x] == per_end:
+                    w = 0
+                    for r in range(1, per_end):
+                        if bs[x, r] < bs[x, w] or (bs[x, r] == bs[x, w] and bq[x, r] > bq[x, w]):
+                            w = r
+                    end_worst[x] = w
+                    gate[x] = bs[x, w]
+        if ne == 0:
             break
-        taken[:nc] = False
-        order = _next_ranked(cs, nc, 2 * width, taken)
-        kept = 0
-        at = 0
-        for r in range(nc):
-            if at == order.shape[0]:  # the best ones ran out before the beam filled: the next
-                order = _next_ranked(cs, nc, 2 * width, taken)
-                at = 0
-            c = order[at]
-            at += 1
-            h = cH[c]
-            slot = (h ^ (cx[c] * 0x5BD1E995)) & (size - 1)
-            dup = False
-            while stamp[slot] == step:
-                if table_h[slot] == h and table_x[slot] == cx[c]:
-                    dup = True
-                    break
-                slot = (slot + 1) & (size - 1)
-            if dup:
-                continue
-            if end_stamp[cx[c]] != step:
-                end_stamp[cx[c]] = step
-                end_count[cx[c]] = 0
-            if end_count[cx[c]] >= per_end:
-                continue
-            end_count[cx[c]] += 1
-            stamp[slot] = step
-            table_h[slot] = h
-            table_x[slot] = cx[c]
-            par[step, kept] = cb[c]
-            nodes[step, kept] = cx[c]
-            chosen[kept] = c
-            kept += 1
-            if kept == width:
-                break
-        # the survivors' running sums, in their new slots (slot b's child is chosen[b])
-        for b in range(kept):
-            c = chosen[b]
-            V[b] = cV[c]
-            T[b] = cT[c]
-            S[b] = cS[c]
-            P[b] = cP[c]
-            H[b] = cH[c]
-            x = cx[c]
+        ns = 0
+        for e in range(ne):
+            x = ends[e]
+            for r in range(end_count[x]):
+                sx[ns] = x
+                sr[ns] = r
+                ss[ns] = -bs[x, r]
+                sq[ns] = bq[x, r]
+                ns += 1
+        by_arrival = np.argsort(sq[:ns])  # so that the stable sort by score breaks ties by arrival
+        order = by_arrival[np.argsort(ss[:ns][by_arrival], kind="mergesort")]
+        kept = min(width, ns)
+        for b in range(kept):  # the survivors' sums and bit sets, in their new slots
+            x = sx[order[b]]
+            r = sr[order[b]]
+            pb = bB[x, r]
+            par[step, b] = pb
+            nodes[step, b] = x
+            nV[b] = bV[x, r]
+            nT[b] = bT[x, r]
+            nS[b] = bS[x, r]
+            nP[b] = bP[x, r]
+            nH[b] = bH[x, r]
             for w in range(words):
-                nbits[b, w] = bits[cb[c], w]
+                nbits[b, w] = bits[pb, w]
             nbits[b, x >> 6] |= np.int64(1) << (x & 63)
+        V, nV = nV, V
+        T, nT = nT, T
+        S, nS = nS, S
+        P, nP = nP, P
+        H, nH = nH, H
         bits, nbits = nbits, bits
         count = kept
         level = step

@@ -125,6 +125,22 @@ def _best_prefixes(paths: np.ndarray, values: np.ndarray, times: np.ndarray, inc
     return q[np.arange(m), k], k + 1
 
 
+def _checked_shares(key_shares) -> tuple:
+    """``key_shares`` as a non-empty tuple of non-negative finite numbers or None, checked."""
+    try:
+        shares = tuple(key_shares)
+    except TypeError:
+        raise ACOError(f"key_shares: expected a sequence of shares (numbers of at least 0, or None), "
+                       f"got {key_shares!r}") from None
+    for share in shares:
+        if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float, np.integer, np.floating))
+                                  or not (np.isfinite(share) and share >= 0)):
+            raise ACOError(f"key_shares: expected numbers of at least 0 or None, got {key_shares!r}")
+    if not shares:
+        raise ACOError("key_shares: expected at least one share, got an empty sequence")
+    return shares
+
+
 def _candidate_lists(neighbours, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Validated adjacency lists as CSR arrays ``(ptr, flat)``: each row without its own index
     and without repeats (the first of each kept, in the given order)."""
@@ -177,6 +193,8 @@ def plan_search_path(
     polish: int = 4,
     beam: int | None = None,
     per_end: int | None = None,
+    key_shares: Sequence[float | None] | None = None,
+    scout: int | None = None,
     regrow: int | None = None,
     relocate: bool | None = None,
     warm_start=None,
@@ -184,9 +202,10 @@ def plan_search_path(
 ) -> PathPlan:
     """Plan an open search path from ``start`` with a max-min ant system (paper section 5).
 
-    The colony starts from the best of a greedy path and a beam search (``beam`` partial paths
+    The colony starts from the best of a greedy path and beam searches (``beam`` partial paths
     kept per step), and its local search re-routes stretches of the paths exhaustively, so a
-    plan over hundreds of viewpoints converges in a few dozen iterations.
+    plan over hundreds of viewpoints converges in a few dozen iterations (for ``"ratio"`` at a
+    fixed horizon, where the wide beams do most of the work, in a few).
 
     The problem: among simple paths from ``start`` of ``max_steps`` moves (each move to a
     neighbour, when ``neighbours`` is given; a path cut short by a dead end ranks below every
@@ -246,18 +265,30 @@ def plan_search_path(
     beam : int, optional
         Width of the beam search that seeds the colony: partial paths ranked by the expected
         time accrued so far (``"expected-time"``) or by ``value - q * time`` with ``q`` the best
-        eq. 6 quality known (the others, three passes); the same visited set ending at the same
-        viewpoint is kept once. 0 turns it off. By default 192 for ``"ratio"`` and 256 for the
-        others.
+        eq. 6 quality known (the others: Dinkelbach passes, each at the best ``q`` so far);
+        partial paths ending at the same viewpoint with the same set of keyed viewpoints
+        visited (see ``key_shares``) are kept once, the best of them. 0 turns it off. By
+        default 1920 for ``"ratio"`` and 256 for the others.
     per_end : int, optional
         At most this many partial paths per end viewpoint survive a beam step, so the beam keeps
-        distinct routes rather than variations of one. By default 2 for ``"ratio"``, where the
-        narrower beam with more distinct routes measured better at no more time
-        (docs/design-decisions.md), and 4 for the others.
+        distinct routes rather than variations of one. By default 4.
+    key_shares : sequence of float or None, optional
+        Which viewpoints tell two partial paths' sets apart, one beam per entry: with a share
+        ``s``, the viewpoints whose value is at least ``s * q * `` the median candidate move
+        time (those worth a move of their own); ``None``, every viewpoint. Paths that differ
+        only in cheap viewpoints are then variations of one route, and the beam's places go to
+        different routes. The ratio objectives only; by default ``(1.0, 0.5)`` for ``"ratio"``
+        (the second beam half as wide) and ``(None,)`` for the others.
+    scout : int, optional
+        With the ratio objectives: the width of two narrow Dinkelbach passes (two paths per end,
+        the first key share) that find ``q`` before the wide beams run at it; 0 runs up to
+        three passes at the full width instead. By default 192 for ``"ratio"``, 0 for the
+        others.
     regrow : int, optional
-        After the colony, every prefix of the best path is completed again by a beam of this
-        width (a large-neighbourhood move), until no completion helps. By default 16 for
-        ``"ratio"``, where it pays, and off for the others, where it measured no gain.
+        After the colony, every second prefix of the best path is completed again by a beam of
+        this width (two paths per end, the first key share; a large-neighbourhood move),
+        keeping each completion that helps. By default 96 for ``"ratio"``, where it pays, and
+        off for the others, where it measured no gain.
     relocate : bool, optional
         With ``local_search``: the iteration's best path and the final one also get
         drop-and-insert moves (one viewpoint out, the same or an unused one in elsewhere, the
@@ -305,14 +336,17 @@ def plan_search_path(
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     # the settings whose defaults depend on the objective (see the parameters)
     ratio = objective == "ratio"
-    beam = (192 if ratio else 256) if beam is None else beam
-    per_end = (2 if ratio else 4) if per_end is None else per_end
-    regrow = (16 if ratio else 0) if regrow is None else regrow
+    beam = (1920 if ratio else 256) if beam is None else beam
+    per_end = 4 if per_end is None else per_end
+    key_shares = ((1.0, 0.5) if ratio else (None,)) if key_shares is None else key_shares
+    scout = (192 if ratio else 0) if scout is None else scout
+    regrow = (96 if ratio else 0) if regrow is None else regrow
     relocate = ratio if relocate is None else relocate
     for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", beam, 0),
-                                 ("per_end", per_end, 1), ("regrow", regrow, 0)):
+                                 ("per_end", per_end, 1), ("scout", scout, 0), ("regrow", regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
+    key_shares = _checked_shares(key_shares)
     leftover = _checked_leftover(leftover_time, objective)
     if not isinstance(relocate, (bool, np.bool_)):
         raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
@@ -406,18 +440,35 @@ def plan_search_path(
     # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
     rank = 2 if code == 2 else 0
     zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
+    t_move = float(np.median(t[cand_rows, cand])) if cand.size else 0.0
 
-    def grown(prefix, width):  # a beam's completion of ``prefix`` and its (score, length)
-        bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), per_end, code, rank,
-                         best_q if np.isfinite(best_q) else 0.0, include_start, mass, leftover, zobrist)
+    def grown(prefix, width, ends, share, lam):  # a beam's completion of ``prefix`` and its (score, length)
+        keys = zobrist
+        if share is not None and rank == 0:  # only viewpoints worth a move tell sets apart
+            keys = np.where(value >= share * lam * t_move, zobrist, 0)
+        bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), ends, code, rank, lam,
+                         include_start, mass, leftover, keys)
         return bp, *scored(bp)
 
+    def lam_now():
+        return best_q if np.isfinite(best_q) else 0.0
+
     if beam > 0:
-        for _ in range(1 if rank == 2 else 3):  # Dinkelbach: each pass ranks by the best q so far
-            bp, bq, bk = grown(np.array([start]), beam)
+        # Dinkelbach: each pass ranks by the best q so far; with a scout, narrow passes find q
+        # and then one wide beam per key share runs at that q
+        passes = [(scout, 2, key_shares[0])] * 2 if scout and rank == 0 else \
+            [(beam, per_end, key_shares[0])] * (1 if rank == 2 else 3)
+        for width, ends, share in passes:
+            bp, bq, bk = grown(np.array([start]), width, ends, share, lam_now())
             if not better(bq, bk, best_q, best_path.size):
                 break
             best_q, best_path = bq, bp[:bk].copy()
+        if scout and rank == 0:
+            lam = lam_now()
+            for i, share in enumerate(key_shares):
+                bp, bq, bk = grown(np.array([start]), beam if i == 0 else max(1, beam // 2), per_end, share, lam)
+                if better(bq, bk, best_q, best_path.size):
+                    best_q, best_path = bq, bp[:bk].copy()
         tau_min, tau_max = bounds(best_q)
     if local_search and best_path.size > 1:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)
@@ -466,16 +517,11 @@ def plan_search_path(
         # only candidate moves carry trails: evaporate, deposit and clamp just those
         K.update_trails(tau, cand_ptr, cand, dep, dep_q, rho, tau_min, tau_max)
     if regrow > 0 and best_path.size > 2:
-        # large-neighbourhood moves: keep a prefix, let a small beam grow the rest again
-        for _ in range(3):
-            improved = False
-            for cut in range(1, best_path.size - 1):
-                bp, bq, bk = grown(best_path[: cut + 1].copy(), regrow)
-                if better(bq, bk, best_q, best_path.size):
-                    best_q, best_path = bq, bp[:bk].copy()
-                    improved = True
-            if not improved:
-                break
+        # large-neighbourhood moves: keep a prefix (every second one), let a beam grow the rest again
+        for cut in range(1, best_path.size - 1, 2):
+            bp, bq, bk = grown(best_path[: cut + 1].copy(), regrow, 2, key_shares[0], lam_now())
+            if better(bq, bk, best_q, best_path.size):
+                best_q, best_path = bq, bp[:bk].copy()
     if local_search and (polish >= 2 or relocate) and best_path.size > 2:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)
         padded[: best_path.size] = best_path

@@ -201,10 +201,11 @@ def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
         assert all(j in set(p.tolist()) for j in nb[p[-1]])
 
 
-def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, objective, rank, lam, leftover):
+def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, objective, rank, lam, leftover, zob):
     """The beam of :func:`K.beam_path` as its docstring states it, in plain Python: children in
     the order of their parents and neighbour lists, a stable sort by rank, one partial path per
-    (visited set, end), at most ``per_end`` per end, ``width`` kept; the best complete path."""
+    (set of keyed viewpoints visited, end), at most ``per_end`` per end, ``width`` kept; the best
+    complete path."""
     mass = values.sum()
     p = list(prefix)
     t = sum(times[a, b] for a, b in zip(p[:-1], p[1:]))
@@ -226,7 +227,7 @@ def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, ob
         kids.sort(key=lambda kid: -kid[0])  # stable: ties keep their order
         beam, states, per = [], set(), {}
         for _, kid in kids:
-            key = (frozenset(kid[0]), kid[0][-1])
+            key = (frozenset(x for x in kid[0] if zob[x] != 0), kid[0][-1])
             if key in states or per.get(kid[0][-1], 0) >= per_end:
                 continue
             states.add(key)
@@ -238,36 +239,29 @@ def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, ob
     return beam[int(np.argmax(scores))][0]
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(60, 140), width=st.integers(1, 24), per_end=st.integers(1, 4),
-       rank=st.sampled_from([0, 2]), cut=st.integers(0, 3))
-def test_the_compiled_beam_is_the_plain_beam(seed, n, width, per_end, rank, cut):
-    # viewpoint sets of one to three 64-bit words; the kernel's chunked ranking and bit sets
-    # must give exactly the beam that sorts every child and searches the paths
+       rank=st.sampled_from([0, 2]), cut=st.integers(0, 3), unkeyed=st.sampled_from([0.0, 0.5, 0.9]),
+       ties=st.booleans())
+def test_the_compiled_beam_is_the_plain_beam(seed, n, width, per_end, rank, cut, unkeyed, ties):
+    # viewpoint sets of one to three 64-bit words, some viewpoints left out of the sets' keys,
+    # and (with ``ties``) many equal scores; the kernel's streaming buckets and bit sets must
+    # give exactly the beam that sorts every child and searches the paths
     steps = 10
     rng, values, times, nb, ptr, cand, allowed, base = kernel_instance(seed, n, steps, 6)
+    if ties:
+        values = rng.integers(0, 3, n) / 2.0
+        times = rng.integers(1, 3, (n, n)).astype(float)
     blocked = block_unused(rng, n, base)
     prefix = base[: cut + 1].copy()
-    zob = rng.integers(0, 2**62, n, dtype=np.int64)
+    zob = rng.integers(1, 2**62, n, dtype=np.int64)
+    zob[rng.random(n) < unkeyed] = 0
     objective = "expected-time" if rank == 2 else "ratio"
     out = K.beam_path(values, times, ptr, cand, blocked, prefix, steps, width, per_end, OBJECTIVES.index(objective),
-                      rank, 0.2, True, values.sum(), 3.0, zob)
-    want = reference_beam(values, times, nb, blocked, prefix.tolist(), steps, width, per_end, objective, rank, 0.2, 3.0)
+                      rank, 0.5, True, values.sum(), 3.0, zob)
+    want = reference_beam(values, times, nb, blocked, prefix.tolist(), steps, width, per_end, objective, rank, 0.5,
+                          3.0, zob)
     assert out[out >= 0].tolist() == want
-
-
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(1, 300), k=st.integers(1, 40), ties=st.booleans())
-def test_ranked_chunks_are_a_stable_descending_sort(seed, n, k, ties):
-    rng = np.random.default_rng(seed)
-    score = rng.integers(0, 5, n).astype(float) if ties else rng.random(n)
-    taken = np.zeros(n, dtype=bool)
-    chunks = []
-    while not taken.all():
-        chunk = K._next_ranked(score, n, k, taken)
-        assert chunk.size >= min(k, n - sum(map(len, chunks)))
-        chunks.append(chunk)
-    np.testing.assert_array_equal(np.concatenate(chunks), np.argsort(-score, kind="stable"))
 
 
 @pytest.mark.parametrize("objective", ["ratio", "best-prefix", "expected-time"])
@@ -309,6 +303,12 @@ def test_path_quality_checks_its_leftover_time():
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), per_end=0), "per_end: expected an integer of at least 1, got 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), beam=-1), "beam: expected an integer of at least 0"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), reroute=2.5), "reroute: expected an integer"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), scout=-1), "scout: expected an integer of at least 0, got -1"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), key_shares=[1.0, -0.5]),
+         r"key_shares: expected numbers of at least 0 or None, got \[1.0, -0.5\]"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), key_shares=[np.nan]), "key_shares: expected numbers"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), key_shares=()), "key_shares: expected at least one share"),
+        (dict(values=[1.0, 2.0], times=np.ones((2, 2)), key_shares=0.5), "key_shares: expected a sequence of shares"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), relocate="yes"), "relocate: expected True, False or None"),
         (dict(values=[1.0, 2.0], times=np.ones((2, 2)), objective="expected-time", leftover_time=-1.0),
          "leftover_time: expected a finite number of seconds of at least 0, got -1.0"),
