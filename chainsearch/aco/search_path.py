@@ -273,12 +273,13 @@ def plan_search_path(
         At most this many partial paths per end viewpoint survive a beam step, so the beam keeps
         distinct routes rather than variations of one. By default 4.
     key_shares : sequence of float or None, optional
-        Which viewpoints tell two partial paths' sets apart, one beam per entry: with a share
-        ``s``, the viewpoints whose value is at least ``s * q * `` the median candidate move
-        time (those worth a move of their own); ``None``, every viewpoint. Paths that differ
-        only in cheap viewpoints are then variations of one route, and the beam's places go to
-        different routes. The ratio objectives only; by default ``(1.0, 0.5)`` for ``"ratio"``
-        (the second beam half as wide) and ``(None,)`` for the others.
+        Which viewpoints tell two partial paths' sets apart, one beam per entry (the first
+        ``beam`` wide, the others half that): with a share ``s``, the viewpoints whose value is
+        at least ``s * q * m``, ``m`` the median candidate move time (those worth a move of
+        their own); with ``None``, every viewpoint. Paths that differ only in cheap viewpoints
+        are then variations of one route, and the beam's places go to different routes. The
+        ratio objectives only; by default ``(1.0, 0.5)`` for ``"ratio"`` and ``(None,)`` for the
+        others.
     scout : int, optional
         With the ratio objectives: the width of two narrow Dinkelbach passes (two paths per end,
         the first key share) that find ``q`` before the wide beams run at it; 0 runs up to
@@ -454,21 +455,21 @@ def plan_search_path(
         return best_q if np.isfinite(best_q) else 0.0
 
     if beam > 0:
-        # Dinkelbach: each pass ranks by the best q so far; with a scout, narrow passes find q
-        # and then one wide beam per key share runs at that q
-        passes = [(scout, 2, key_shares[0])] * 2 if scout and rank == 0 else \
-            [(beam, per_end, key_shares[0])] * (1 if rank == 2 else 3)
-        for width, ends, share in passes:
-            bp, bq, bk = grown(np.array([start]), width, ends, share, lam_now())
+        # Dinkelbach: each pass ranks by the best q so far (with a scout, narrow passes find q);
+        # then, for the ratio objectives, one wide beam per key share not yet run, at that q
+        scouting = scout > 0 and rank == 0
+        width, ends = (scout, 2) if scouting else (beam, per_end)
+        for _ in range(2 if scouting else 1 if rank == 2 else 3):
+            bp, bq, bk = grown(np.array([start]), width, ends, key_shares[0], lam_now())
             if not better(bq, bk, best_q, best_path.size):
                 break
             best_q, best_path = bq, bp[:bk].copy()
-        if scout and rank == 0:
-            lam = lam_now()
-            for i, share in enumerate(key_shares):
-                bp, bq, bk = grown(np.array([start]), beam if i == 0 else max(1, beam // 2), per_end, share, lam)
-                if better(bq, bk, best_q, best_path.size):
-                    best_q, best_path = bq, bp[:bk].copy()
+        wide = [] if rank == 2 else list(enumerate(key_shares))[0 if scouting else 1:]
+        lam = lam_now()
+        for i, share in wide:  # the first share's beam is ``beam`` wide, the others half that
+            bp, bq, bk = grown(np.array([start]), beam if i == 0 else max(1, beam // 2), per_end, share, lam)
+            if better(bq, bk, best_q, best_path.size):
+                best_q, best_path = bq, bp[:bk].copy()
         tau_min, tau_max = bounds(best_q)
     if local_search and best_path.size > 1:
         padded = np.full(max_steps + 1, -1, dtype=np.int64)

@@ -398,3 +398,19 @@ def test_ants_choose_their_moves_as_eq_3_and_4_say(seed, plain):
     vis[0] = False
     got = K.construct_paths(values, times, ptr, cand, tau, alpha, beta, 0, steps, u, vis)
     np.testing.assert_array_equal(got, construct_reference(values, times, ptr, cand, tau, alpha, beta, 0, steps, u, vis))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), scout=st.sampled_from([0, 8]), share=st.sampled_from([None, 0.5, 2.0]))
+def test_each_key_share_adds_a_beam_that_can_only_help(seed, scout, share):
+    # with nothing after the beams, a further key share is one more beam whose path is kept
+    # only if it is better, whether a scout found q first or not
+    n, steps = 40, 8
+    rng, values, times, nb, *_ = kernel_instance(seed, n, steps, 6)
+    kw = dict(start=0, neighbours=nb, max_steps=steps, seed=seed, iterations=0, local_search=False, regrow=0,
+              beam=32, scout=scout)
+    one = aco.plan_search_path(values, times, key_shares=(1.0,), **kw)
+    two = aco.plan_search_path(values, times, key_shares=(1.0, share), **kw)
+    assert two.quality >= one.quality
+    assert len(set(two.path.tolist())) == two.path.size <= steps + 1
+    assert all(b in nb[a] for a, b in zip(two.path[:-1], two.path[1:]))
