@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -36,6 +36,7 @@ from chainsearch.world.training import is_free, sample_free_pose
 __all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_parameters"]
 
 _METHODS: dict[str, Callable] = {}
+_METHOD_OPTIONS: dict[str, tuple[str, ...]] = {}
 
 #: Frames after a sighting of the target that must name it too before the robot reports it ...
 CONFIRM_FRAMES = 2
@@ -67,9 +68,14 @@ def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses
     return hit >= frames
 
 
-def register_method(name: str, fn: Callable) -> None:
-    """Register a search method: ``fn(sim, options)`` drives ``sim`` until it ends."""
+def register_method(name: str, fn: Callable, options: Sequence[str] = ()) -> None:
+    """Register a search method: ``fn(sim, options)`` drives ``sim`` until it ends.
+
+    ``options`` names the method's own options, which :func:`run_trial` then accepts for it on
+    top of :data:`OPTIONS`.
+    """
     _METHODS[name] = fn
+    _METHOD_OPTIONS[name] = tuple(options)
 
 
 def methods() -> list[str]:
@@ -620,6 +626,13 @@ register_method("random", _random)
 register_method("oracle", _oracle)
 
 
+#: The method options :func:`run_trial` knows (each method reads the ones it uses).
+OPTIONS = ("aco_beam", "aco_iterations", "aco_polish", "aco_regrow", "aco_relocate", "aco_reroute", "burn_in",
+           "candidates", "chains", "commit", "evidence", "horizon", "leftover", "links", "n_samples", "novelty",
+           "objective", "pairwise", "persist", "recount", "sampler", "step", "strength", "unknown", "wander",
+           "warm_start")
+
+
 def run_trial(
     house,
     *,
@@ -669,10 +682,18 @@ def run_trial(
         of cells the map does not know, :data:`DEFAULT_UNKNOWN`), ``recount`` (once no look would
         add anything, count the unknown cells as floor, :data:`DEFAULT_RECOUNT`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
-        ``aco_relocate`` (the planner's settings of the same names; 0 or off by default).
+        ``aco_relocate`` (the planner's settings of the same names; 0 or off by default),
+        ``burn_in`` (the sampler's, 20), ``candidates`` (the moves a plan considers from each
+        viewpoint, 16), ``warm_start`` (each plan starts from the last one's rest), and for
+        ``"random"``, ``step`` (metres per forward move, 0.5). :data:`OPTIONS` lists them; any
+        other name is refused.
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
+    known = OPTIONS + _METHOD_OPTIONS.get(method, ())
+    unknown_names = sorted(set(options) - set(known))
+    if unknown_names:
+        raise ChainsearchError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
     rng = check_random_state(seed)
     if start is None:
         start = sample_free_pose(house, rng)

@@ -327,8 +327,49 @@ def test_bad_leftover_options_are_refused():
     ("persist", "yes", "option persist: expected True or False, got 'yes'"),
     ("wander", 1, "option wander: expected True or False, got 1"),
     ("recount", "no", "option recount: expected True or False, got 'no'"),
+    ("recounts", True, "option recounts: not an option of run_trial; expected one of"),
 ])
 def test_bad_novelty_and_motion_options_are_named(option, value, message):
     house = generate_house(0, seed=21)
     with pytest.raises(cs.ChainsearchError, match=message):
         run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, **{option: value})
+
+
+@pytest.mark.parametrize("recount", [True, False])
+def test_the_recount_option_reaches_the_novelty(house, monkeypatch, recount):
+    # a spy around the real view_novelty: the trial runs as it would, and each call's
+    # recount_below is recorded
+    from chainsearch.search import agent
+
+    shares = []
+    real = agent.view_novelty
+
+    def spy(*args, **kwargs):
+        shares.append(kwargs.get("recount_below", 0.0))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(agent, "view_novelty", spy)
+    run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=15, recount=recount)
+    assert shares and set(shares) == {agent.RECOUNT_BELOW if recount else 0.0}
+
+
+def test_a_registered_method_may_declare_its_own_options(house):
+    from chainsearch.search import agent
+
+    seen = {}
+
+    def stand_still(sim, opts):
+        seen["patience"] = opts.get("patience")
+        sim.look()
+
+    cs.search.register_method("stand-still", stand_still, options=["patience"])
+    try:
+        r = run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patience=3)
+        assert seen["patience"] == 3 and r.method == "stand-still"
+        with pytest.raises(cs.ChainsearchError, match="option patients: not an option of run_trial"):
+            run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patients=3)
+        with pytest.raises(cs.ChainsearchError, match="option patience: not an option of run_trial"):
+            run_trial(house, target="bed", method="coverage", seed=0, time_limit=5, patience=3)
+    finally:
+        agent._METHODS.pop("stand-still")
+        agent._METHOD_OPTIONS.pop("stand-still")
