@@ -132,11 +132,14 @@ def run(
     from joblib import Parallel, delayed
     from tqdm.auto import tqdm
 
+    from chainsearch.search.agent import check_options
     from chainsearch.search.agent import methods as known
 
     bad = [m for m in methods if m not in known()]
     if bad:
         raise DataError(f"methods: unknown {bad}; expected names from {known()}")
+    for m in methods:  # a misspelt option fails here, before any trial runs
+        check_options(m, options)
     if n_trials < 1:
         raise DataError(f"n_trials: expected at least 1, got {n_trials}")
     if not len(houses):

@@ -633,6 +633,15 @@ OPTIONS = ("aco_beam", "aco_iterations", "aco_polish", "aco_regrow", "aco_reloca
            "warm_start")
 
 
+def check_options(method: str, names) -> None:
+    """Raise :class:`ChainsearchError` naming the first of ``names`` that is not an option of
+    ``method`` (:data:`OPTIONS`, and those it was registered with)."""
+    known = OPTIONS + _METHOD_OPTIONS.get(method, ())
+    unknown_names = sorted(set(names) - set(known))
+    if unknown_names:
+        raise ChainsearchError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
+
+
 def run_trial(
     house,
     *,
@@ -690,10 +699,7 @@ def run_trial(
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
-    known = OPTIONS + _METHOD_OPTIONS.get(method, ())
-    unknown_names = sorted(set(options) - set(known))
-    if unknown_names:
-        raise ChainsearchError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
+    check_options(method, options)
     rng = check_random_state(seed)
     if start is None:
         start = sample_free_pose(house, rng)

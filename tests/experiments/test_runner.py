@@ -67,6 +67,13 @@ def test_bad_arguments_are_refused(houses):
         run([], methods=["oracle"], n_trials=1, progress=False)
 
 
+def test_a_misspelt_option_fails_before_any_trial_runs(houses, tmp_path):
+    checkpoint = tmp_path / "trials.jsonl"
+    with pytest.raises(cs.ChainsearchError, match="option horizn: not an option of run_trial"):
+        run(houses, methods=["oracle"], n_trials=1, progress=False, checkpoint=checkpoint, horizn=8)
+    assert not checkpoint.exists() or checkpoint.read_text() == ""
+
+
 def test_the_dask_backend_runs_the_same_trials(houses):
     distributed = pytest.importorskip("distributed")
     from joblib import parallel_config
