@@ -816,9 +816,15 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
 
     Each end's survivors are kept while the children stream in (a child displaces the kept one
     with its set, if it is better, or else the end's worst), which gives the same survivors as
-    sorting all children first, without storing the children that cannot enter.
+    sorting all children first, without storing the children that cannot enter; the records
+    live in a pool of ``width`` x the largest degree, whatever ``per_end``.
     """
     n = values.shape[0]
+    deg = 1
+    for i in range(n):
+        d = cand_ptr[i + 1] - cand_ptr[i]
+        if d > deg:
+            deg = d
     per_end = min(per_end, width)  # more per end than the beam holds changes nothing
     par = np.full((max_steps + 1, width), -1, dtype=np.int64)
     nodes = np.full((max_steps + 1, width), -1, dtype=np.int64)
@@ -835,21 +841,25 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     words = (n + 63) // 64  # each partial path's viewpoints as a bit set, for O(1) membership
     bits = np.zeros((width, words), dtype=np.int64)
     nbits = np.zeros((width, words), dtype=np.int64)
-    # each end's survivors so far, in place: parent slot, sums, set hash, score, arrival
-    bB = np.empty((n, per_end), dtype=np.int64)
-    bV = np.empty((n, per_end))
-    bT = np.empty((n, per_end))
-    bS = np.zeros((n, per_end))
-    bP = np.zeros((n, per_end))
-    bH = np.empty((n, per_end), dtype=np.int64)
-    bs = np.empty((n, per_end))
-    bq = np.empty((n, per_end), dtype=np.int64)
+    # each end's survivors so far, a list of records in a pool no larger than a step's children
+    # (parent slot, end, sums, set hash, score, arrival, next record of the end)
+    m = width * deg
+    bB = np.empty(m, dtype=np.int64)
+    bX = np.empty(m, dtype=np.int64)
+    bV = np.empty(m)
+    bT = np.empty(m)
+    bS = np.zeros(m)
+    bP = np.zeros(m)
+    bH = np.empty(m, dtype=np.int64)
+    bs = np.empty(m)
+    bq = np.empty(m, dtype=np.int64)
+    bN = np.empty(m, dtype=np.int64)
     ends = np.empty(n, dtype=np.int64)
-    sx = np.empty(n * per_end, dtype=np.int64)
-    sr = np.empty(n * per_end, dtype=np.int64)
-    ss = np.empty(n * per_end)
-    sq = np.empty(n * per_end, dtype=np.int64)
+    surv = np.empty(m, dtype=np.int64)
+    ss = np.empty(m)
+    sq = np.empty(m, dtype=np.int64)
     end_stamp = np.zeros(n, dtype=np.int64)
+    end_head = np.zeros(n, dtype=np.int64)
     end_count = np.zeros(n, dtype=np.int64)
     end_worst = np.zeros(n, dtype=np.int64)
     gate = np.zeros(n)  # a full end's worst score (else -inf): a child must beat it
@@ -881,6 +891,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     for step in range(plen, max_steps + 1):
         seq = 0  # the children's order of arrival
         ne = 0
+        used = 0  # records of the pool taken this step
         for b in range(count):
             u = nodes[step - 1, b]
             for k in range(cand_ptr[u], cand_ptr[u + 1]):
@@ -897,68 +908,72 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
                     sc = V[b] + values[x] - lam * t
                 if end_stamp[x] != step:
                     end_stamp[x] = step
+                    end_head[x] = -1
                     end_count[x] = 0
                     gate[x] = -np.inf
                     ends[ne] = x
                     ne += 1
                 if sc <= gate[x]:  # later children lose ties
                     continue
-                cnt = end_count[x]
                 h = H[b] ^ zobrist[x]
-                slot = -1
-                for r in range(cnt):
-                    if bH[x, r] == h:
-                        slot = r
-                        break
-                if slot >= 0:  # the same set: only a better child replaces the kept one
-                    if sc <= bs[x, slot]:
+                rec = end_head[x]
+                while rec >= 0 and bH[rec] != h:
+                    rec = bN[rec]
+                if rec >= 0:  # the same set: only a better child replaces the kept one
+                    if sc <= bs[rec]:
                         continue
-                elif cnt < per_end:
-                    slot = cnt
-                    end_count[x] = cnt + 1
+                elif end_count[x] < per_end:
+                    rec = used
+                    used += 1
+                    bN[rec] = end_head[x]
+                    end_head[x] = rec
+                    bX[rec] = x
+                    end_count[x] += 1
                 else:  # a new set at a full end displaces the end's worst
-                    slot = end_worst[x]
-                bB[x, slot] = b
-                bV[x, slot] = V[b] + values[x]
-                bT[x, slot] = t
+                    rec = end_worst[x]
+                bB[rec] = b
+                bV[rec] = V[b] + values[x]
+                bT[rec] = t
                 if rank == 2:
-                    bS[x, slot] = S[b] + p * t
-                    bP[x, slot] = P[b] + p
-                bH[x, slot] = h
-                bs[x, slot] = sc
-                bq[x, slot] = seq
+                    bS[rec] = S[b] + p * t
+                    bP[rec] = P[b] + p
+                bH[rec] = h
+                bs[rec] = sc
+                bq[rec] = seq
                 if end_count[x] == per_end:
-                    w = 0
-                    for r in range(1, per_end):
-                        if bs[x, r] < bs[x, w] or (bs[x, r] == bs[x, w] and bq[x, r] > bq[x, w]):
+                    w = end_head[x]
+                    r = bN[w]
+                    while r >= 0:
+                        if bs[r] < bs[w] or (bs[r] == bs[w] and bq[r] > bq[w]):
                             w = r
+                        r = bN[r]
                     end_worst[x] = w
-                    gate[x] = bs[x, w]
+                    gate[x] = bs[w]
         if ne == 0:
             break
         ns = 0
         for e in range(ne):
-            x = ends[e]
-            for r in range(end_count[x]):
-                sx[ns] = x
-                sr[ns] = r
-                ss[ns] = -bs[x, r]
-                sq[ns] = bq[x, r]
+            r = end_head[ends[e]]
+            while r >= 0:
+                surv[ns] = r
+                ss[ns] = -bs[r]
+                sq[ns] = bq[r]
                 ns += 1
+                r = bN[r]
         by_arrival = np.argsort(sq[:ns])  # so that the stable sort by score breaks ties by arrival
         order = by_arrival[np.argsort(ss[:ns][by_arrival], kind="mergesort")]
         kept = min(width, ns)
         for b in range(kept):  # the survivors' sums and bit sets, in their new slots
-            x = sx[order[b]]
-            r = sr[order[b]]
-            pb = bB[x, r]
+            r = surv[order[b]]
+            x = bX[r]
+            pb = bB[r]
             par[step, b] = pb
             nodes[step, b] = x
-            nV[b] = bV[x, r]
-            nT[b] = bT[x, r]
-            nS[b] = bS[x, r]
-            nP[b] = bP[x, r]
-            nH[b] = bH[x, r]
+            nV[b] = bV[r]
+            nT[b] = bT[r]
+            nS[b] = bS[r]
+            nP[b] = bP[r]
+            nH[b] = bH[r]
             for w in range(words):
                 nbits[b, w] = bits[pb, w]
             nbits[b, x >> 6] |= np.int64(1) << (x & 63)
