@@ -817,7 +817,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     Each end's survivors are kept while the children stream in (a child displaces the kept one
     with its set, if it is better, or else the end's worst), which gives the same survivors as
     sorting all children first, without storing the children that cannot enter; the records
-    live in a pool of ``width`` x the largest degree, whatever ``per_end``.
+    live in a pool of at most ``width`` x the largest degree, whatever ``per_end``.
     """
     n = values.shape[0]
     deg = 1
@@ -843,7 +843,7 @@ def beam_path(values, times, cand_ptr, cand, blocked, prefix, max_steps, width, 
     nbits = np.zeros((width, words), dtype=np.int64)
     # each end's survivors so far, a list of records in a pool no larger than a step's children
     # (parent slot, end, sums, set hash, score, arrival, next record of the end)
-    m = width * deg
+    m = min(width * deg, n * per_end)  # records are added only to ends with room left
     bB = np.empty(m, dtype=np.int64)
     bX = np.empty(m, dtype=np.int64)
     bV = np.empty(m)

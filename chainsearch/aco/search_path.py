@@ -268,7 +268,8 @@ def plan_search_path(
         eq. 6 quality known (the others: Dinkelbach passes, each at the best ``q`` so far);
         partial paths ending at the same viewpoint with the same set of keyed viewpoints
         visited (see ``key_shares``) are kept once, the best of them. 0 turns it off. By
-        default 1920 for ``"ratio"`` and 256 for the others.
+        default 256, and for ``"ratio"`` 1920 with up to 16 candidate moves per viewpoint (30720
+        over the mean number of moves with more, at least 192, so a beam costs about the same).
     per_end : int, optional
         At most this many partial paths per end viewpoint survive a beam step, so the beam keeps
         distinct routes rather than variations of one. By default 4.
@@ -337,13 +338,13 @@ def plan_search_path(
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
     # the settings whose defaults depend on the objective (see the parameters)
     ratio = objective == "ratio"
-    beam = (1920 if ratio else 256) if beam is None else beam
+    beam = (None if ratio else 256) if beam is None else beam  # the ratio's: once the moves are known
     per_end = 4 if per_end is None else per_end
     key_shares = ((1.0, 0.5) if ratio else (None,)) if key_shares is None else key_shares
     scout = (192 if ratio else 0) if scout is None else scout
     regrow = (96 if ratio else 0) if regrow is None else regrow
     relocate = ratio if relocate is None else relocate
-    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", beam, 0),
+    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", 0 if beam is None else beam, 0),
                                  ("per_end", per_end, 1), ("scout", scout, 0), ("regrow", regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
@@ -366,6 +367,8 @@ def plan_search_path(
         cand = grid[~np.eye(n, dtype=bool)].astype(np.int64)  # row i: every j != i
     else:
         cand_ptr, cand = _candidate_lists(neighbours, n)
+    if beam is None:  # the ratio's: 1920 with up to 16 moves per viewpoint, narrower with more
+        beam = int(min(1920, max(192, 30720 * n // max(1, cand.size))))
     seen0 = np.zeros(n, dtype=np.bool_)
     value = v.copy()
     if visited is not None:
