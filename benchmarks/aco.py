@@ -51,9 +51,11 @@ def path_part(n_instances: int = 20) -> None:
     print(f"{'planner':<13}{'objective':<15}{'iterations':>11}{'median ms':>11}{'max ms':>8}{'share >= 0.99':>15}"
           f"{'0-9':>6}{'10-19':>7}{'worst':>8}{'mean':>8}{'median':>8}")
     plain = dict(beam=0, reroute=0, polish=0, regrow=0, relocate=False)
-    for label, extra, iterations in (("default", {}, {"ratio": 5}), ("colony only", plain, {})):
-        for objective in ("ratio", "best-prefix", "expected-time"):
-            its = iterations.get(objective, 25 if label == "default" else 40)
+    # colony iterations per objective: the default planner's ratio leans on its beams
+    default_its = {"ratio": 5, "best-prefix": 25, "expected-time": 25}
+    colony_its = dict.fromkeys(default_its, 40)
+    for label, extra, iterations in (("default", {}, default_its), ("colony only", plain, colony_its)):
+        for objective, its in iterations.items():
             ts, qs = [], []
             for inst in range(n_instances):
                 values, times, nb = viewpoint_instance(seed=inst)

@@ -36,10 +36,15 @@ class PathPlan(tuple):
 OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 
 
+def _finite_non_negative(x) -> bool:
+    """Whether ``x`` is a finite number of at least 0 (not a bool)."""
+    return not isinstance(x, bool) and isinstance(x, (int, float, np.integer, np.floating)) \
+        and bool(np.isfinite(x) and x >= 0)
+
+
 def _checked_leftover(leftover_time, objective: str) -> float:
     """``leftover_time`` as a float, checked: finite, at least 0, and only with "expected-time"."""
-    if isinstance(leftover_time, bool) or not isinstance(leftover_time, (int, float, np.integer, np.floating)) \
-            or not (np.isfinite(leftover_time) and leftover_time >= 0):
+    if not _finite_non_negative(leftover_time):
         raise ACOError(f"leftover_time: expected a finite number of seconds of at least 0, got {leftover_time!r}")
     if leftover_time and objective != "expected-time":
         raise ACOError(f'leftover_time: applies to objective "expected-time" only, got objective {objective!r}')
@@ -133,8 +138,7 @@ def _checked_shares(key_shares) -> tuple:
         raise ACOError(f"key_shares: expected a sequence of shares (numbers of at least 0, or None), "
                        f"got {key_shares!r}") from None
     for share in shares:
-        if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float, np.integer, np.floating))
-                                  or not (np.isfinite(share) and share >= 0)):
+        if share is not None and not _finite_non_negative(share):
             raise ACOError(f"key_shares: expected numbers of at least 0 or None, got {key_shares!r}")
     if not shares:
         raise ACOError("key_shares: expected at least one share, got an empty sequence")
@@ -344,8 +348,9 @@ def plan_search_path(
     scout = (192 if ratio else 0) if scout is None else scout
     regrow = (96 if ratio else 0) if regrow is None else regrow
     relocate = ratio if relocate is None else relocate
-    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0), ("beam", 0 if beam is None else beam, 0),
-                                 ("per_end", per_end, 1), ("scout", scout, 0), ("regrow", regrow, 0)):
+    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0),
+                                 ("beam", 0 if beam is None else beam, 0), ("per_end", per_end, 1),
+                                 ("scout", scout, 0), ("regrow", regrow, 0)):
         if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
             raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
     key_shares = _checked_shares(key_shares)
@@ -444,12 +449,14 @@ def plan_search_path(
     # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
     rank = 2 if code == 2 else 0
     zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
-    t_move = float(np.median(t[cand_rows, cand])) if cand.size else 0.0
+    t_move = []  # the median candidate move time, computed the first time a key share needs it
 
     def grown(prefix, width, ends, share, lam):  # a beam's completion of ``prefix`` and its (score, length)
         keys = zobrist
         if share is not None and rank == 0:  # only viewpoints worth a move tell sets apart
-            keys = np.where(value >= share * lam * t_move, zobrist, 0)
+            if not t_move:
+                t_move.append(float(np.median(t[cand_rows, cand])) if cand.size else 0.0)
+            keys = np.where(value >= share * lam * t_move[0], zobrist, 0)
         bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), ends, code, rank, lam,
                          include_start, mass, leftover, keys)
         return bp, *scored(bp)
