@@ -10,6 +10,8 @@ from chainsearch.exceptions import (
     FormatError,
     InferenceError,
     MapError,
+    WorldError,
+    OutputError,
     ModelError,
     NotFittedError,
 )
@@ -89,6 +91,8 @@ __all__ = [
     "viewpoints",
     "Viewpoints",
     "MapError",
+    "WorldError",
+    "OutputError",
     "aco",
     "world",
     "search",

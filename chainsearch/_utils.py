@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document"]
+__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path"]
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -62,6 +62,44 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         except FileNotFoundError:
             pass
         raise
+    return path
+
+
+def check_output_path(path: str | os.PathLike, *, what: str = "output", append: bool = False) -> Path:
+    """Refuse, before any work starts, an output path that cannot be written.
+
+    The path's folder must exist and be writable, and the path must not be a folder (with
+    ``append``, an existing file must be writable too). ``what`` names the path in the message
+    ("figure", "checkpoint", ...). Nothing is created. Returns the path.
+
+    Raises
+    ------
+    OutputError
+        Naming the path, what was expected and what was found.
+
+    Examples
+    --------
+    >>> check_output_path("/no/such/folder/fig.png", what="figure")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OutputError: figure /no/such/folder/fig.png: its folder /no/such/folder does not exist
+    """
+    from chainsearch.exceptions import OutputError
+
+    if not isinstance(path, (str, os.PathLike)) or str(path) == "":
+        raise OutputError(f"{what}: expected a file path, got {path!r}")
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise OutputError(f"{what} {path}: expected a file name, got a folder")
+    if not folder.exists():
+        raise OutputError(f"{what} {path}: its folder {folder} does not exist")
+    if not folder.is_dir():
+        raise OutputError(f"{what} {path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} {path}: its folder {folder} is not writable")
+    if append and path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{what} {path}: the file is not writable")
     return path
 
 

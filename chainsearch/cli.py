@@ -8,19 +8,112 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from chainsearch.exceptions import ChainsearchError
+from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError
 
 __all__ = ["main"]
 
 
 def _parse_evidence(items: Sequence[str]) -> dict[str, str]:
-    out = {}
+    out: dict[str, str] = {}
     for item in items:
         if "=" not in item:
-            raise SystemExit(f"chainsearch: evidence {item!r}: expected VARIABLE=STATE")
+            raise EvidenceError(f"evidence {item!r}: expected VARIABLE=STATE")
         k, v = item.split("=", 1)
+        if k in out and out[k] != v:
+            raise EvidenceError(f"evidence {k}: given twice, as {out[k]!r} and {v!r}; expected one state")
         out[k] = v
     return out
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def _jobs(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer or -1 (all cores), got {text!r}") from None
+    if v < 1 and v != -1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer or -1 (all cores), got {text!r}")
+    return v
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return v
+
+
+def _positive_float(text: str) -> float:
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {text!r}")
+    return v
+
+
+def _methods(text: str) -> list[str]:
+    from chainsearch.search.agent import methods as known
+
+    names = [m.strip() for m in text.split(",")]
+    if not text.strip() or any(not m for m in names):
+        raise argparse.ArgumentTypeError(f"expected comma-separated method names from {known()}, got {text!r}")
+    unknown = [m for m in names if m not in known()]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown {unknown}; expected names from {known()}")
+    twice = sorted({m for m in names if names.count(m) > 1})
+    if twice:
+        raise argparse.ArgumentTypeError(f"each method once, got {twice} more than once")
+    return names
+
+
+def _method(text: str) -> str:
+    names = _methods(text)
+    if len(names) != 1:
+        raise argparse.ArgumentTypeError(f"expected one method name, got {text!r}")
+    return names[0]
+
+
+def _house(text: str):
+    """A house spec by path, or by the name of a shipped evaluation or training house."""
+    from pathlib import Path
+
+    from chainsearch._datasets import dataset_path
+    from chainsearch.world import House
+
+    path = Path(text)
+    if not path.exists():
+        for kind in ("eval", "train"):
+            shipped = dataset_path("houses", kind, f"{text}.json")
+            if shipped.exists():
+                path = shipped
+                break
+        else:
+            raise FormatError(f"house {text}: no such file, and not the name of a shipped house "
+                              "(e.g. eval-s0-00)")
+    return House.load(path)
+
+
+def _backend_line(backend: str | None = None) -> str:
+    from chainsearch.world.geometry import provenance
+
+    prov = provenance(backend)
+    return f"ray casting: {prov.pop('backend')} ({', '.join(f'{k} {v}' for k, v in prov.items())})"
 
 
 def _coerce_evidence(g, evidence: dict[str, str]) -> dict:
@@ -92,8 +185,10 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
+    from chainsearch._utils import check_output_path
     from chainsearch.learning.search_parameters import SearchParameters, fit_search_parameters
 
+    check_output_path(args.output, what="parameter file")
     params = None
     for path in args.pairs:
         part = fit_search_parameters(path, pseudocount=args.pseudocount)
@@ -122,6 +217,10 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
 
     from chainsearch.maps import OccupancyGrid, build_node_map, plot_node_map
 
+    from chainsearch._utils import check_output_path
+
+    if args.output:
+        check_output_path(args.output, what="figure")
     grid = OccupancyGrid.from_ros(args.map)
     nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing)
     kinds = Counter(k for _, k in nm.nodes(data="kind"))
@@ -142,14 +241,18 @@ def _progress(sim, det) -> None:
           end="", flush=True)
 
 
-def _run_search(house, target, method, seed, time_limit, plot, quiet=False):
+def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None):
+    from chainsearch._utils import check_output_path
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
 
+    if plot:
+        check_output_path(plot, what="figure")
     print(f"{house!r}")
+    print(_backend_line(backend))
     print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s)")
-    r = run_trial(house, target=target, method=method, seed=seed, time_limit=time_limit,
-                  on_look=None if quiet else _progress)
+    r = run_trial(house, target=target, method=method, seed=seed, time_limit=time_limit, start=start,
+                  backend=backend, on_look=None if quiet else _progress)
     print()
     print(f"{'found' if r.found else 'not found'}: {r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m, "
           f"{r.area_m2:.1f} m^2 of floor seen, {r.replans} replans, {r.compute_s:.1f} s of computing")
@@ -160,16 +263,29 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False):
 
 
 def _cmd_search(args: argparse.Namespace) -> int:
-    from chainsearch.world import House
+    house = _house(args.house)
+    return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot, backend=args.backend)
 
-    house = House.load(args.house)
-    return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot)
+
+def _cmd_rerun(args: argparse.Namespace) -> int:
+    from chainsearch.experiments.runner import trial_plan
+
+    house = _house(args.house)
+    plan = trial_plan(house, args.trial, seed=args.seed)
+    print(f"trial {args.trial} of {house.name} (experiment seed {args.seed}): target {plan['target']!r}, "
+          f"start ({plan['start'][0]:.3f}, {plan['start'][1]:.3f}, {plan['start'][2]:.3f}), seed {plan['seed']}")
+    return _run_search(house, plan["target"], args.method, plan["seed"], args.time_limit, args.plot,
+                       quiet=args.quiet, start=plan["start"], backend=args.backend)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
     from chainsearch.world import House
 
+    if args.plot:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(args.plot, what="figure")
     house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
     print("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,")
     print("with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
@@ -181,19 +297,25 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     import time
 
     from chainsearch._datasets import dataset_path
-    from chainsearch._utils import atomic_write_bytes
+    from chainsearch._utils import atomic_write_bytes, check_output_path
     from chainsearch.experiments import plot_times, run, summary
-    from chainsearch.world import House
 
+    # every output is checked before the first trial: a run of hours must not end in a traceback
+    for path, what in ((args.output, "table"), (args.figure, "figure")):
+        if path:
+            check_output_path(path, what=what)
+    if args.checkpoint:
+        check_output_path(args.checkpoint, what="checkpoint", append=True)
     patterns = args.houses or [str(dataset_path("houses", "eval") / "*.json")]
     files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
-    houses = [House.load(f) for f in files]
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    houses = [_house(f) for f in files]
+    methods = args.methods
     print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
           f"{args.jobs} jobs, time limit {args.time_limit:.0f} s")
+    print(_backend_line(args.backend))
     t0 = time.perf_counter()
     df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
-             time_limit=args.time_limit, checkpoint=args.checkpoint)
+             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend)
     wall = time.perf_counter() - t0
     if args.output:
         import io
@@ -233,10 +355,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-s", "--samplers", nargs="*", default=None, help="sampler names (default: all registered)")
     p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("-n", "--n-samples", type=int, default=None, help="draws per chain (default 2000)")
-    group.add_argument("-b", "--budget", type=float, default=None, metavar="SECONDS", help="sampling time per sampler")
-    p.add_argument("--chains", type=int, default=4)
-    p.add_argument("--seed", type=int, default=0)
+    group.add_argument("-n", "--n-samples", type=_positive_int, default=None, help="draws per chain (default 2000)")
+    group.add_argument("-b", "--budget", type=_positive_float, default=None, metavar="SECONDS",
+                       help="sampling time per sampler")
+    p.add_argument("--chains", type=_positive_int, default=4)
+    p.add_argument("--seed", type=_non_negative_int, default=0)
     p.add_argument("--plot", default=None, metavar="FILE.png", help="trace and autocorrelation plots")
     p.add_argument("--variable", default=None, help="the variable to plot (default: the most uncertain)")
     p.set_defaults(func=_cmd_compare_samplers)
@@ -244,39 +367,53 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="fit search-model parameters by counting labelled image pairs")
     p.add_argument("pairs", nargs="+", help="labelled-pair files (.csv, .parquet); several are merged")
     p.add_argument("-o", "--output", required=True, help="parameter file to write (.json)")
-    p.add_argument("--pseudocount", type=float, default=1.0)
+    p.add_argument("--pseudocount", type=_positive_float, default=1.0)
     p.set_defaults(func=_cmd_fit)
 
     p = sub.add_parser("show", help="print a parameter file readably")
     p.add_argument("params", help="parameter file (.json)")
-    p.add_argument("--top", type=int, default=5, help="objects listed per room")
+    p.add_argument("--top", type=_positive_int, default=5, help="objects listed per room")
     p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("nodemap", help="build the node map of a ROS map file and draw it")
     p.add_argument("map", help="ROS map_server YAML file")
     p.add_argument("-o", "--output", default=None, metavar="FILE.png")
-    p.add_argument("--robot-radius", type=float, default=0.2, help="metres (default 0.2)")
-    p.add_argument("--spacing", type=float, default=1.5, help="waypoint spacing in metres (default 1.5)")
+    p.add_argument("--robot-radius", type=_positive_float, default=0.2, help="metres (default 0.2)")
+    p.add_argument("--spacing", type=_positive_float, default=1.5, help="waypoint spacing in metres (default 1.5)")
     p.set_defaults(func=_cmd_nodemap)
 
+    backends = ("embree", "numpy")
     p = sub.add_parser("search", help="run one search trial in a house spec")
-    p.add_argument("--house", required=True, help="house spec (.json), e.g. datasets/houses/eval/eval-s0-00.json")
+    p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s0-00")
     p.add_argument("--target", required=True, help="object category to find")
-    p.add_argument("--method", default="chain-graph")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time-limit", type=float, default=600.0, help="simulated seconds")
+    p.add_argument("--method", type=_method, default="chain-graph")
+    p.add_argument("--seed", type=_non_negative_int, default=0)
+    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds")
+    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
     p.add_argument("--plot", default=None, metavar="FILE.png")
     p.set_defaults(func=_cmd_search)
+
+    p = sub.add_parser("rerun", help="rerun one trial of an experiment by its house and trial number")
+    p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s3-05")
+    p.add_argument("--trial", required=True, type=_non_negative_int, help="the trial number of the table's row")
+    p.add_argument("--method", type=_method, default="chain-graph")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed (default 0)")
+    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds (default 600)")
+    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
+    p.add_argument("--plot", default=None, metavar="FILE.png")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=_cmd_rerun)
 
     p = sub.add_parser("experiment", help="many trials over houses and methods: Tables 1-2 and Fig. 4")
     p.add_argument("--houses", nargs="*", default=None, metavar="GLOB",
                    help="house specs (default: the 60 shipped evaluation houses)")
-    p.add_argument("--trials", type=int, default=10, help="trials per house (default 10)")
-    p.add_argument("--methods", default="chain-graph,coverage,random,oracle",
+    p.add_argument("--trials", type=_positive_int, default=10, help="trials per house (default 10)")
+    p.add_argument("--methods", type=_methods, default="chain-graph,coverage,random,oracle",
                    help="comma-separated (default chain-graph,coverage,random,oracle)")
-    p.add_argument("--jobs", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time-limit", type=float, default=600.0, help="simulated seconds (default 600)")
+    p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores (default 1)")
+    p.add_argument("--seed", type=_non_negative_int, default=0)
+    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds (default 600)")
+    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
     p.add_argument("--checkpoint", default=None, metavar="FILE.jsonl",
                    help="append finished trials here and skip those already in it")
     p.add_argument("-o", "--output", default=None, metavar="FILE.parquet")
@@ -290,12 +427,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``chainsearch`` command; returns the exit status.
+
+    Bad input ends in one line on stderr and status 2, never a traceback; Ctrl-C in one line and
+    status 130 (an experiment's checkpoint keeps every finished trial).
+    """
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except ChainsearchError as exc:
-        print(f"chainsearch: error: {exc}", file=sys.stderr)
+        print(f"\nchainsearch: error: {exc}" if getattr(args, "command", "") in ("search", "demo", "rerun")
+              else f"chainsearch: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        kept = " (the finished trials are kept in the checkpoint)" if getattr(args, "checkpoint", None) else ""
+        print(f"\nchainsearch: interrupted{kept}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

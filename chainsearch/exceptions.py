@@ -7,8 +7,6 @@ working for callers who do not know this package.
 
 from __future__ import annotations
 
-from abc import ABCMeta
-
 __all__ = [
     "ChainsearchError",
     "ModelError",
@@ -18,14 +16,17 @@ __all__ = [
     "DataError",
     "NotFittedError",
     "MapError",
+    "WorldError",
+    "OutputError",
 ]
 
 
-class ChainsearchError(Exception, metaclass=ABCMeta):
+class ChainsearchError(Exception):
     """Root of all errors raised by chainsearch.
 
-    The standalone ant colony package defines its own ``ACOError(ValueError)`` (it imports
-    nothing from chainsearch); it is registered here, so ``except ChainsearchError`` catches it.
+    The standalone ant colony package's ``ACOError`` derives from it too (``chainsearch.aco``
+    imports this module and nothing else of chainsearch), so ``except ChainsearchError``
+    catches every error the package raises.
     """
 
 
@@ -56,14 +57,17 @@ class MapError(ChainsearchError, ValueError):
     """An occupancy grid or node map is invalid, or cannot yield what was asked."""
 
 
+class WorldError(ChainsearchError, ValueError):
+    """A house, a pose, a sensor or a simulation setting is invalid for the simulated world."""
+
+
+class OutputError(ChainsearchError, OSError):
+    """An output path (a figure, a table, a checkpoint, a parameter file) cannot be written.
+
+    Raised before any work starts, so a long run never ends in a missing folder.
+    """
+
+
 class NotFittedError(ChainsearchError, ValueError, AttributeError):
     """A learner was used before ``fit`` was called."""
 
-
-def _register_standalone_errors() -> None:
-    from chainsearch.aco._common import ACOError
-
-    ChainsearchError.register(ACOError)
-
-
-_register_standalone_errors()

@@ -1,7 +1,7 @@
 """A standalone max-min ant system for tours and for search paths.
 
-This package imports numpy and numba only, nothing else from chainsearch, so it serves any
-routing problem::
+This package imports numpy and numba only, and of chainsearch only its exception base (so
+``ACOError`` is a ``ChainsearchError``); it serves any routing problem::
 
     from chainsearch import aco
     tour, length = aco.solve_tsp(dist, seed=0)

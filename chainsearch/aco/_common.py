@@ -1,14 +1,20 @@
-"""Errors and seeding for the standalone ant colony package (no other chainsearch imports)."""
+"""Errors and seeding for the standalone ant colony package.
+
+Of chainsearch it imports only the exception base (``chainsearch.exceptions``, which imports
+nothing), so ``except chainsearch.ChainsearchError`` catches the colony's errors too.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from chainsearch.exceptions import ChainsearchError
+
 __all__ = ["ACOError", "check_seed"]
 
 
-class ACOError(ValueError):
-    """Bad input to the ant colony optimiser. chainsearch registers it under ``ChainsearchError``."""
+class ACOError(ChainsearchError, ValueError):
+    """Bad input to the ant colony optimiser (a ``ValueError`` and a ``ChainsearchError``)."""
 
 
 def check_seed(seed) -> np.random.Generator:

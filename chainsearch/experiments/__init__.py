@@ -1,5 +1,17 @@
 """Experiments: many search trials over houses and methods, and the paper's tables and figure."""
 
-from chainsearch.experiments.runner import COLUMNS, PHASES, load_checkpoint, plan_trials, plot_times, run, spl, summary
+from chainsearch.experiments.runner import (
+    COLUMNS,
+    PHASES,
+    load_checkpoint,
+    plan_trials,
+    plot_times,
+    rerun,
+    run,
+    spl,
+    summary,
+    trial_plan,
+)
 
-__all__ = ["run", "summary", "plan_trials", "load_checkpoint", "spl", "plot_times", "COLUMNS", "PHASES"]
+__all__ = ["run", "rerun", "summary", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
+           "PHASES"]

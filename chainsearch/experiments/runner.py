@@ -9,6 +9,7 @@ already there.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections.abc import Sequence
@@ -17,66 +18,179 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import atomic_write_text, check_random_state
+from chainsearch._utils import atomic_write_text, check_output_path
 from chainsearch.exceptions import DataError
 
-__all__ = ["run", "summary", "plan_trials", "load_checkpoint", "spl", "plot_times", "COLUMNS", "PHASES"]
+__all__ = ["run", "rerun", "summary", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
+           "PHASES"]
 
 #: The phases of a model-based replan whose compute seconds a result row carries.
 PHASES = ("map", "model", "inference", "value", "plan")
 
-#: The columns of a result table, in order (``SPL`` is added when the oracle ran).
-COLUMNS = ["house", "trial", "target", "start", "method", "found", "time_s", "area_m2", "path_length_m",
-           "replans", "compute_s", *(f"{p}_s" for p in PHASES)]
+#: The columns of a result table, in order (``SPL`` is added when the oracle ran). ``backend``
+#: and ``versions`` record how each row was computed (:func:`chainsearch.world.geometry.provenance`);
+#: ``settings`` is a digest of everything besides the trial itself that decides its result.
+COLUMNS = ["house", "trial", "target", "start", "seed", "method", "found", "time_s", "area_m2", "path_length_m",
+           "replans", "compute_s", *(f"{p}_s" for p in PHASES), "backend", "versions", "settings"]
+
+#: The settings of :func:`chainsearch.search.run_trial` that the checkpoint digest covers besides
+#: the method options (their defaults, since an experiment does not change them).
+_TRIAL_SETTINGS = ("robot_radius", "linear_speed", "angular_speed", "odometry_noise")
 
 
-def plan_trials(houses, n_trials: int, seed) -> list[dict]:
-    """Random (start, target) per trial and house, drawn once so every method gets the same ones.
+def _digest(doc) -> str:
+    text = json.dumps(doc, sort_keys=True, default=repr, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
-    As in the paper, the start is a random free pose and the target the category of a random
-    object of the house.
+
+def root_seed(seed) -> int:
+    """An experiment's seed as a non-negative int: an int as is, a Generator's next draw, fresh
+    entropy for None."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer, np.random.Generator, type(None))):
+        raise DataError(f"seed: expected a non-negative int, a numpy Generator or None, got {seed!r}")
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(2**63))
+    if seed is None:
+        return int(np.random.SeedSequence().entropy % 2**63)
+    if seed < 0:
+        raise DataError(f"seed: expected a non-negative int, got {seed}")
+    return int(seed)
+
+
+def trial_plan(house, trial: int, *, seed=0) -> dict:
+    """The start pose, target and simulation seed of trial number ``trial`` in ``house``.
+
+    Derived from ``seed``, the house's name and the trial number alone, so a house's trials are
+    the same whichever other houses are in the run and however many trials it has: trial 4 of
+    ``eval-s3-05`` in the full experiment is trial 4 of that house run on its own. As in the
+    paper, the start is a random free pose and the target the category of a random object.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> p = trial_plan(house, 3, seed=0)
+    >>> p == trial_plan(house, 3, seed=0), p["target"] in house.categories, sorted(p)
+    (True, True, ['house', 'seed', 'start', 'target', 'trial'])
     """
     from chainsearch.world.training import sample_free_pose
 
-    rng = check_random_state(seed)
-    out = []
-    for h_index, house in enumerate(houses):
-        if not house.objects:
-            raise DataError(f"house {house.name!r}: it has no objects to search for")
-        for k in range(n_trials):
-            target = house.objects[int(rng.integers(len(house.objects)))].category
-            out.append({"house": h_index, "trial": k, "target": target, "start": sample_free_pose(house, rng),
-                        "seed": int(rng.integers(2**31))})
-    return out
+    if not house.objects:
+        raise DataError(f"house {house.name!r}: it has no objects to search for")
+    if isinstance(trial, (bool, np.bool_)) or not isinstance(trial, (int, np.integer)) or trial < 0:
+        raise DataError(f"trial: expected a non-negative int, got {trial!r}")
+    name_key = int.from_bytes(hashlib.sha256(house.name.encode()).digest()[:8], "little")
+    rng = np.random.default_rng(np.random.SeedSequence([root_seed(seed), name_key, int(trial)]))
+    target = house.objects[int(rng.integers(len(house.objects)))].category
+    start = sample_free_pose(house, rng)
+    return {"house": house.name, "trial": int(trial), "target": target, "start": [float(v) for v in start],
+            "seed": int(rng.integers(2**31))}
 
 
-def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: dict) -> dict:
+def plan_trials(houses, n_trials: int, seed) -> list[dict]:
+    """:func:`trial_plan` of trials ``0 .. n_trials - 1`` of every house, so every method gets
+    the same starts and targets."""
+    root = root_seed(seed)
+    return [trial_plan(house, k, seed=root) for house in houses for k in range(n_trials)]
+
+
+def _settings(time_limit: float, options: dict, params, trial_settings: dict) -> dict:
+    from dataclasses import asdict
+
+    from chainsearch.world.sensors import Camera, Lidar
+
+    return {"time_limit": float(time_limit), "options": options,
+            "params": params.digest()[:16],
+            "robot": trial_settings, "lidar": asdict(Lidar()), "camera": asdict(Camera())}
+
+
+def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: dict, params, backend,
+         settings: str) -> dict:
     from chainsearch.search.agent import run_trial
+    from chainsearch.world.geometry import provenance
     from chainsearch.world.house import House
 
     house = House.from_dict(house_doc)
     r = run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
-                  time_limit=time_limit, **options)
+                  time_limit=time_limit, params=params, backend=backend, **options)
+    prov = provenance(r.backend)
     return {"house": house.name, "trial": plan["trial"], "target": plan["target"],
-            "start": [float(v) for v in plan["start"]], "method": method, "found": bool(r.found),
-            "time_s": r.time_s, "area_m2": r.area_m2, "path_length_m": r.path_length_m, "replans": int(r.replans),
-            "compute_s": r.compute_s, **{f"{p}_s": float(r.timings.get(p, 0.0)) for p in PHASES}}
+            "start": [float(v) for v in plan["start"]], "seed": plan["seed"], "method": method,
+            "found": bool(r.found), "time_s": r.time_s, "area_m2": r.area_m2, "path_length_m": r.path_length_m,
+            "replans": int(r.replans), "compute_s": r.compute_s,
+            **{f"{p}_s": float(r.timings.get(p, 0.0)) for p in PHASES},
+            "backend": prov.pop("backend"), "versions": ", ".join(f"{k} {v}" for k, v in prov.items()),
+            "settings": settings}
+
+
+def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit: float = 600.0, **kwargs):
+    """Run trial number ``trial`` of ``house`` alone, as :func:`run` with the same ``seed`` runs it.
+
+    A row of a published table (its house, trial number and method) is reproduced exactly:
+    ``rerun(house, 4, method="chain-graph")`` gives the ``time_s`` of the row
+    ``house == house.name, trial == 4``. ``kwargs`` go to :func:`chainsearch.search.run_trial`
+    (``params``, ``backend``, method options). Returns its
+    :class:`~chainsearch.search.agent.TrialResult`.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> df = cs.experiments.run([house], methods=["oracle"], n_trials=2, progress=False)
+    >>> r = rerun(house, 1, method="oracle")
+    >>> r.time_s == df.loc[df["trial"] == 1, "time_s"].item()
+    True
+    """
+    from chainsearch.search.agent import run_trial
+
+    plan = trial_plan(house, trial, seed=seed)
+    return run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
+                     time_limit=time_limit, **kwargs)
+
+
+def _row_key(r) -> tuple:
+    return (r["house"], int(r["trial"]), r["method"], r["target"], tuple(round(float(v), 9) for v in r["start"]),
+            int(r["seed"]))
 
 
 def load_checkpoint(path: str | os.PathLike) -> pd.DataFrame:
-    """The trials recorded in a checkpoint file (JSON lines); a torn last line is ignored."""
+    """The trials recorded in a checkpoint file (JSON lines).
+
+    A torn last line (the run stopped while writing it) is ignored; a damaged line elsewhere, a
+    record without the columns :data:`COLUMNS`, or a checkpoint written by an older chainsearch
+    is refused with a :class:`~chainsearch.exceptions.DataError` naming the file and line. A
+    record repeated (the same trial and method twice) is kept once.
+    """
     rows = []
     path = Path(path)
     if not path.exists():
         return pd.DataFrame(columns=COLUMNS)
+    if not path.is_file():
+        raise DataError(f"checkpoint {path}: expected a JSON-lines file, got a directory")
     lines = path.read_text().splitlines()
+    seen = set()
     for k, line in enumerate(lines):
+        if not line.strip():
+            continue
         try:
-            rows.append(json.loads(line))
+            row = json.loads(line)
         except json.JSONDecodeError:
             if k == len(lines) - 1:
                 break  # the run stopped while writing it
-            raise DataError(f"{path}: line {k + 1} is not a JSON record: {line[:60]!r}") from None
+            raise DataError(f"checkpoint {path}: line {k + 1} is not a JSON record: {line[:60]!r}") from None
+        missing = [c for c in COLUMNS if not isinstance(row, dict) or c not in row]
+        if missing:
+            raise DataError(f"checkpoint {path}: line {k + 1} lacks {missing} (written by an older chainsearch, or "
+                            "not a checkpoint); expected a record with the columns of experiments.COLUMNS")
+        try:
+            key = _row_key(row)
+        except (TypeError, ValueError):
+            raise DataError(f"checkpoint {path}: line {k + 1} has a malformed trial (house, trial, method, target, "
+                            f"start, seed): {line[:80]!r}") from None
+        if key in seen:
+            continue  # the same trial twice (two runs appending to one file): counted once
+        seen.add(key)
+        rows.append(row)
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -90,6 +204,8 @@ def run(
     time_limit: float = 600.0,
     progress: bool = True,
     checkpoint: str | os.PathLike | None = None,
+    params=None,
+    backend: str | None = None,
     **options,
 ) -> pd.DataFrame:
     """Run ``n_trials`` per house and method; one row per trial.
@@ -110,7 +226,13 @@ def run(
         A tqdm bar over finished trials.
     checkpoint : path, optional
         A JSON-lines file: finished trials are appended as they arrive, and trials already in
-        it are not run again.
+        it are not run again. Each row carries a digest of the run's settings (``settings``:
+        time limit, method options, parameters, robot and sensor settings); a checkpoint with
+        rows of other settings is refused, a repeated row counted once.
+    params : SearchParameters, optional
+        The model's parameters (default: the shipped ones).
+    backend : {'embree', 'numpy'}, optional
+        The ray-cast backend (default: embree when it imports); both give the same rows.
     options
         Passed to :func:`chainsearch.search.run_trial` (method options).
 
@@ -129,44 +251,68 @@ def run(
     >>> df[["method", "found"]].to_dict("records")
     [{'method': 'oracle', 'found': True}]
     """
+    import inspect
+
     from joblib import Parallel, delayed
     from tqdm.auto import tqdm
 
-    from chainsearch.search.agent import check_options
+    from chainsearch.search.agent import check_options, check_time_limit, default_parameters, run_trial
     from chainsearch.search.agent import methods as known
 
+    methods = list(methods) if not isinstance(methods, str) else methods
+    if isinstance(methods, str) or not methods:
+        raise DataError(f"methods: expected a non-empty sequence of method names, got {methods!r}")
     bad = [m for m in methods if m not in known()]
     if bad:
         raise DataError(f"methods: unknown {bad}; expected names from {known()}")
+    repeated = sorted({m for m in methods if methods.count(m) > 1})
+    if repeated:
+        raise DataError(f"methods: each method once, got {repeated} more than once")
     for m in methods:  # a misspelt option fails here, before any trial runs
         check_options(m, options)
-    if n_trials < 1:
-        raise DataError(f"n_trials: expected at least 1, got {n_trials}")
+    if isinstance(n_trials, (bool, np.bool_)) or not isinstance(n_trials, (int, np.integer)) or n_trials < 1:
+        raise DataError(f"n_trials: expected an int of at least 1, got {n_trials!r}")
+    if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0 or n_jobs < -1:
+        raise DataError(f"n_jobs: expected a positive int or -1 (all cores), got {n_jobs!r}")
+    check_time_limit(time_limit)
     if not len(houses):
         raise DataError("houses: expected at least one house, got none")
-    plans = plan_trials(houses, n_trials, seed)
-    docs = [h.to_dict() for h in houses]
     names = [h.name for h in houses]
-    def key(house, trial, method, target, start):
-        return house, trial, method, target, tuple(round(float(v), 9) for v in start)
-
-    wanted = {key(names[p["house"]], p["trial"], m, p["target"], p["start"]) for p in plans for m in methods}
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise DataError(f"houses: expected distinct house names (trials are keyed by them), got {twice} twice")
+    if checkpoint is not None:
+        check_output_path(checkpoint, what="checkpoint", append=True)
+    params = params if params is not None else default_parameters()
+    defaults = inspect.signature(run_trial).parameters
+    settings = _digest(_settings(time_limit, dict(options), params, {k: defaults[k].default for k in _TRIAL_SETTINGS}))
+    root = root_seed(seed)
+    plans = plan_trials(houses, n_trials, root)
+    docs = {h.name: h.to_dict() for h in houses}
+    wanted = {_row_key({**p, "method": m}) for p in plans for m in methods}
     done = load_checkpoint(checkpoint) if checkpoint is not None else pd.DataFrame(columns=COLUMNS)
+    # rows computed with other settings (time limit, options, parameters, robot, sensors) would
+    # mix two runs in one table: refuse the file rather than guess which rows belong
+    foreign = done[(done["settings"] != settings)] if len(done) else done
+    if len(foreign):
+        r = foreign.iloc[0]
+        raise DataError(f"checkpoint {checkpoint}: {len(foreign)} of its {len(done)} rows were computed with other "
+                        f"settings than this run's (time limit, method options, parameters, robot or sensors; first: "
+                        f"{r['house']} trial {r['trial']} {r['method']}); give this run a checkpoint file of its own")
     # a checkpoint may hold other trials (a larger run, another seed): keep only this run's
-    rows = [r for r in done.to_dict("records")
-            if key(r["house"], r["trial"], r["method"], r["target"], r["start"]) in wanted]
-    have = {key(r["house"], r["trial"], r["method"], r["target"], r["start"]) for r in rows}
-    jobs = [(docs[p["house"]], m, p) for p in plans for m in methods
-            if key(names[p["house"]], p["trial"], m, p["target"], p["start"]) not in have]
-    bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
+    rows = [r for r in done.to_dict("records") if _row_key(r) in wanted]
+    have = {_row_key(r) for r in rows}
+    jobs = [(docs[p["house"]], m, p) for p in plans for m in methods if _row_key({**p, "method": m}) not in have]
     if checkpoint is not None and Path(checkpoint).exists():
         text = Path(checkpoint).read_text()
-        if text and not text.endswith("\n"):  # drop the torn last record before appending
-            atomic_write_text(checkpoint, text[: text.rfind("\n") + 1])
+        kept = "".join(json.dumps(r) + "\n" for r in done.to_dict("records"))
+        if text != kept:  # a torn last line, a repeated record or blank lines: rewrite before appending
+            atomic_write_text(checkpoint, kept)
+    bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
     out = open(checkpoint, "a") if checkpoint is not None else None
     try:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-            delayed(_one)(doc, m, p, time_limit, options) for doc, m, p in jobs)
+            delayed(_one)(doc, m, p, time_limit, options, params, backend, settings) for doc, m, p in jobs)
         for row in results:
             rows.append(row)
             if out is not None:
@@ -178,7 +324,7 @@ def run(
         if out is not None:
             out.close()
     df = pd.DataFrame(rows, columns=COLUMNS)
-    order = {(n, m): k for k, (n, m) in enumerate((n, m) for n in names for m in methods)}
+    order = {(n, m): k for k, (n, m) in enumerate((n, m) for n in names for m in methods)}  # noqa: C416
     df = df.assign(_k=[order.get((h, m), 0) for h, m in zip(df["house"], df["method"])])
     df = df.sort_values(["_k", "trial"], kind="stable").drop(columns="_k").reset_index(drop=True)
     df["found"] = df["found"].astype(bool)

@@ -249,6 +249,11 @@ class SearchParameters:
         canonical = json.dumps(payload, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
 
+    def digest(self) -> str:
+        """A SHA-256 hex digest of the parameters' content (the checksum :meth:`save` writes):
+        equal parameters, equal digests, whatever object or file they came from."""
+        return self._checksum(self._payload())
+
     def save(self, path: str | os.PathLike) -> Path:
         """Write a JSON file (format version, counts, probabilities, checksum), atomically."""
         payload = self._payload()

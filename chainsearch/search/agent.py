@@ -22,13 +22,14 @@ import numpy as np
 
 from chainsearch import aco
 from chainsearch._utils import check_random_state
-from chainsearch.exceptions import ChainsearchError, MapError
+from chainsearch.exceptions import ChainsearchError, MapError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.viewpoints import viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
 from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_values
+from chainsearch.world.geometry import BACKENDS
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor, true_grid
 from chainsearch.world.training import is_free, sample_free_pose
@@ -109,15 +110,22 @@ class TrialResult:
     detections: list = field(repr=False, default_factory=list)
     grid: object = field(repr=False, default=None)
     node_map: object = field(repr=False, default=None)
+    backend: str = ""
+    stopped: str = ""  # "reported", "time limit", "exhausted" (the method gave up) or "boxed in: ..."
+
+
+class _BoxedIn(Exception):
+    """The robot's own map yields no node map around it: the trial cannot go on."""
 
 
 class _Sim:
     """The simulated robot in a house: sensing, moving, reporting, the clock."""
 
-    def __init__(self, house, target, start, seed, time_limit, robot_radius, linear_speed, angular_speed, odometry_noise):
+    def __init__(self, house, target, start, seed, time_limit, robot_radius, linear_speed, angular_speed, odometry_noise,
+                 backend=None):
         self.house, self.target, self.time_limit = house, target, time_limit
         self.rng = check_random_state(seed)
-        self.world = house.world
+        self.world = house.world_for(backend)
         self.lidar, self.camera = Lidar(), Camera()
         self.grid = empty_grid(house)
         self.seen = np.zeros(self.grid.shape, dtype=bool)
@@ -134,6 +142,7 @@ class _Sim:
         self.timings: dict[str, float] = {}  # the same, by phase of the replan
         self.last_node_map = None
         self.on_look = None
+        self.stopped = ""  # why the trial ended early, if it did
 
     def lap(self, phase: str, since: float) -> float:
         """Charge the time since ``since`` to ``phase``; returns now."""
@@ -169,8 +178,11 @@ class _Sim:
 
     def node_map(self):
         """The node map of the robot's map, cut to the robot's part, and the node nearest it."""
-        nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
-        return robot_component(nm, self.robot.pose[:2])
+        try:
+            nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
+            return robot_component(nm, self.robot.pose[:2])
+        except MapError as exc:
+            raise _BoxedIn(str(exc)) from exc
 
     def drive(self, waypoints, yaw: float) -> None:
         """Drive through ``waypoints`` to face ``yaw``, with the odometry noise kept off obstacles."""
@@ -642,6 +654,38 @@ def check_options(method: str, names) -> None:
         raise ChainsearchError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
 
 
+def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:
+    """``value`` as a finite float above ``low`` (or at least, without ``strict``), else a WorldError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise WorldError(f"{name}: expected a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or (v <= low if strict else v < low):
+        raise WorldError(f"{name}: expected a finite number {'above' if strict else 'of at least'} {low:g}, got {value!r}")
+    return v
+
+
+def check_time_limit(time_limit) -> float:
+    """``time_limit`` (simulated seconds) as a finite positive float, else a :class:`WorldError`."""
+    return _number(time_limit, "time_limit")
+
+
+def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:
+    """A start pose ``(x, y, yaw)`` as floats, refused unless finite, inside a room of ``house``
+    and with a robot of radius ``clearance`` clear of walls and furniture there."""
+    try:
+        x, y, yaw = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise WorldError(f"start: expected (x, y, yaw) in metres and radians, got {start!r}") from None
+    if not all(math.isfinite(v) for v in (x, y, yaw)):
+        raise WorldError(f"start: expected finite (x, y, yaw), got {start!r}")
+    if house.room_at((x, y)) < 0:
+        raise WorldError(f"start: ({x:g}, {y:g}) is outside every room of {house.name!r} (bounds {house.bounds()})")
+    if not is_free(house, x, y, clearance):
+        raise WorldError(f"start: a robot of radius {clearance:g} m does not fit at ({x:g}, {y:g}) in {house.name!r} "
+                         "(a wall or furniture is in the way)")
+    return x, y, yaw
+
+
 def run_trial(
     house,
     *,
@@ -655,6 +699,7 @@ def run_trial(
     linear_speed: float = 1.0,
     angular_speed: float = math.radians(45),
     odometry_noise: float = 0.05,
+    backend: str | None = None,
     on_look: Callable | None = None,
     **options,
 ) -> TrialResult:
@@ -674,6 +719,8 @@ def run_trial(
         The same seed reproduces the trial exactly.
     time_limit : float
         Simulated seconds.
+    backend : {'embree', 'numpy'}, optional
+        The ray-cast backend (default: embree when it imports). Both give the same trial.
     on_look : callable, optional
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
     options
@@ -700,20 +747,31 @@ def run_trial(
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
     check_options(method, options)
+    if not isinstance(target, str) or not target:
+        raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
+    time_limit = check_time_limit(time_limit)
+    robot_radius = _number(robot_radius, "robot_radius")
+    linear_speed = _number(linear_speed, "linear_speed")
+    angular_speed = _number(angular_speed, "angular_speed")
+    odometry_noise = _number(odometry_noise, "odometry_noise", strict=False)
+    if backend is not None and backend not in BACKENDS:
+        raise WorldError(f"backend: expected one of {BACKENDS} or None, got {backend!r}")
     rng = check_random_state(seed)
     if start is None:
         start = sample_free_pose(house, rng)
-    sim = _Sim(house, target, tuple(float(v) for v in start), rng, time_limit, robot_radius, linear_speed,
-               angular_speed, odometry_noise)
+    start = check_start(house, start, clearance=min(robot_radius, 0.15))
+    sim = _Sim(house, target, start, rng, time_limit, robot_radius, linear_speed,
+               angular_speed, odometry_noise, backend)
     sim.on_look = on_look
     opts = dict(options)
     opts["params"] = params if params is not None else default_parameters()
     t0 = _time.perf_counter()
     try:
         _METHODS[method](sim, opts)
-    except MapError:
-        # the mapped free space became unusable (e.g. the robot boxed in): the trial fails
-        pass
+    except _BoxedIn as exc:
+        # the robot's own map left it no node map (boxed in by odometry noise): the trial fails,
+        # and says why; any other error is the caller's and propagates
+        sim.stopped = f"boxed in: {exc}"
     wall = _time.perf_counter() - t0
     return TrialResult(
         method=method,
@@ -731,4 +789,7 @@ def run_trial(
         detections=list(sim.observations),
         grid=sim.grid,
         node_map=sim.last_node_map,
+        backend=sim.world.backend,
+        stopped=sim.stopped or ("reported" if sim.reported else "time limit" if sim.robot.time_s >= time_limit
+                                else "exhausted"),
     )

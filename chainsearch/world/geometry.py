@@ -1,20 +1,67 @@
 """The house as one triangle mesh, with an instance id per triangle, and ray casting through it.
 
-Walls are extruded from their shapely footprints, furniture and objects are boxes, and each
-room's floor is a thin slab (so a ray that lands on the floor says which room it saw). Rays go
-through trimesh's embree intersector when ``embreex`` imports, else through its exact numpy
-intersector; both give the same first hits.
+Each room's floor is a thin slab (so a ray that lands on the floor says which room it saw); the
+walls are the union of their shapely footprints, extruded from the bottom of the floor slabs to
+``WALL_HEIGHT`` (welded into the floor: no seam, and no two walls with coincident faces);
+furniture and objects are boxes. Rays go through trimesh's embree intersector when ``embreex``
+imports, else through its exact numpy intersector.
+
+The two backends see the same world because no sensor ray runs in the plane of a face: a
+horizontal ray within :data:`PLANE_CLEARANCE` of a horizontal face (the top of a 0.25 m object
+for a lidar at 0.25 m) is refused with a :class:`~chainsearch.exceptions.WorldError`, since
+embree (32-bit) and the numpy intersector (64-bit) decide such grazing rays differently. The
+shipped sensors sit half a centimetre off the centimetre grid of the object catalogue's sizes.
+``benchmarks/backends.py`` measures the agreement over the evaluation houses.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from chainsearch.exceptions import WorldError
 from chainsearch.world.house import WALL_HEIGHT
 
-__all__ = ["World", "Instance", "BACKENDS"]
+__all__ = ["World", "Instance", "BACKENDS", "PLANE_CLEARANCE", "FLOOR_THICKNESS", "default_backend", "provenance"]
 
+#: The ray-cast backends, by name.
 BACKENDS = ("embree", "numpy")
+
+#: Metres a horizontal ray must keep from the plane of any horizontal face. Embree intersects
+#: in 32-bit floats, whose spacing at house coordinates (up to about 25 m) is 2e-6 m: a ray
+#: closer than a few micrometres to a face's plane has no well-defined first hit. One
+#: millimetre is 500 times that, and far below the smallest size in the house (a 2 cm pen).
+PLANE_CLEARANCE = 1e-3
+
+#: Thickness of the floor slabs (metres), whose top is at z = 0.
+FLOOR_THICKNESS = 0.01
+
+
+def default_backend() -> str:
+    """``"embree"`` when ``embreex`` imports, else ``"numpy"``."""
+    try:
+        import embreex  # noqa: F401
+
+        return "embree"
+    except ImportError:
+        return "numpy"
+
+
+def provenance(backend: str | None = None) -> dict[str, str]:
+    """How a result is computed: the ray-cast backend and the versions of the packages that
+    decide a trial (chainsearch, numpy, numba, trimesh, embreex; ``"absent"`` if not installed).
+
+    >>> sorted(provenance())
+    ['backend', 'chainsearch', 'embreex', 'numba', 'numpy', 'trimesh']
+    """
+    from importlib import metadata
+
+    out = {"backend": default_backend() if backend is None else backend}
+    for pkg in ("chainsearch", "numpy", "numba", "trimesh", "embreex"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
 
 
 class Instance:
@@ -59,17 +106,21 @@ class World:
         import trimesh
         from shapely.geometry import Polygon
 
+        from shapely.ops import unary_union
+
         self.house = house
         meshes, instances = [], []
-        for i, w in enumerate(house.walls):
-            poly = Polygon(w)
-            if poly.area <= 0:
-                continue
-            meshes.append(trimesh.creation.extrude_polygon(poly, WALL_HEIGHT))
+        # one solid per connected piece of wall: overlapping wall polygons would leave two
+        # coincident faces at every junction, and the backends would name different walls
+        walls = unary_union([p for p in (Polygon(w).buffer(0) for w in house.walls) if p.area > 0])
+        for i, poly in enumerate(getattr(walls, "geoms", [walls] if not walls.is_empty else [])):
+            wall = trimesh.creation.extrude_polygon(poly, WALL_HEIGHT + FLOOR_THICKNESS)
+            wall.apply_translation([0, 0, -FLOOR_THICKNESS])
+            meshes.append(wall)
             instances.append(Instance("wall", i, None))
         for i, r in enumerate(house.rooms):
-            floor = trimesh.creation.extrude_polygon(r.shape, 0.01)
-            floor.apply_translation([0, 0, -0.01])
+            floor = trimesh.creation.extrude_polygon(r.shape, FLOOR_THICKNESS)
+            floor.apply_translation([0, 0, -FLOOR_THICKNESS])
             meshes.append(floor)
             instances.append(Instance("floor", i, r.category))
         self.object_instance = np.zeros(len(house.objects), dtype=np.int64)
@@ -82,17 +133,39 @@ class World:
         self.face_instance = np.repeat(np.arange(len(meshes)), counts)
         self.instances = instances
         self.backend = self._choose(backend)
+        # the heights of the horizontal faces, and whose they are, for the grazing-ray check
+        normals = self.mesh.face_normals
+        flat = np.flatnonzero(np.abs(normals[:, 2]) > 1 - 1e-9)
+        z = self.mesh.vertices[self.mesh.faces[flat, 0], 2]
+        order = np.argsort(z, kind="stable")
+        self._plane_z = z[order]
+        self._plane_owner = self.face_instance[flat[order]]
+
+    def _check_grazing(self, origins: np.ndarray, unit: np.ndarray) -> None:
+        """Refuse horizontal rays that run within :data:`PLANE_CLEARANCE` of a horizontal face."""
+        flat = np.flatnonzero(np.abs(unit[:, 2]) < 1e-12)
+        if not flat.size or not self._plane_z.size:
+            return
+        z = origins[flat, 2]
+        pz = self._plane_z
+        k = np.clip(np.searchsorted(pz, z), 1, len(pz) - 1) if len(pz) > 1 else np.zeros(len(z), dtype=int)
+        near = np.where(np.abs(pz[k - 1] - z) < np.abs(pz[k] - z), k - 1, k) if len(pz) > 1 else k
+        gap = np.abs(pz[near] - z)
+        bad = np.flatnonzero(gap < PLANE_CLEARANCE)
+        if bad.size:
+            j = bad[0]
+            inst = self.instances[self._plane_owner[near[j]]]
+            owner = inst.kind if inst.kind in ("wall", "floor") else f"{inst.kind} {self.house.objects[inst.index].name!r}"
+            raise WorldError(
+                f"ray height {z[j]:.6g} m: a horizontal ray must keep {PLANE_CLEARANCE} m from the plane of every "
+                f"horizontal face, got {gap[j]:.3g} m from the face of {owner} at z = {pz[near[j]]:.6g} m "
+                "(the ray-cast backends decide such grazing rays differently); move the sensor")
 
     def _choose(self, backend: str | None) -> str:
         if backend is None:
-            try:
-                import embreex  # noqa: F401
-
-                return "embree"
-            except ImportError:
-                return "numpy"
+            return default_backend()
         if backend not in BACKENDS:
-            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+            raise WorldError(f"backend: expected one of {BACKENDS}, got {backend!r}")
         return backend
 
     def _intersector(self):
@@ -106,11 +179,23 @@ class World:
         return getattr(self, key)
 
     def first_hits(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """First hit of each ray: (distance along the unit direction, instance id), inf / -1 for none."""
+        """First hit of each ray: (distance along the unit direction, instance id), inf / -1 for none.
+
+        Raises
+        ------
+        WorldError
+            For a horizontal ray within :data:`PLANE_CLEARANCE` of the plane of a horizontal
+            face, or a ray with a non-finite origin or a zero or non-finite direction.
+        """
         origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         directions = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+        if len(origins) != len(directions):
+            raise WorldError(f"rays: expected as many origins as directions, got {len(origins)} and {len(directions)}")
         norms = np.linalg.norm(directions, axis=1, keepdims=True)
-        unit = directions / np.where(norms > 0, norms, 1.0)
+        if not (np.isfinite(origins).all() and np.isfinite(norms).all() and (norms > 0).all()):
+            raise WorldError("rays: expected finite origins and finite non-zero directions, got NaN, inf or zero")
+        unit = directions / norms
+        self._check_grazing(origins, unit)
         ray = self._intersector()
         dist = np.full(len(origins), np.inf)
         inst = np.full(len(origins), -1, dtype=np.int64)

@@ -185,12 +185,21 @@ class House:
 
     @property
     def world(self):
-        """The ray-casting world of this house (built once, on first use)."""
-        if self._world is None:
-            from chainsearch.world.geometry import World
+        """The ray-casting world of this house with the default backend (built once, on first use)."""
+        return self.world_for(None)
 
-            self._world = World(self)
-        return self._world
+    def world_for(self, backend: str | None):
+        """The ray-casting world of this house with ``backend`` (one of
+        :data:`~chainsearch.world.geometry.BACKENDS`, None for embree when it imports), built
+        once per backend."""
+        from chainsearch.world.geometry import World, default_backend
+
+        name = default_backend() if backend is None else backend
+        if self._world is None:
+            self._world = {}
+        if name not in self._world:
+            self._world[name] = World(self, backend=name)
+        return self._world[name]
 
     def __repr__(self) -> str:
         xmin, ymin, xmax, ymax = self.bounds()

@@ -69,11 +69,17 @@ def _fill_polygon(data: np.ndarray, rc: np.ndarray, value: int) -> None:
 
 @dataclass(frozen=True)
 class Lidar:
-    """A planar laser scanner at ``height`` metres: ``beams`` rays over 360 degrees to ``range_m``."""
+    """A planar laser scanner at ``height`` metres: ``beams`` rays over 360 degrees to ``range_m``.
+
+    The default height, 0.245 m, is half a centimetre off the centimetre grid of the object
+    catalogue's sizes, so the beams never graze the top of an object (a 0.25 m kettle is seen);
+    a height within :data:`~chainsearch.world.geometry.PLANE_CLEARANCE` of a horizontal face of
+    the world is refused when the scan is cast.
+    """
 
     beams: int = 360
     range_m: float = 8.0
-    height: float = 0.25
+    height: float = 0.245
 
     def scan(self, world, pose) -> np.ndarray:
         """Ranges (metres, inf for no return within range) of the beams from ``pose`` (x, y, yaw)."""
@@ -129,7 +135,8 @@ class Camera:
     range_m : float
         Objects farther than this are not reported.
     height : float
-        Camera height, metres.
+        Camera height, metres (1.105 by default: off the catalogue's centimetre grid, so the
+        horizontal rays of :meth:`floor_polygon` never run in the plane of an object's top).
     vertical : (float, float)
         Lowest and highest elevation seen, radians from the horizontal.
     false_negative, false_positive : float
@@ -138,7 +145,7 @@ class Camera:
 
     fov: float = math.radians(45)
     range_m: float = 4.0
-    height: float = 1.1
+    height: float = 1.105
     vertical: tuple[float, float] = (math.radians(-50), math.radians(25))
     false_negative: float = 0.05
     false_positive: float = 0.01

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 import chainsearch as cs
-from chainsearch.experiments import COLUMNS, load_checkpoint, plan_trials, plot_times, run, summary
+from chainsearch.experiments import COLUMNS, load_checkpoint, plan_trials, plot_times, rerun, run, summary, trial_plan
 from chainsearch.world import generate_house
 
 
@@ -32,8 +32,30 @@ def test_every_method_gets_the_same_starts_and_targets(houses):
 def test_plans_are_reproducible_and_targets_are_in_the_house(houses):
     a, b = plan_trials(houses, 3, seed=1), plan_trials(houses, 3, seed=1)
     assert a == b
+    by_name = {h.name: h for h in houses}
     for p in a:
-        assert p["target"] in houses[p["house"]].categories
+        assert p["target"] in by_name[p["house"]].categories
+    assert a != plan_trials(houses, 3, seed=2)
+
+
+def test_a_house_s_trials_do_not_depend_on_the_rest_of_the_run(houses):
+    # trial k of a house is the same alone, beside other houses, in either order, with more trials
+    full = plan_trials(houses, 3, seed=0)
+    alone = plan_trials(houses[1:], 2, seed=0)
+    swapped = plan_trials(houses[::-1], 3, seed=0)
+    second = [p for p in full if p["house"] == houses[1].name]
+    assert alone == second[:2]
+    assert sorted(swapped, key=lambda p: (p["house"], p["trial"])) == sorted(full, key=lambda p: (p["house"], p["trial"]))
+    assert second[2] == trial_plan(houses[1], 2, seed=0)
+
+
+def test_one_trial_of_a_table_reruns_alone(houses):
+    df = run(houses, methods=["random"], n_trials=2, seed=4, time_limit=20, progress=False)
+    row = df[(df["house"] == houses[1].name) & (df["trial"] == 1)].iloc[0]
+    r = rerun(houses[1], 1, method="random", seed=4, time_limit=20)
+    assert (r.found, r.time_s, r.path_length_m, r.area_m2) == (row["found"], row["time_s"], row["path_length_m"],
+                                                                 row["area_m2"])
+    assert row["backend"] == r.backend and "numpy" in row["versions"] and "trimesh" in row["versions"]
 
 
 def test_a_checkpoint_resumes_without_rerunning(tmp_path, houses):
