@@ -95,18 +95,71 @@ def test_lidar_on_a_box_room_gives_the_right_grid():
     assert nx.is_connected(nm)
 
 
-def test_embree_and_numpy_backends_agree():
-    house = generate_house(0, seed=3)
+class _Recorder:
+    """Stands in for a world and keeps every ray the sensors cast through it."""
+
+    def __init__(self, world):
+        self.world, self.house = world, world.house
+        self.object_instance, self.instances = world.object_instance, world.instances
+        self.rays = []
+
+    def first_hits(self, origins, directions):
+        self.rays.append((np.asarray(origins, float).reshape(-1, 3), np.asarray(directions, float).reshape(-1, 3)))
+        return self.world.first_hits(origins, directions)
+
+
+@pytest.mark.parametrize("name", ["eval-s0-00", "eval-s2-07", "eval-s4-03"])
+def test_embree_and_numpy_backends_agree_on_the_sensors_rays(name):
+    # origins where the robot can stand, rays exactly as the lidar, the camera's occlusion check,
+    # its floor fan and a label image cast them: the same instance hit or missed by every ray,
+    # and distances within 1e-9 m (both compute the hit in 64 bits on the same triangle's plane;
+    # they differ by rounding, about 1e-15 m per metre)
+    house = House.load(dataset_path("houses", "eval", f"{name}.json"))
+    rec = _Recorder(World(house, backend="embree"))
     rng = np.random.default_rng(0)
-    origins = np.column_stack([rng.uniform(0.5, 13, 300), rng.uniform(0.5, 8.5, 300), rng.uniform(0.1, 2.0, 300)])
-    dirs = rng.normal(size=(300, 3))
+    for _ in range(6):
+        pose = cs.world.training.sample_free_pose(house, rng)
+        Lidar().scan(rec, pose)
+        Camera().visible_objects(rec, pose)
+        Camera().floor_polygon(rec, pose)
+        render_labels(rec, pose, 16, 12)
+    origins = np.concatenate([o for o, _ in rec.rays])
+    dirs = np.concatenate([d for _, d in rec.rays])
     a = World(house, backend="embree").first_hits(origins, dirs)
     b = World(house, backend="numpy").first_hits(origins, dirs)
-    assert (np.isfinite(a[0]) == np.isfinite(b[0])).mean() > 0.99  # rays up leave through the open top
-    both = np.isfinite(a[0]) & np.isfinite(b[0])
-    assert both.sum() > 150
-    np.testing.assert_allclose(a[0][both], b[0][both], atol=1e-4)
-    assert (a[1][both] == b[1][both]).mean() > 0.99  # ties on shared edges may differ
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(np.isfinite(a[0]), np.isfinite(b[0]))
+    hit = np.isfinite(a[0])
+    assert hit.mean() > 0.9
+    np.testing.assert_allclose(a[0][hit], b[0][hit], rtol=0, atol=1e-9)
+
+
+def test_a_ray_in_the_plane_of_a_face_is_refused_with_the_face_named():
+    kettle = WorldObject("kettle_0", "kettle", "object", 0, 3.0, 2.0, 0.0, (0.2, 0.2, 0.25))
+    house = box_room([kettle])
+    for backend in ("embree", "numpy"):
+        world = World(house, backend=backend)
+        with pytest.raises(cs.WorldError, match=r"ray height 0.25 m.*object 'kettle_0' at z = 0.25"):
+            Lidar(height=0.25).scan(world, (1.0, 2.0, 0.0))
+        with pytest.raises(cs.WorldError, match="0.0005 m from the face of object 'kettle_0'"):
+            Lidar(height=0.2505).scan(world, (1.0, 2.0, 0.0))
+        ranges = Lidar().scan(world, (1.0, 2.0, 0.0))  # 0.245 m: the kettle is seen, 1.9 m ahead
+        assert ranges[0] == pytest.approx(1.9)
+    with pytest.raises(cs.WorldError, match="finite"):
+        World(house).first_hits([[1.0, 2.0, np.nan]], [[1.0, 0.0, 0.0]])
+    with pytest.raises(cs.WorldError, match="backend"):
+        World(house, backend="optix")
+
+
+def test_walls_are_one_solid_welded_into_the_floor():
+    house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
+    world = World(house)
+    walls = [i for i in world.instances if i.kind == "wall"]
+    assert len(walls) < len(house.walls)  # the overlapping wall polygons are merged
+    wall_faces = world.mesh.vertices[world.mesh.faces[np.isin(world.face_instance,
+                                                                [k for k, i in enumerate(world.instances)
+                                                                 if i.kind == "wall"])]]
+    assert wall_faces[..., 2].min() == pytest.approx(-cs.world.geometry.FLOOR_THICKNESS)
 
 
 @pytest.mark.parametrize("structure", range(5))

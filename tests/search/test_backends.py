@@ -1,0 +1,31 @@
+"""The same seeded trials under both ray-cast backends: identical, trial for trial."""
+
+import pytest
+
+import chainsearch as cs
+from chainsearch._datasets import dataset_path
+from chainsearch.experiments import trial_plan
+
+
+# trials of the experiment's plan (seed 0), each method once found and once at the time limit
+@pytest.mark.parametrize(("method", "name", "trial", "limit"), [
+    ("chain-graph", "eval-s0-00", 1, 60.0),
+    ("chain-graph", "eval-s1-02", 0, 40.0),
+    ("coverage", "eval-s3-05", 2, 60.0),
+    ("coverage", "eval-s0-00", 1, 40.0),
+    ("random", "eval-s1-02", 3, 60.0),
+    ("random", "eval-s0-00", 2, 40.0),
+])
+def test_embree_and_numpy_give_the_same_trial(method, name, trial, limit):
+    house = cs.world.House.load(dataset_path("houses", "eval", f"{name}.json"))
+    plan = trial_plan(house, trial, seed=0)
+    runs = {b: cs.search.run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
+                                   time_limit=limit, backend=b) for b in ("embree", "numpy")}
+    a, b = runs["embree"], runs["numpy"]
+    assert (a.backend, b.backend) == ("embree", "numpy")
+    assert len(a.path) > 20
+    assert a.path == b.path  # every pose of the robot, bit for bit
+    assert [d for _, d in a.detections] == [d for _, d in b.detections]
+    assert (a.found, a.time_s, a.area_m2, a.path_length_m, a.replans) == (b.found, b.time_s, b.area_m2,
+                                                                          b.path_length_m, b.replans)
+    assert (a.grid.data == b.grid.data).all()
