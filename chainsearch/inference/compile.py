@@ -105,6 +105,30 @@ class CompiledModel:
     index: dict[str, int] = field(default_factory=dict)  # variable name -> index into ``variables``
     kept_pos: dict[int, int] = field(default_factory=dict)  # variable index -> kept index
     ab_pos: dict[int, int] = field(default_factory=dict)  # variable index -> absorbed index
+    #: why the evidence has probability zero, found while compiling (a factor over observed
+    #: variables only, or an observed leaf, that is zero for every state), or "" if nothing was
+    impossible: str = ""
+
+    def supported(self, x: np.ndarray) -> np.ndarray:
+        """Whether each state of the kept variables has positive probability.
+
+        ``x`` is ``(n, K)`` state indices in kernel order; returns ``(n,)`` bool: False where
+        some unary, pairwise or higher factor of the compiled model is zero at the state.
+        """
+        x = np.asarray(x, dtype=np.int64).reshape(-1, self.n_kept)
+        ok = np.isfinite(np.take_along_axis(self.unary, x.T, axis=1)).all(axis=0) if self.n_kept else \
+            np.ones(len(x), dtype=bool)
+        if self.pair_var.size:
+            kp = self.unary.shape[1]
+            owner = np.repeat(np.arange(self.n_kept), np.diff(self.pair_ptr))
+            at = self.pair_off[None, :] + x[:, self.pair_var] * kp + x[:, owner]
+            ok &= np.isfinite(self.pair_log_tables[at]).all(axis=1)
+        for i in range(self.n_kept):
+            for k in range(self.inc_ptr[i], self.inc_ptr[i + 1]):
+                j = slice(self.oth_ptr[k], self.oth_ptr[k + 1])
+                at = self.inc_off[k] + (x[:, self.oth_var[j]] * self.oth_stride[j]).sum(axis=1) + x[:, i]
+                ok &= np.isfinite(self.log_tables[at])
+        return ok
 
     @property
     def lin_unary(self) -> np.ndarray:
@@ -283,12 +307,17 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
     pair_logs: list[np.ndarray] = []
     logs: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, Any]] = {}  # tables are shared
     high_merged: dict[tuple[int, ...], np.ndarray] = {}
+    impossible = ""
     with np.errstate(divide="ignore"):
         for scope, table in flat.factors:
             if ev_kept and any(v in ev_kept for v in scope):
                 sl = tuple(ev_kept[v] if v in ev_kept else slice(None) for v in scope)
+                whole = scope
                 table = table[sl]
                 scope = tuple(v for v in scope if v not in ev_kept)
+                if not np.any(table > 0) and not impossible:
+                    seen = {v: g.states(v)[ev_kept[v]] for v in whole if v in ev_kept}
+                    impossible = f"the factor over {list(whole)} is zero at the observed states {seen}"
             if not scope:
                 continue  # a constant
             if len(scope) == 1:
@@ -416,6 +445,7 @@ def _finish(g: ChainGraph, flat: _Flat, ev_kept: Mapping[str, int]) -> dict[str,
         tables=high_lin,
         log_tables=high_log,
         colours=colours,
+        impossible=impossible,
     )
 
 
@@ -481,6 +511,7 @@ def compile_model(
     g._compile_cache = (key, st, finished)  # type: ignore[attr-defined]
     arrays = dict(finished[1])
     unary = arrays.pop("unary").copy()
+    impossible = arrays.pop("impossible")
     kept = np.array(st.kept, dtype=np.int64)
     cards = st.base.cards
 
@@ -517,7 +548,19 @@ def compile_model(
         if ab_p.any():
             np.add.at(loglam, (slot[ab_p][:, None], np.arange(pc)[None, :]), msg[ab_p])
             informative[slot[ab_p]] = True
-        # roots and children of observed variables send a constant: nothing to add
+        # roots and children of observed variables send a constant: nothing to add, unless it
+        # is zero (an observed leaf that no state of its observed or absent parent explains)
+        const = slot < 0
+        if const.any() and not impossible:
+            dead = np.flatnonzero(~np.isfinite(msg[const]).any(axis=1))
+            if dead.size:
+                a = st.absorbed[int(grp.members[sel][const][dead[0]])]
+                impossible = f"the evidence on {names[a]!r} and the variables below it has probability zero"
+    if not impossible and len(kept):
+        dead = np.flatnonzero(~np.isfinite(unary).any(axis=1))
+        if dead.size:
+            impossible = (f"no state of {names[int(kept[dead[0]])]!r} is possible under the evidence on the "
+                          "variables below it")
     return CompiledModel(
         variables=names,
         kept=kept,
@@ -532,6 +575,7 @@ def compile_model(
         index=st.index,
         kept_pos=st.kept_pos,
         ab_pos=st.ab_pos,
+        impossible=impossible,
         **arrays,
     )
 

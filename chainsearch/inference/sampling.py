@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from chainsearch._utils import check_random_state
-from chainsearch.exceptions import InferenceError
+from chainsearch.exceptions import EvidenceError, InferenceError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.diagnostics import indicator_diagnostics
@@ -351,7 +351,9 @@ def sample(
     InferenceError
         On an unknown sampler or bad run lengths.
     EvidenceError
-        On unknown evidence variables or states.
+        On unknown evidence variables or states, and on evidence of probability zero (as
+        :func:`~chainsearch.inference.exact.exact_marginals` refuses it): found while compiling
+        (a factor zero at the observed states), or from the chains' last states.
 
     Examples
     --------
@@ -374,6 +376,9 @@ def sample(
     rng = check_random_state(seed)
     t0 = time.perf_counter()
     model = compile_model(g, evidence)
+    if model.impossible:
+        raise EvidenceError(f"evidence {dict(evidence or {})!r:.200}: it has probability zero under the model "
+                            f"({model.impossible})")
     kernel = _REGISTRY[sampler](model)
     state = kernel.init(rng, n_chains)
     if initial is not None:
@@ -401,6 +406,13 @@ def sample(
                 n_updates += info.n_updates
                 n_changes += info.n_changes
             draws[:, d] = state.x
+    if draws.size:
+        stuck = np.flatnonzero(~model.supported(draws[:, -1, :]))
+        if stuck.size:
+            raise EvidenceError(
+                f"evidence {dict(evidence or {})!r:.200}: {stuck.size} of {n_chains} chains ended in states of "
+                "probability zero: the evidence has probability zero under the model, or the sampler cannot reach "
+                "a state of positive probability from where the chains started")
     t2 = time.perf_counter()
     return SampleResult(
         variables=model.variables,

@@ -24,6 +24,31 @@ UNKNOWN, FREE, OCCUPIED = -1, 0, 100
 _MODES = ("trinary", "scale", "raw")
 
 
+def _shade(im) -> tuple[np.ndarray, np.ndarray]:
+    """How bright each pixel is, from 0.0 (black) to 1.0 (white), and its opacity, for every
+    kind of image map_server reads: grey of any depth (1, 8 or 16 bits) scaled by its largest
+    value, colour as the mean of its colour channels. (nav2's map_server also averages the
+    opacity into the shade in trinary mode, so that an opaque RGBA map reads darker than the
+    same RGB map; here an image reads the same whatever kind it is saved as.)"""
+    kind = im.mode
+    if kind == "P":
+        kind, im = ("RGBA", im.convert("RGBA")) if "transparency" in im.info else ("RGB", im.convert("RGB"))
+    if kind == "1":
+        return np.asarray(im, dtype=np.float64), np.ones(im.size[::-1])
+    if kind in ("L", "LA", "RGB", "RGBA"):
+        px = np.asarray(im, dtype=np.float64) / 255.0
+        if kind == "L":
+            return px, np.ones(px.shape)
+        colour, alpha = (px[..., :-1], px[..., -1]) if kind in ("LA", "RGBA") else (px, np.ones(px.shape[:2]))
+        return colour.mean(axis=-1) if colour.ndim == 3 else colour, alpha
+    if kind.startswith("I;16") or kind == "I":
+        px = np.asarray(im, dtype=np.float64)
+        if px.size and (px.min() < 0 or px.max() > 65535):
+            raise FormatError(f"expected 16-bit grey values in 0..65535, got {px.min():g}..{px.max():g}")
+        return px / 65535.0, np.ones(px.shape)
+    raise FormatError(f"image mode {im.mode!r}: expected 1-bit, 8- or 16-bit grey, RGB or RGBA (as map_server reads)")
+
+
 @dataclass(eq=False)
 class OccupancyGrid:
     """An occupancy grid with its metric frame.
@@ -157,10 +182,13 @@ class OccupancyGrid:
     def from_ros(cls, yaml_path: str | os.PathLike) -> "OccupancyGrid":
         """Read a ROS map_server map: a YAML file and the image it names (PGM, PNG, ...).
 
-        Follows map_server's rules: ``negate`` inverts pixels, ``occ = (255 - p) / 255``;
-        ``trinary`` gives 100 above ``occupied_thresh``, 0 below ``free_thresh``, else -1;
-        ``scale`` gives ``1 + 98 * (occ - free) / (occupied - free)`` in between; ``raw`` takes
-        the pixel value as the cell value. The image's top row becomes the map's last row.
+        Follows map_server's rules for every image kind it reads (1-bit, 8- and 16-bit grey,
+        RGB, RGBA, palette): each pixel's shade is its value over the largest its depth holds
+        (colour: the mean of the colour channels), ``occ = 1 - shade`` (``negate``: ``occ = shade``); ``trinary`` gives
+        100 above ``occupied_thresh``, 0 below ``free_thresh``, else -1; ``scale`` gives
+        ``1 + 98 * (occ - free) / (occupied - free)`` in between (-1 where a pixel is not
+        opaque); ``raw`` takes ``255 * shade`` as the cell value (-1 above 100). The image's top
+        row becomes the map's last row.
 
         Raises
         ------
@@ -218,24 +246,23 @@ class OccupancyGrid:
         try:
             with Image.open(img_path) as im:
                 im.load()
-                pixels = np.asarray(im.convert("L") if im.mode not in ("L", "I;16") else im)
+                shade, alpha = _shade(im)
         except FileNotFoundError:
             raise FormatError(f"{path}: field 'image': no such file {img_path.name!r}") from None
+        except FormatError as exc:
+            raise FormatError(f"{path}: field 'image': {img_path.name!r}: {exc}") from None
         except Exception as exc:  # PIL's UnidentifiedImageError and friends
             raise FormatError(f"{path}: field 'image': cannot read {img_path.name!r} ({exc})") from None
-        p = pixels.astype(np.float64)
-        if negate:
-            p = 255.0 - p
         if mode == "raw":
-            data = pixels.astype(np.int16)
+            data = np.rint((1.0 - shade if negate else shade) * 255.0).astype(np.int16)
             data = np.where(data > 100, -1, data)
         else:
-            occ = (255.0 - p) / 255.0
-            data = np.full(p.shape, UNKNOWN, dtype=np.int16)
+            occ = shade if negate else 1.0 - shade
+            data = np.full(shade.shape, UNKNOWN, dtype=np.int16)
             data[occ > occ_th] = OCCUPIED
             data[occ < free_th] = FREE
             if mode == "scale":
-                mid = (occ <= occ_th) & (occ >= free_th)
+                mid = (occ <= occ_th) & (occ >= free_th) & (alpha >= 1.0)
                 data[mid] = np.rint(1 + 98 * (occ[mid] - free_th) / (occ_th - free_th)).astype(np.int16)
         return cls(np.flipud(data).astype(np.int8), resolution, origin)
 

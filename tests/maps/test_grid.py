@@ -92,3 +92,52 @@ def test_trinary_write_refuses_probabilities_and_writes_nothing(tmp_path):
     with pytest.raises(cs.MapError, match="mode='raw'"):
         g.to_ros(tmp_path / "m.yaml")
     assert list(tmp_path.iterdir()) == []
+
+
+def _write_map(folder, pixels8, kind: str, *, mode: str = "trinary"):
+    """The 8-bit grey image ``pixels8`` saved as image kind ``kind``, and its map YAML."""
+    from PIL import Image
+
+    if kind == "L":
+        im = Image.fromarray(pixels8)
+    elif kind == "I;16":
+        im = Image.fromarray(pixels8.astype(np.uint16) * 257)
+    elif kind == "RGB":
+        im = Image.fromarray(np.repeat(pixels8[..., None], 3, axis=2))
+    elif kind == "RGBA":
+        im = Image.fromarray(np.dstack([pixels8] * 3 + [np.full_like(pixels8, 255)]))
+    elif kind == "1":
+        im = Image.fromarray(pixels8 > 127).convert("1")
+    else:
+        raise ValueError(kind)
+    name = f"map-{kind.replace(';', '')}.png"
+    im.save(folder / name)
+    yaml = folder / f"map-{kind.replace(';', '')}.yaml"
+    yaml.write_text(f"image: {name}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nmode: {mode}\nnegate: 0\n"
+                    "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    return yaml
+
+
+@pytest.mark.parametrize("kind", ["I;16", "RGB", "RGBA"])
+@pytest.mark.parametrize("mode", ["trinary", "scale"])
+def test_every_image_kind_is_classified_by_the_same_thresholds(tmp_path, kind, mode):
+    # the same shades as 8-bit grey, 16-bit grey, RGB and opaque RGBA give the same map
+    pixels = np.array([[0, 40, 89, 90, 120, 204, 205, 254, 255]] * 3, dtype=np.uint8)
+    want = OccupancyGrid.from_ros(_write_map(tmp_path, pixels, "L", mode=mode))
+    got = OccupancyGrid.from_ros(_write_map(tmp_path, pixels, kind, mode=mode))
+    np.testing.assert_array_equal(got.data, want.data)
+    values = set(np.unique(want.data).tolist())
+    assert values >= {-1, 0, 100} if mode == "trinary" else (values >= {0, 100} and len(values) > 3)
+
+
+def test_one_bit_and_sixteen_bit_images(tmp_path):
+    pixels = np.array([[0, 255, 0], [255, 255, 0]], dtype=np.uint8)
+    bits = OccupancyGrid.from_ros(_write_map(tmp_path, pixels, "1"))
+    np.testing.assert_array_equal(bits.data, np.flipud(np.where(pixels == 0, 100, 0)))
+    # a 16-bit mid grey is unknown, not occupied (it used to be read against 255)
+    from PIL import Image
+
+    Image.fromarray(np.full((2, 2), 32768, dtype=np.uint16)).save(tmp_path / "grey16.png")
+    (tmp_path / "grey16.yaml").write_text("image: grey16.png\nresolution: 0.1\norigin: [0, 0, 0]\n"
+                                         "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    assert (OccupancyGrid.from_ros(tmp_path / "grey16.yaml").data == -1).all()
