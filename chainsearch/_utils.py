@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path"]
+__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
+           "name_list", "check_number"]
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -63,6 +64,60 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             pass
         raise
     return path
+
+
+def name_list(names, what: str, error: type[Exception], *, known=None) -> tuple[str, ...]:
+    """``names`` as a tuple of distinct strings, or ``error`` naming ``what``.
+
+    A single string (which would iterate as its letters), a number or any other non-sequence
+    is refused rather than reinterpreted; with ``known``, so is a name not in it.
+
+    >>> name_list(["rain", "wet"], "variables", ValueError)
+    ('rain', 'wet')
+    >>> name_list("rain", "variables", ValueError)
+    Traceback (most recent call last):
+    ...
+    ValueError: variables: expected a sequence of names, got the single string 'rain' (write ['rain'])
+    """
+    if isinstance(names, (str, bytes)):
+        raise error(f"{what}: expected a sequence of names, got the single string {names!r} (write [{names!r}])")
+    if isinstance(names, dict) or not hasattr(names, "__iter__"):
+        raise error(f"{what}: expected a sequence of names, got {type(names).__name__} {names!r:.60}")
+    out = tuple(names)
+    bad = [n for n in out if not isinstance(n, str)]
+    if bad:
+        raise error(f"{what}: expected names (str), got {bad[:5]!r}")
+    twice = sorted({n for n in out if out.count(n) > 1})
+    if twice:
+        raise error(f"{what}: expected distinct names, got {twice} more than once")
+    if known is not None:
+        unknown = [n for n in out if n not in known]
+        if unknown:
+            listed = list(known)
+            shown = f"{listed[:12]} and {len(listed) - 12} more" if len(listed) > 12 else f"{listed}"
+            raise error(f"{what}: unknown {unknown[:5]}; expected names from {shown}")
+    return out
+
+
+def check_number(value, what: str, error: type[Exception], *, low: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a finite float at least ``low`` (above it with ``strict``), or ``error``.
+
+    >>> check_number(2, "pseudocount", ValueError)
+    2.0
+    >>> check_number("1", "pseudocount", ValueError)
+    Traceback (most recent call last):
+    ...
+    ValueError: pseudocount: expected a finite number of at least 0, got '1'
+    """
+    import math
+
+    rel = "above" if strict else "of at least"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise error(f"{what}: expected a finite number {rel} {low:g}, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or (v <= low if strict else v < low):
+        raise error(f"{what}: expected a finite number {rel} {low:g}, got {value!r}")
+    return v
 
 
 def check_output_path(path: str | os.PathLike, *, what: str = "output", append: bool = False) -> Path:

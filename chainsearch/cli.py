@@ -144,9 +144,7 @@ def _cmd_marginals(args: argparse.Namespace) -> int:
 
     g = load_model(args.model)
     evidence = _coerce_evidence(g, _parse_evidence(args.evidence))
-    m = exact_marginals(g, evidence=evidence)
-    if args.variables:
-        m = {v: m[v] for v in args.variables if v in m}
+    m = exact_marginals(g, evidence=evidence, variables=args.variables)
     print(f"model: {args.model}  ({g!r})")
     print(f"evidence: {evidence or 'none'}")
     print(format_marginals(g, m))

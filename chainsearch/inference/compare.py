@@ -6,6 +6,7 @@ from collections.abc import Hashable, Mapping, Sequence
 
 import numpy as np
 
+from chainsearch._utils import name_list
 from chainsearch.exceptions import InferenceError
 from chainsearch.inference.diagnostics import ess_bulk, rhat, tau_int
 from chainsearch.inference.exact import exact_marginals
@@ -93,10 +94,10 @@ def compare_samplers(
     """
     import pandas as pd
 
-    names = list(registered() if samplers is None else samplers)
-    unknown = [s for s in names if s not in registered()]
-    if unknown or not names:
-        raise InferenceError(f"samplers: expected names from {registered()}, got {names!r}")
+    names = list(registered() if samplers is None else name_list(samplers, "samplers", InferenceError,
+                                                                  known=registered()))
+    if not names:
+        raise InferenceError(f"samplers: expected names from {registered()}, got none")
     if (n_samples is None) == (budget_seconds is None):
         raise InferenceError(
             f"compare_samplers: give exactly one of n_samples and budget_seconds, got n_samples={n_samples!r}, "

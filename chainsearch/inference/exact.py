@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from chainsearch._utils import name_list
 from chainsearch.exceptions import EvidenceError, ModelError
 from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, all_marginals, eliminate
 from chainsearch.model.chain_graph import ChainGraph
@@ -193,10 +194,7 @@ def exact_marginals(
     array([0.3333, 0.6667])
     """
     ev = check_evidence(g, evidence)
-    names = g.variables if variables is None else tuple(variables)
-    for v in names:
-        if v not in g:
-            raise EvidenceError(f"variables: unknown variable {v!r}")
+    names = g.variables if variables is None else name_list(variables, "variables", EvidenceError, known=dict.fromkeys(g.variables))
     _joint(g, [], ev, max_factor_size)  # raises once on impossible evidence or an empty model
     free = [v for v in names if v not in ev]
     if len(free) > 2:
@@ -228,12 +226,7 @@ def exact_joint(
     Observed variables among ``variables`` keep an axis, one-hot on the observed state.
     """
     ev = check_evidence(g, evidence)
-    variables = tuple(variables)
-    if len(set(variables)) != len(variables):
-        raise EvidenceError(f"variables: expected distinct names, got {list(variables)}")
-    for v in variables:
-        if v not in g:
-            raise EvidenceError(f"variables: unknown variable {v!r}")
+    variables = name_list(variables, "variables", EvidenceError, known=dict.fromkeys(g.variables))
     free = [v for v in variables if v not in ev]
     table, _ = _joint(g, free, ev, max_factor_size)
     shape = [g.cardinality(v) for v in variables]

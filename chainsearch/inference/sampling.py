@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from chainsearch._utils import check_random_state
+from chainsearch._utils import check_random_state, name_list
 from chainsearch.exceptions import EvidenceError, InferenceError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel, compile_model
@@ -162,7 +162,7 @@ class SampleResult:
         anchor. Observed variables: one-hot.
         """
         m = self.model
-        names = self.variables if variables is None else tuple(variables)
+        names = self.variables if variables is None else name_list(variables, "marginals", InferenceError)
         index = self._index()
         unknown = [v for v in names if v not in index]
         if unknown:
@@ -266,7 +266,7 @@ class SampleResult:
         """Monte Carlo standard error of each marginal's entries (NaN where a state never varies)."""
         from chainsearch.inference.diagnostics import mcse_of_mean
 
-        names = self.variables if variables is None else tuple(variables)
+        names = self.variables if variables is None else name_list(variables, "marginals", InferenceError)
         return {v: mcse_of_mean(self._series(v)) for v in names}
 
     def __repr__(self) -> str:

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from chainsearch._utils import check_number
 from chainsearch.exceptions import DataError
 from chainsearch.model.chain_graph import ChainGraph
 
@@ -88,8 +89,7 @@ def fit_counts(
         raise DataError(f"fit_counts: expected a pandas DataFrame, got {type(data).__name__}")
     if len(data) == 0:
         raise DataError("fit_counts: the data table is empty")
-    if not (np.isfinite(pseudocount) and pseudocount >= 0):
-        raise DataError(f"fit_counts: pseudocount must be finite and >= 0, got {pseudocount!r}")
+    pseudocount = check_number(pseudocount, "fit_counts: pseudocount", DataError)
     if weights is None:
         w = np.ones(len(data))
     elif isinstance(weights, str):

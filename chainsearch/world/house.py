@@ -240,6 +240,18 @@ class House:
             ]
         except (KeyError, TypeError, ValueError) as exc:
             raise FormatError(f"{source}: malformed house spec ({type(exc).__name__}: {exc})") from None
+        for i, r in enumerate(rooms):
+            if len(r.polygon) < 3 or not np.isfinite(r.polygon).all():
+                raise FormatError(f"{source}: rooms[{i}] ({r.category}): expected at least 3 finite corners, "
+                                  f"got {r.polygon!r}")
+        for i, w in enumerate(walls):
+            if not np.isfinite(w).all():
+                raise FormatError(f"{source}: walls[{i}]: expected finite corners, got {w!r}")
+        for i, o in enumerate(objects):
+            if not (np.isfinite([o.x, o.y, o.z, o.yaw]).all() and len(o.size) == 3 and np.isfinite(o.size).all()
+                    and min(o.size) > 0):
+                raise FormatError(f"{source}: objects[{i}] ({o.name}): expected finite x, y, z, yaw and three "
+                                  f"positive sizes, got x={o.x}, y={o.y}, z={o.z}, yaw={o.yaw}, size={o.size}")
         return cls(str(doc.get("name", "house")), rooms, walls, doors, objects, doc.get("structure"))
 
     def save(self, path: str | os.PathLike) -> Path:
