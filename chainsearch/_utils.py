@@ -39,9 +39,11 @@ def check_random_state(seed: int | np.random.Generator | None) -> np.random.Gene
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically: to a temporary file beside it, then rename.
 
-    A reader never sees half a file, and a failed write leaves the old file untouched.
+    A reader never sees half a file, and a failed write leaves the old file untouched; a path
+    that cannot be written raises :class:`~chainsearch.exceptions.OutputError`
+    (:func:`check_output_path`) before anything is written.
     """
-    path = Path(path)
+    path = check_output_path(path, what="file")
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
     try:
         # mkstemp makes the file private (0600); give it the mode an ordinary open() would

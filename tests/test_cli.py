@@ -48,3 +48,65 @@ def test_atomic_writes_leave_ordinary_permissions_and_no_temporary_files(tmp_pat
     atomic_write_text(path, "two")
     assert os.stat(path).st_mode & 0o777 == 0o600 and path.read_text() == "two"
     assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def _bad_lines(tmp_path):
+    model = str(dataset_path("models", "two-viewpoints.yaml"))
+    house = str(dataset_path("houses", "eval", "eval-s1-00.json"))
+    pairs = str(dataset_path("pairs", "example-pairs.csv"))
+    (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
+    return [
+        ["marginals", model, "-e", "V1"],  # no '='
+        ["marginals", model, "-e", "V1=kitchen", "V1=bathroom"],  # one variable, two states
+        ["marginals", model, "-v", "V9"],  # an unknown query variable
+        ["compare-samplers", model, "-n", "0"],
+        ["compare-samplers", model, "-n", "ten"],
+        ["compare-samplers", model, "-s", "gibs", "-n", "10"],
+        ["compare-samplers", model, "--chains", "-1", "-n", "10"],
+        ["fit", pairs, "-o", str(tmp_path / "no" / "params.json")],  # a missing output folder
+        ["fit", str(tmp_path / "bad.csv"), "-o", str(tmp_path / "p.json")],
+        ["fit", pairs, "-o", str(tmp_path / "p.json"), "--pseudocount", "nan"],
+        ["show", str(tmp_path / "missing.json")],
+        ["nodemap", str(tmp_path / "missing.yaml")],
+        ["nodemap", model, "-o", str(tmp_path / "no" / "map.png")],
+        ["search", "--house", house, "--target", "sofa", "--plot", str(tmp_path / "no" / "s.png")],
+        ["search", "--house", house, "--target", "sofa", "--time-limit", "-5"],
+        ["search", "--house", house, "--target", "sofa", "--method", "teleport"],
+        ["search", "--house", "eval-s9-99", "--target", "sofa"],
+        ["rerun", "--house", "eval-s1-00", "--trial", "-1"],
+        ["experiment", "--houses", house, "--methods", ""],
+        ["experiment", "--houses", house, "--methods", "random,random"],
+        ["experiment", "--houses", house, "--methods", "random,,coverage"],
+        ["experiment", "--houses", house, "--jobs", "0"],
+        ["experiment", "--houses", house, "--jobs", "two"],
+        ["experiment", "--houses", house, "--trials", "0"],
+        ["experiment", "--houses", house, "-o", str(tmp_path / "no" / "t.parquet")],
+        ["experiment", "--houses", house, "--figure", str(tmp_path)],  # a folder, not a file
+        ["experiment", "--houses", house, "--checkpoint", str(tmp_path / "no" / "c.jsonl")],
+        ["experiment", "--houses", str(tmp_path / "missing.json")],
+        ["demo", "--plot", str(tmp_path / "no" / "demo.png")],
+    ]
+
+
+def test_no_command_prints_a_traceback_for_bad_input(capsys, tmp_path):
+    for line in _bad_lines(tmp_path):
+        try:
+            code = main(line)
+        except SystemExit as exc:  # argparse's own refusal: usage and the message
+            code = exc.code
+        err = capsys.readouterr().err
+        assert code == 2, line
+        assert "Traceback" not in err and "error" in err, (line, err)
+    assert not (tmp_path / "p.json").exists() and not (tmp_path / "no").exists()
+
+
+def test_rerun_replays_one_trial_of_the_experiment(capsys):
+    from chainsearch.experiments import rerun
+
+    assert main(["rerun", "--house", "eval-s1-00", "--trial", "3", "--method", "random", "--time-limit", "30",
+                 "-q"]) == 0
+    out = capsys.readouterr().out
+    house = cs.world.House.load(dataset_path("houses", "eval", "eval-s1-00.json"))
+    r = rerun(house, 3, method="random", time_limit=30)
+    assert f"{r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m" in out
+    assert "ray casting: " in out and "trimesh" in out

@@ -368,6 +368,10 @@ def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = N
 
     Saved atomically to ``path`` (PNG) when given. Returns the figure.
     """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
     import io
 
     import matplotlib

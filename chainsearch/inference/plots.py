@@ -44,6 +44,10 @@ def plot_sampler_comparison(
     -------
     matplotlib.figure.Figure
     """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
     import matplotlib
 
     if path is not None:

@@ -47,6 +47,10 @@ def plot_node_map(grid: OccupancyGrid, node_map, ax=None, *, path=None, crop: bo
     -------
     matplotlib Axes
     """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
     import matplotlib
 
     if path is not None and ax is None:

@@ -14,6 +14,10 @@ def plot_trial(house, result, *, path=None):
 
     Saved atomically to ``path`` (PNG) when given. Returns the figure.
     """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
     import matplotlib
 
     if path is not None:

@@ -20,6 +20,10 @@ def plot_house(house, ax=None, *, labels: bool = True, poses=None, camera=None, 
     ``poses`` ((k, 3) x, y, yaw) are drawn as arrows; with ``camera`` their view fans too.
     Saved atomically to ``path`` (PNG) when given. Returns the Axes.
     """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
     import matplotlib
 
     if path is not None and ax is None:

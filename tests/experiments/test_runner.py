@@ -115,3 +115,82 @@ def test_the_time_histograms_are_drawn(tmp_path, houses):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [ax.get_title().split(":")[0] for ax in fig.axes] == ["oracle", "random"]
     assert np.isclose(sum(p.get_height() for p in fig.axes[1].patches), 2)
+
+
+def test_a_checkpoint_of_other_settings_is_refused_and_left_as_it_was(tmp_path, houses):
+    ck = tmp_path / "trials.jsonl"
+    run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
+    before = ck.read_text()
+    for other in ({"time_limit": 30}, {"step": 0.25}, {"params": cs.search.default_parameters().merge(
+            cs.search.default_parameters())}):
+        kwargs = {"time_limit": 20, **other}
+        with pytest.raises(cs.DataError, match="other settings than this run's"):
+            run(houses[:1], methods=["random"], n_trials=1, seed=0, progress=False, checkpoint=ck, **kwargs)
+        assert ck.read_text() == before
+    # the same settings reuse the row; a row from an older chainsearch (no settings) is refused
+    again = run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
+    assert ck.read_text() == before and len(again) == 1
+    row = json.loads(before)
+    del row["settings"]
+    ck.write_text(json.dumps(row) + "\n")
+    with pytest.raises(cs.DataError, match="lacks \\['settings'\\]"):
+        run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
+
+
+def test_a_repeated_row_is_counted_once_and_the_file_repaired(tmp_path, houses):
+    ck = tmp_path / "trials.jsonl"
+    first = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
+    lines = ck.read_text().splitlines()
+    ck.write_text("\n".join(lines + lines[:1]) + "\n\n")  # two runs appended the same trial
+    assert len(load_checkpoint(ck)) == 2
+    again = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
+    assert len(again) == 2 and summary(again).loc["oracle", "trials"] == 2
+    assert ck.read_text().splitlines() == lines
+    pd.testing.assert_frame_equal(first.drop(columns="compute_s"), again.drop(columns="compute_s"))
+
+
+def test_ctrl_c_keeps_the_finished_trials(tmp_path, houses, monkeypatch, capsys):
+    from chainsearch.cli import main
+    from chainsearch.experiments import runner
+
+    real, calls = runner._one, []
+
+    def one_then_interrupt(*args):
+        calls.append(1)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(runner, "_one", one_then_interrupt)
+    spec = houses[0].save(tmp_path / "h.json")
+    ck = tmp_path / "trials.jsonl"
+    code = main(["experiment", "--houses", str(spec), "--methods", "oracle", "--trials", "3", "--checkpoint", str(ck)])
+    err = capsys.readouterr().err
+    assert code == 130
+    assert "chainsearch: interrupted (the finished trials are kept in the checkpoint)" in err
+    assert "Traceback" not in err
+    assert len(load_checkpoint(ck)) == 1
+
+
+def test_outputs_are_checked_before_any_trial_runs(tmp_path, houses):
+    with pytest.raises(cs.OutputError, match="checkpoint .*its folder .* does not exist"):
+        run(houses, methods=["oracle"], n_trials=1, progress=False, checkpoint=tmp_path / "no" / "c.jsonl")
+    with pytest.raises(cs.OutputError, match="figure .*: expected a file name, got a folder"):
+        plot_times(pd.DataFrame(columns=COLUMNS), path=tmp_path)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"methods": "random"}, "non-empty sequence"),
+    ({"methods": []}, "non-empty sequence"),
+    ({"methods": ["random", "random"]}, "more than once"),
+    ({"n_trials": 1.5}, "n_trials"),
+    ({"n_jobs": 0}, "n_jobs"),
+    ({"time_limit": float("nan")}, "time_limit"),
+    ({"time_limit": -1}, "time_limit"),
+    ({"seed": -3}, "seed"),
+    ({"seed": "0"}, "seed"),
+])
+def test_bad_run_arguments_are_refused_naming_the_argument(houses, kwargs, match):
+    args = {"methods": ["oracle"], "n_trials": 1, "progress": False, **kwargs}
+    with pytest.raises(cs.ChainsearchError, match=match):
+        run(houses, **args)

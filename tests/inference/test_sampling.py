@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import chainsearch as cs
 from chainsearch.inference import suwa_todo
 from chainsearch.inference.compile import compile_model
-from tests.strategies import chain_graphs, evidence_for
+from tests.strategies import brute_force_marginals, chain_graphs, evidence_for
 
 
 def two_views() -> cs.ChainGraph:
@@ -203,3 +203,40 @@ def test_suwa_todo_never_repeats_a_free_variable_when_no_weight_dominates():
     d = r.kept_draws[:, :, 0]
     assert (d[:, 1:] != d[:, :-1]).all()
     np.testing.assert_allclose(r.marginals()["x"], np.array([1.0, 2.0, 3.0, 2.5, 1.5]) / 10, atol=1e-6)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(data=st.data())
+def test_every_sampler_refuses_evidence_of_probability_zero(data):
+    # as exact inference does: never marginals made up from impossible evidence; the model is
+    # left as it was
+    g = data.draw(chain_graphs(max_variables=5, max_states=3, zeros=True))
+    evidence = data.draw(evidence_for(g, max_size=3))
+    _, p_e = brute_force_marginals(g, evidence)
+    assume(np.isfinite(p_e) and p_e == 0.0)
+    before = g.copy()
+    with pytest.raises(cs.EvidenceError):
+        cs.exact_marginals(g, evidence=evidence)
+    for name in cs.samplers():
+        with pytest.raises(cs.EvidenceError, match="probability zero") as info:
+            cs.sample(g, evidence=evidence, sampler=name, n_samples=30, burn_in=10, n_chains=2, seed=0)
+        assert repr(evidence)[:40] in str(info.value)
+    assert g == before
+    g.validate()
+
+
+def test_impossible_evidence_names_what_makes_it_impossible():
+    g = cs.ChainGraph()
+    g.add_variable("rain", ["no", "yes"])
+    g.add_variable("wet", ["no", "yes"])
+    g.add_variable("a", ["0", "1"])
+    g.add_variable("b", ["0", "1"])
+    g.add_cpd("rain", table=[0.8, 0.2])
+    g.add_cpd("wet", parents=["rain"], table=[[1.0, 0.0], [0.2, 0.8]])
+    g.add_potential(["a", "b"], [[1.0, 0.0], [0.0, 1.0]])
+    for ev, match in (({"rain": "no", "wet": "yes"}, "the evidence on 'rain' and the variables below it"),
+                      ({"a": "0", "b": "1"}, r"the factor over \['a', 'b'\] is zero")):
+        with pytest.raises(cs.EvidenceError, match=match):
+            cs.sample(g, evidence=ev, n_samples=10, seed=0)
+    assert cs.sample(g, evidence={"a": "1"}, n_samples=50, seed=0).marginals(["b"])["b"][1] == 1.0
