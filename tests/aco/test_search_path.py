@@ -2,7 +2,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from chainsearch import aco
@@ -204,8 +204,10 @@ def test_a_beam_completes_a_prefix_into_a_valid_path(seed, cut, rank):
 def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, objective, rank, lam, leftover, zob):
     """The beam of :func:`K.beam_path` as its docstring states it, in plain Python: children in
     the order of their parents and neighbour lists, a stable sort by rank, one partial path per
-    (set of keyed viewpoints visited, end), at most ``per_end`` per end, ``width`` kept; the best
-    complete path."""
+    (set of keyed viewpoints visited, end), at most ``per_end`` per end, ``width`` kept. Returns
+    the complete paths that score best, within a relative 1e-9: with tied values and times, equally
+    good paths' scores differ only in rounding, which the kernel's and numpy's sums order
+    differently."""
     mass = values.sum()
     p = list(prefix)
     t = sum(times[a, b] for a, b in zip(p[:-1], p[1:]))
@@ -235,8 +237,9 @@ def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, ob
             beam.append(kid)
             if len(beam) == width:
                 break
-    scores = [_score(np.array([b[0]]), values, times, True, objective, leftover)[0][0] for b in beam]
-    return beam[int(np.argmax(scores))][0]
+    scores = np.array([_score(np.array([b[0]]), values, times, True, objective, leftover)[0][0] for b in beam])
+    top = scores.max()
+    return [b[0] for b, sc in zip(beam, scores) if sc >= top - 1e-9 * max(1.0, abs(top))]
 
 
 @settings(max_examples=40, deadline=None)
@@ -261,7 +264,7 @@ def test_the_compiled_beam_is_the_plain_beam(seed, n, width, per_end, rank, cut,
                       rank, 0.5, True, values.sum(), 3.0, zob)
     want = reference_beam(values, times, nb, blocked, prefix.tolist(), steps, width, per_end, objective, rank, 0.5,
                           3.0, zob)
-    assert out[out >= 0].tolist() == want
+    assert out[out >= 0].tolist() in want
 
 
 @pytest.mark.parametrize("objective", ["ratio", "best-prefix", "expected-time"])
@@ -332,6 +335,7 @@ def test_candidate_lists_drop_self_moves_and_repeats_and_keep_the_order():
     assert rows == [[2, 1], [0], [], [0, 1]]
 
 
+@example(seed=0, n=97, width=7, per_end=1, rank=2, cut=0, unkeyed=0.0, ties=True)  # paths tied up to rounding
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), k=st.integers(1, 6), steps=st.integers(1, 8))
 def test_the_compiled_trail_update_is_eq5_on_the_candidates(seed, k, steps):
