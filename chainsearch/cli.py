@@ -25,46 +25,29 @@ def _parse_evidence(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
-
-
-def _jobs(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer or -1 (all cores), got {text!r}") from None
-    if v < 1 and v != -1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer or -1 (all cores), got {text!r}")
-    return v
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return v
-
-
-def _positive_float(text: str) -> float:
+def _number_arg(kind: type, *, low: float, strict: bool, also: tuple = (), what: str):
+    """An argparse ``type`` that reads ``kind`` and refuses values below ``low`` (or at it, with
+    ``strict``) other than those in ``also``, and non-finite numbers, naming ``what`` it expected."""
     import math
 
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {text!r}")
-    return v
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if v in also:
+            return v
+        if not math.isfinite(v) or v < low or (strict and v == low):
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
+
+    return parse
+
+
+_positive_int = _number_arg(int, low=1, strict=False, what="a positive integer")
+_non_negative_int = _number_arg(int, low=0, strict=False, what="a non-negative integer")
+_jobs = _number_arg(int, low=1, strict=False, also=(-1,), what="a positive integer or -1 (all cores)")
+_positive_float = _number_arg(float, low=0.0, strict=True, what="a finite positive number")
 
 
 def _methods(text: str) -> list[str]:

@@ -21,7 +21,7 @@ import networkx as nx
 import numpy as np
 
 from chainsearch import aco
-from chainsearch._utils import check_random_state
+from chainsearch._utils import check_number, check_random_state
 from chainsearch.exceptions import ChainsearchError, MapError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
@@ -656,12 +656,7 @@ def check_options(method: str, names) -> None:
 
 def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:
     """``value`` as a finite float above ``low`` (or at least, without ``strict``), else a WorldError."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise WorldError(f"{name}: expected a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or (v <= low if strict else v < low):
-        raise WorldError(f"{name}: expected a finite number {'above' if strict else 'of at least'} {low:g}, got {value!r}")
-    return v
+    return check_number(value, name, WorldError, low=low, strict=strict)
 
 
 def check_time_limit(time_limit) -> float:
