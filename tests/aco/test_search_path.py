@@ -242,6 +242,7 @@ def reference_beam(values, times, nb, blocked, prefix, steps, width, per_end, ob
     return [b[0] for b, sc in zip(beam, scores) if sc >= top - 1e-9 * max(1.0, abs(top))]
 
 
+@example(seed=0, n=97, width=7, per_end=1, rank=2, cut=0, unkeyed=0.0, ties=True)  # paths tied up to rounding
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(60, 140), width=st.integers(1, 24), per_end=st.integers(1, 4),
        rank=st.sampled_from([0, 2]), cut=st.integers(0, 3), unkeyed=st.sampled_from([0.0, 0.5, 0.9]),
@@ -335,7 +336,6 @@ def test_candidate_lists_drop_self_moves_and_repeats_and_keep_the_order():
     assert rows == [[2, 1], [0], [], [0, 1]]
 
 
-@example(seed=0, n=97, width=7, per_end=1, rank=2, cut=0, unkeyed=0.0, ties=True)  # paths tied up to rounding
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10_000), k=st.integers(1, 6), steps=st.integers(1, 8))
 def test_the_compiled_trail_update_is_eq5_on_the_candidates(seed, k, steps):

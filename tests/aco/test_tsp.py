@@ -102,7 +102,7 @@ def test_bad_tsplib_files(tmp_path):
         aco.read_tsplib(tmp_path / "b.tsp")
 
 
-def test_nothing_under_aco_imports_other_chainsearch_code():
+def test_nothing_under_aco_imports_other_chainsearch_code_but_the_exception_base():
     root = Path(aco.__file__).parent
     for path in root.glob("*.py"):
         tree = ast.parse(path.read_text())
@@ -112,11 +112,14 @@ def test_nothing_under_aco_imports_other_chainsearch_code():
             elif isinstance(node, ast.Import):
                 for alias in node.names:
                     assert not alias.name.startswith("chainsearch") or alias.name.startswith("chainsearch.aco"), path
+                    assert alias.name != "chainsearch.exceptions" or path.name == "_common.py", path
                 continue
             else:
                 continue
             if node.level == 0 and mod.startswith("chainsearch"):
-                assert mod.startswith("chainsearch.aco"), f"{path.name} imports {mod}"
+                # the exception base (which imports nothing), so that ACOError is a ChainsearchError
+                assert mod.startswith("chainsearch.aco") or (mod == "chainsearch.exceptions" and path.name == "_common.py"), \
+                    f"{path.name} imports {mod}"
             assert mod.split(".")[0] in {"chainsearch", "numpy", "numba", "__future__", "time", "os", "pathlib", "collections", "typing"}, f"{path.name} imports {mod}"
 
 
