@@ -92,7 +92,8 @@ def brute_force_joint(g: cs.ChainGraph) -> np.ndarray:
         # Z depends only on the parents; summing the component's axes of the broadcast product
         # leaves it as a function of the other axes, constant in the non-parents.
         z = prod.sum(axis=comp_axes, keepdims=True)
-        joint = joint * prod / z
+        with np.errstate(invalid="ignore", divide="ignore"):  # Z = 0: a parent state the model rules out
+            joint = joint * prod / z
     return joint
 
 

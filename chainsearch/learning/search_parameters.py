@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import atomic_write_text, read_document
+from chainsearch._utils import atomic_write_text, name_list, read_document
 from chainsearch.exceptions import DataError, FormatError
 from chainsearch.learning.pairs import read_pairs, validate_pairs
 
@@ -326,6 +326,8 @@ def fit_search_parameters(
     DataError
         If the data does not follow the schema.
     """
+    rooms = name_list(rooms, "rooms", DataError) if rooms is not None else None
+    categories = name_list(categories, "categories", DataError) if categories is not None else None
     if isinstance(pairs, (str, os.PathLike)):
         df = read_pairs(pairs, rooms=rooms, categories=categories)
     else:
@@ -334,12 +336,12 @@ def fit_search_parameters(
         raise DataError(f"pseudocount: expected a finite number >= 0, got {pseudocount!r}")
     objects = df["objects"].tolist()
     detections = df["detections"].tolist()
-    room_names = tuple(rooms) if rooms is not None else tuple(sorted(df["room"].unique()))
+    room_names = rooms if rooms is not None else tuple(sorted(df["room"].unique()))
     if categories is None:
         seen = set(itertools.chain.from_iterable(objects)) | set(itertools.chain.from_iterable(detections))
         cat_names = tuple(sorted(seen))
     else:
-        cat_names = tuple(categories)
+        cat_names = categories
     R = len(room_names)
     room_code = pd.Categorical(df["room"], categories=list(room_names)).codes.astype(np.int64)
     obj = _multi_hot(objects, cat_names)

@@ -187,3 +187,13 @@ def test_fit_and_show_commands(tmp_path, capsys):
     out.write_text(out.read_text().replace('"pseudocount": 2.0', '"pseudocount": 3.0'))
     assert main(["show", str(out)]) == 2
     assert "checksum mismatch" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kwargs", [{"rooms": "kitchen"}, {"categories": "mug"}, {"rooms": ["kitchen", "kitchen"]},
+                                    {"categories": 3}])
+def test_a_vocabulary_given_as_one_string_or_a_number_is_refused(kwargs):
+    from chainsearch._datasets import dataset_path
+
+    name = next(iter(kwargs))
+    with pytest.raises(cs.DataError, match=f"^{name}: expected"):
+        cs.fit_search_parameters(dataset_path("pairs", "example-pairs.csv"), **kwargs)
