@@ -8,6 +8,11 @@ distance difference where both hit the same instance (target: no differing ray, 
 1e-4 m).
 
 Run: ``.venv/bin/python benchmarks/backends.py [poses per house]``.
+
+With ``--table RESULTS.parquet``, it reruns trials of a published table under the numpy backend
+instead (``--houses`` of its houses, evenly spread, one trial per house and method, the trial
+number cycling with the house, 2 jobs) and prints how many give the table's row exactly (found,
+time, area, path length, replans).
 """
 
 from __future__ import annotations
@@ -49,8 +54,59 @@ class Twin:
         return da, ia
 
 
+def rerun_table(path: str, methods: list[str] | None, jobs: int, n_houses: int, time_limit: float) -> None:
+    import pandas as pd
+    from joblib import Parallel, delayed
+
+    from chainsearch.experiments import rerun
+
+    df = pd.read_parquet(path)
+    methods = methods or [m for m in dict.fromkeys(df["method"]) if m != "oracle"]
+    names = list(dict.fromkeys(df["house"]))
+    names = names[:: max(1, len(names) // n_houses)][:n_houses]
+    picks = [(h, k % int(df["trial"].max() + 1), m) for k, h in enumerate(names) for m in methods]
+    limit = time_limit
+    print(f"{len(picks)} trials of {path} rerun under the numpy backend (table: {df['backend'].iloc[0]}), "
+          f"time limit {limit:.0f} s, {jobs} jobs")
+
+    def one(h, k, m):
+        house = cs.world.House.load(dataset_path("houses", "eval", f"{h}.json"))
+        r = rerun(house, k, method=m, time_limit=limit, backend="numpy")
+        return h, k, m, (bool(r.found), r.time_s, r.area_m2, r.path_length_m, int(r.replans))
+
+    t0 = time.perf_counter()
+    out = Parallel(n_jobs=jobs)(delayed(one)(h, k, m) for h, k, m in picks)
+    rows = df.set_index(["house", "trial", "method"])
+    same = {m: [0, 0] for m in methods}
+    for h, k, m, got in out:
+        r = rows.loc[(h, k, m)]
+        want = (bool(r["found"]), r["time_s"], r["area_m2"], r["path_length_m"], int(r["replans"]))
+        same[m][0] += got == want
+        same[m][1] += 1
+        if got != want:
+            print(f"  differs: {h} trial {k} {m}: table {want}, numpy {got}")
+    print(f"{'method':<14}{'trials':>8}{'identical':>11}")
+    for m, (n_same, n) in same.items():
+        print(f"{m:<14}{n:>8}{n_same:>11}")
+    print(f"{time.perf_counter() - t0:.0f} s")
+
+
 def main() -> None:
-    per_house = int(sys.argv[1]) if len(sys.argv) > 1 else 4
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("per_house", nargs="?", type=int, default=4, help="free poses per house (default 4)")
+    ap.add_argument("--table", default=None, metavar="RESULTS.parquet", help="rerun this table's trials instead")
+    ap.add_argument("--methods", default=None, help="with --table: comma-separated (default: all but the oracle)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--houses", type=int, default=20, help="with --table: this many of its houses, evenly spread")
+    ap.add_argument("--time-limit", type=float, default=600.0, help="with --table: the table's time limit")
+    args = ap.parse_args()
+    if args.table:
+        rerun_table(args.table, args.methods.split(",") if args.methods else None, args.jobs, args.houses,
+                    args.time_limit)
+        return
+    per_house = args.per_house
     names = sorted(dataset_path("houses", "eval").glob("*.json"))
     lidar, camera = Lidar(), Camera()
     totals: dict[str, list] = {}
