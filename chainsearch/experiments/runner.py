@@ -29,7 +29,8 @@ PHASES = ("map", "model", "inference", "value", "plan")
 
 #: The columns of a result table, in order (``SPL`` is added when the oracle ran). ``backend``
 #: and ``versions`` record how each row was computed (:func:`chainsearch.world.geometry.provenance`);
-#: ``settings`` is a digest of everything besides the trial itself that decides its result.
+#: ``settings`` is a digest of everything besides the trial itself that decides its result: the
+#: run's settings, then (after a dash) the house's content.
 COLUMNS = ["house", "trial", "target", "start", "seed", "method", "found", "time_s", "area_m2", "path_length_m",
            "replans", "compute_s", *(f"{p}_s" for p in PHASES), "backend", "versions", "settings"]
 
@@ -227,8 +228,9 @@ def run(
     checkpoint : path, optional
         A JSON-lines file: finished trials are appended as they arrive, and trials already in
         it are not run again. Each row carries a digest of the run's settings (``settings``:
-        time limit, method options, parameters, robot and sensor settings); a checkpoint with
-        rows of other settings is refused, a repeated row counted once.
+        time limit, method options, parameters, robot and sensor settings, and the house's
+        content); a checkpoint with rows of other settings is refused, a repeated row counted
+        once, a torn last line dropped.
     params : SearchParameters, optional
         The model's parameters (default: the shipped ones).
     backend : {'embree', 'numpy'}, optional
@@ -285,20 +287,27 @@ def run(
         check_output_path(checkpoint, what="checkpoint", append=True)
     params = params if params is not None else default_parameters()
     defaults = inspect.signature(run_trial).parameters
-    settings = _digest(_settings(time_limit, dict(options), params, {k: defaults[k].default for k in _TRIAL_SETTINGS}))
+    base = _digest(_settings(time_limit, dict(options), params, {k: defaults[k].default for k in _TRIAL_SETTINGS}))
     root = root_seed(seed)
     plans = plan_trials(houses, n_trials, root)
     docs = {h.name: h.to_dict() for h in houses}
+    settings = {name: f"{base}-{_digest(doc)}" for name, doc in docs.items()}
     wanted = {_row_key({**p, "method": m}) for p in plans for m in methods}
     done = load_checkpoint(checkpoint) if checkpoint is not None else pd.DataFrame(columns=COLUMNS)
-    # rows computed with other settings (time limit, options, parameters, robot, sensors) would
-    # mix two runs in one table: refuse the file rather than guess which rows belong
-    foreign = done[(done["settings"] != settings)] if len(done) else done
-    if len(foreign):
-        r = foreign.iloc[0]
-        raise DataError(f"checkpoint {checkpoint}: {len(foreign)} of its {len(done)} rows were computed with other "
-                        f"settings than this run's (time limit, method options, parameters, robot or sensors; first: "
-                        f"{r['house']} trial {r['trial']} {r['method']}); give this run a checkpoint file of its own")
+    # rows computed with other settings (time limit, options, parameters, robot, sensors) or in
+    # a house of the same name with other content would mix two runs in one table: refuse the
+    # file rather than guess which rows belong
+    if len(done):
+        run_part = done["settings"].astype(str).str.split("-").str[0]
+        house_ok = [settings.get(h, s) == s for h, s in zip(done["house"], done["settings"])]
+        foreign = done[(run_part != base).to_numpy() | ~np.array(house_ok)]
+        if len(foreign):
+            r = foreign.iloc[0]
+            why = ("the house's content differs" if str(r["settings"]).split("-")[0] == base else
+                   "time limit, method options, parameters, robot or sensors")
+            raise DataError(f"checkpoint {checkpoint}: {len(foreign)} of its {len(done)} rows were computed with "
+                            f"other settings than this run's ({why}; first: {r['house']} trial {r['trial']} "
+                            f"{r['method']}); give this run a checkpoint file of its own")
     # a checkpoint may hold other trials (a larger run, another seed): keep only this run's
     rows = [r for r in done.to_dict("records") if _row_key(r) in wanted]
     have = {_row_key(r) for r in rows}
@@ -312,7 +321,8 @@ def run(
     out = open(checkpoint, "a") if checkpoint is not None else None
     try:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-            delayed(_one)(doc, m, p, time_limit, options, params, backend, settings) for doc, m, p in jobs)
+            delayed(_one)(doc, m, p, time_limit, options, params, backend, settings[p["house"]])
+            for doc, m, p in jobs)
         for row in results:
             rows.append(row)
             if out is not None:

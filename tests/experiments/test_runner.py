@@ -194,3 +194,15 @@ def test_bad_run_arguments_are_refused_naming_the_argument(houses, kwargs, match
     args = {"methods": ["oracle"], "n_trials": 1, "progress": False, **kwargs}
     with pytest.raises(cs.ChainsearchError, match=match):
         run(houses, **args)
+
+
+def test_a_house_changed_under_the_same_name_does_not_reuse_its_rows(tmp_path, houses):
+    import dataclasses
+
+    ck = tmp_path / "trials.jsonl"
+    run(houses[:1], methods=["oracle"], n_trials=1, seed=0, progress=False, checkpoint=ck)
+    house = houses[0]
+    moved = dataclasses.replace(house, objects=[dataclasses.replace(o, x=o.x + 0.01) if o.kind == "object" else o
+                                                for o in house.objects], _world=None)
+    with pytest.raises(cs.DataError, match="the house's content differs"):
+        run([moved], methods=["oracle"], n_trials=1, seed=0, progress=False, checkpoint=ck)
