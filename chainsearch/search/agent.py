@@ -32,7 +32,7 @@ from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_va
 from chainsearch.world.geometry import BACKENDS
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor, true_grid
-from chainsearch.world.training import is_free, sample_free_pose
+from chainsearch.world.training import clear_of_floor_objects, is_free, sample_free_pose
 
 __all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_parameters"]
 
@@ -675,9 +675,9 @@ def check_start(house, start, *, clearance: float) -> tuple[float, float, float]
         raise WorldError(f"start: expected finite (x, y, yaw), got {start!r}")
     if house.room_at((x, y)) < 0:
         raise WorldError(f"start: ({x:g}, {y:g}) is outside every room of {house.name!r} (bounds {house.bounds()})")
-    if not is_free(house, x, y, clearance):
+    if not (is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance)):
         raise WorldError(f"start: a robot of radius {clearance:g} m does not fit at ({x:g}, {y:g}) in {house.name!r} "
-                         "(a wall or furniture is in the way)")
+                         "(a wall, furniture or an object on the floor is in the way)")
     return x, y, yaw
 
 
