@@ -9,7 +9,7 @@ from chainsearch.experiments import trial_plan
 
 # trials of the experiment's plan (seed 0), each method once found and once at the time limit
 @pytest.mark.parametrize(("method", "name", "trial", "limit"), [
-    ("chain-graph", "eval-s0-00", 1, 60.0),
+    ("chain-graph", "eval-s0-00", 2, 60.0),
     ("chain-graph", "eval-s1-02", 0, 40.0),
     ("coverage", "eval-s3-05", 2, 60.0),
     ("coverage", "eval-s0-00", 1, 40.0),
