@@ -144,3 +144,26 @@ def test_cache_follows_model_changes():
     after = cs.exact_marginals(g)
     np.testing.assert_allclose(after["wet"], before)
     np.testing.assert_allclose(after["dry"], [0.25, 0.75])
+
+
+@pytest.mark.parametrize("bad", ["rain", 3, ["rain", "rain"], ["rain", 1], {"rain": 1}])
+def test_a_query_given_as_one_string_a_number_or_with_repeats_is_refused(bad):
+    from chainsearch.inference.compare import compare_samplers
+    from chainsearch.inference.exact import exact_joint
+
+    g = cs.ChainGraph()
+    g.add_variable("rain", ["no", "yes"])
+    g.add_variable("wet", ["no", "yes"])
+    g.add_cpd("rain", table=[0.8, 0.2])
+    g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    before = g.copy()
+    with pytest.raises(cs.EvidenceError, match="^variables: expected"):
+        cs.exact_marginals(g, variables=bad)
+    with pytest.raises(cs.EvidenceError, match="^variables: expected"):
+        exact_joint(g, bad)
+    with pytest.raises(cs.InferenceError, match="^marginals: expected"):
+        cs.sample(g, n_samples=20, seed=0).marginals(bad)
+    if isinstance(bad, str):
+        with pytest.raises(cs.InferenceError, match="^samplers: expected a sequence of names, got the single string"):
+            compare_samplers(g, bad, n_samples=20)
+    assert g == before
