@@ -196,9 +196,8 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_nodemap(args: argparse.Namespace) -> int:
     from collections import Counter
 
-    from chainsearch.maps import OccupancyGrid, build_node_map, plot_node_map
-
     from chainsearch._utils import check_output_path
+    from chainsearch.maps import OccupancyGrid, build_node_map, plot_node_map
 
     if args.output:
         check_output_path(args.output, what="figure")
@@ -222,13 +221,15 @@ def _progress(sim, det) -> None:
           end="", flush=True)
 
 
-def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None):
+def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None, intro=""):
     from chainsearch._utils import check_output_path
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
 
     if plot:
         check_output_path(plot, what="figure")
+    if intro:
+        print(intro)
     print(f"{house!r}")
     print(_backend_line(backend))
     print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s)")
@@ -263,14 +264,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch._datasets import dataset_path
     from chainsearch.world import House
 
-    if args.plot:
-        from chainsearch._utils import check_output_path
-
-        check_output_path(args.plot, what="figure")
     house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
-    print("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,")
-    print("with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
-    return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot)
+    intro = ("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,\n"
+             "with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
+    return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot, intro=intro)
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
@@ -282,11 +279,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from chainsearch.experiments import plot_times, run, summary
 
     # every output is checked before the first trial: a run of hours must not end in a traceback
+    # (``run`` checks the checkpoint itself)
     for path, what in ((args.output, "table"), (args.figure, "figure")):
         if path:
             check_output_path(path, what=what)
-    if args.checkpoint:
-        check_output_path(args.checkpoint, what="checkpoint", append=True)
     patterns = args.houses or [str(dataset_path("houses", "eval") / "*.json")]
     files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
     houses = [_house(f) for f in files]

@@ -70,4 +70,3 @@ class OutputError(ChainsearchError, OSError):
 
 class NotFittedError(ChainsearchError, ValueError, AttributeError):
     """A learner was used before ``fit`` was called."""
-

@@ -123,7 +123,7 @@ class CompiledModel:
             owner = np.repeat(np.arange(self.n_kept), np.diff(self.pair_ptr))
             at = self.pair_off[None, :] + x[:, self.pair_var] * kp + x[:, owner]
             ok &= np.isfinite(self.pair_log_tables[at]).all(axis=1)
-        for i in range(self.n_kept):
+        for i in np.flatnonzero(np.diff(self.inc_ptr)):  # variables in factors over three or more
             for k in range(self.inc_ptr[i], self.inc_ptr[i + 1]):
                 j = slice(self.oth_ptr[k], self.oth_ptr[k + 1])
                 at = self.inc_off[k] + (x[:, self.oth_var[j]] * self.oth_stride[j]).sum(axis=1) + x[:, i]

@@ -194,7 +194,8 @@ def exact_marginals(
     array([0.3333, 0.6667])
     """
     ev = check_evidence(g, evidence)
-    names = g.variables if variables is None else name_list(variables, "variables", EvidenceError, known=dict.fromkeys(g.variables))
+    names = g.variables if variables is None else name_list(variables, "variables", EvidenceError,
+                                                              known=dict.fromkeys(g.variables))
     _joint(g, [], ev, max_factor_size)  # raises once on impossible evidence or an empty model
     free = [v for v in names if v not in ev]
     if len(free) > 2:

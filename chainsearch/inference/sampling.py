@@ -266,7 +266,7 @@ class SampleResult:
         """Monte Carlo standard error of each marginal's entries (NaN where a state never varies)."""
         from chainsearch.inference.diagnostics import mcse_of_mean
 
-        names = self.variables if variables is None else name_list(variables, "marginals", InferenceError)
+        names = self.variables if variables is None else name_list(variables, "mcse", InferenceError)
         return {v: mcse_of_mean(self._series(v)) for v in names}
 
     def __repr__(self) -> str:

@@ -666,7 +666,7 @@ def check_time_limit(time_limit) -> float:
 
 def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:
     """A start pose ``(x, y, yaw)`` as floats, refused unless finite, inside a room of ``house``
-    and with a robot of radius ``clearance`` clear of walls and furniture there."""
+    and with a robot of radius ``clearance`` clear of walls, furniture and floor objects there."""
     try:
         x, y, yaw = (float(v) for v in start)
     except (TypeError, ValueError):

@@ -83,17 +83,13 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
             xmin, xmax, ymin, ymax = grid.extent
             raise DataError(f"objects[{i}] ({cat}): ({x:g}, {y:g}) is outside the map "
                             f"(x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g})")
-        sx, sy = size[0] / 2, size[1] / 2
-        c, s_ = np.cos(yaw), np.sin(yaw)
-        corners = np.array([[x + c * dx - s_ * dy, y + s_ * dx + c * dy] for dx, dy in
-                            ((-sx, -sy), (sx, -sy), (sx, sy), (-sx, sy))])
-        rc = grid.world_to_cell(corners)
+        obj = WorldObject(str(o.get("name", f"{cat}_{i}")), cat, "object", house.room_at((x, y)), x, y, z, size, yaw)
+        rc = grid.world_to_cell(np.asarray(obj.footprint().exterior.coords))
         rr, cc = fill(rc[:, 0], rc[:, 1], shape=grid.shape)
         under = occupied[rr, cc] if len(rr) else occupied[cell[:, 0], cell[:, 1]]
         if under.all():
             raise DataError(f"objects[{i}] ({cat}) at ({x:g}, {y:g}): every map cell under it is occupied, so it "
                             "would sit inside the walls built from them, where no camera can see it")
-        objs.append(WorldObject(str(o.get("name", f"{cat}_{i}")), cat, "object", house.room_at((x, y)), x, y, z, size,
-                                yaw))
+        objs.append(obj)
     house.objects = objs
     return house

@@ -16,6 +16,8 @@ shipped sensors sit half a centimetre off the centimetre grid of the object cata
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from chainsearch.exceptions import WorldError
@@ -53,9 +55,15 @@ def provenance(backend: str | None = None) -> dict[str, str]:
     >>> sorted(provenance())
     ['backend', 'chainsearch', 'embreex', 'numba', 'numpy', 'trimesh']
     """
+    return {"backend": default_backend() if backend is None else backend, **_versions()}
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> dict[str, str]:
+    """The versions :func:`provenance` reports, read from the installed metadata once per process."""
     from importlib import metadata
 
-    out = {"backend": default_backend() if backend is None else backend}
+    out = {}
     for pkg in ("chainsearch", "numpy", "numba", "trimesh", "embreex"):
         try:
             out[pkg] = metadata.version(pkg)
@@ -136,20 +144,21 @@ class World:
         # the heights of the horizontal faces, and whose they are, for the grazing-ray check
         normals = self.mesh.face_normals
         flat = np.flatnonzero(np.abs(normals[:, 2]) > 1 - 1e-9)
-        z = self.mesh.vertices[self.mesh.faces[flat, 0], 2]
-        order = np.argsort(z, kind="stable")
-        self._plane_z = z[order]
-        self._plane_owner = self.face_instance[flat[order]]
+        # each height once (the first face there names its owner), padded so every ray has a
+        # plane below and above it
+        z, first = np.unique(self.mesh.vertices[self.mesh.faces[flat, 0], 2], return_index=True)
+        self._plane_z = np.concatenate([[-np.inf], z, [np.inf]])
+        self._plane_owner = np.concatenate([[-1], self.face_instance[flat[first]], [-1]])
 
     def _check_grazing(self, origins: np.ndarray, unit: np.ndarray) -> None:
         """Refuse horizontal rays that run within :data:`PLANE_CLEARANCE` of a horizontal face."""
         flat = np.flatnonzero(np.abs(unit[:, 2]) < 1e-12)
-        if not flat.size or not self._plane_z.size:
+        if not flat.size:
             return
         z = origins[flat, 2]
         pz = self._plane_z
-        k = np.clip(np.searchsorted(pz, z), 1, len(pz) - 1) if len(pz) > 1 else np.zeros(len(z), dtype=int)
-        near = np.where(np.abs(pz[k - 1] - z) < np.abs(pz[k] - z), k - 1, k) if len(pz) > 1 else k
+        k = np.clip(np.searchsorted(pz, z), 1, len(pz) - 1)
+        near = np.where(z - pz[k - 1] < pz[k] - z, k - 1, k)
         gap = np.abs(pz[near] - z)
         bad = np.flatnonzero(gap < PLANE_CLEARANCE)
         if bad.size:
