@@ -48,7 +48,7 @@ from chainsearch.model import (
     to_pgmpy,
 )
 
-from chainsearch import aco, experiments, search, world  # noqa: E402  (subpackages: cs.world, cs.search, ...)
+from chainsearch import aco, datasets, experiments, search, world  # noqa: E402  (subpackages: cs.world, cs.search, ...)
 
 __version__ = "0.1.0"
 
@@ -97,5 +97,6 @@ __all__ = [
     "world",
     "search",
     "experiments",
+    "datasets",
     "__version__",
 ]

@@ -1,10 +1,14 @@
-"""The ``chainsearch`` command."""
+"""The chainsearch command: models, samplers, parameters, node maps, searches and experiments.
+
+Run ``chainsearch COMMAND --help`` for one command's options.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -63,6 +67,30 @@ def _methods(text: str) -> list[str]:
     if twice:
         raise argparse.ArgumentTypeError(f"each method once, got {twice} more than once")
     return names
+
+
+def _start(text: str) -> tuple[float, float, float]:
+    """``X,Y,YAW``: metres and radians in the house's frame."""
+    import math
+
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected X,Y,YAW (metres, metres, radians), got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+def _params(text: str):
+    """A search-parameter file (``chainsearch fit`` writes one)."""
+    from chainsearch.learning.search_parameters import SearchParameters
+
+    try:
+        return SearchParameters.load(text)
+    except (ChainsearchError, OSError) as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _method(text: str) -> str:
@@ -140,8 +168,18 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
     from chainsearch.inference.compare import compare_samplers
     from chainsearch.model.document import load_model
 
+    from chainsearch._utils import check_output_path
+    from chainsearch.inference.sampling import samplers
+
+    if args.plot:
+        check_output_path(args.plot, what="figure")
+    unknown = [s for s in args.samplers or () if s not in samplers()]
+    if unknown:
+        raise EvidenceError(f"samplers {unknown}: not registered; expected names from {samplers()}")
     g = load_model(args.model)
     evidence = _coerce_evidence(g, _parse_evidence(args.evidence))
+    if args.variable is not None and args.variable not in g.variables:
+        raise EvidenceError(f"--variable {args.variable!r}: not a variable of {args.model}")
     if args.n_samples is None and args.budget is None:
         args.n_samples = 2000
     df = compare_samplers(
@@ -152,15 +190,19 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
         budget_seconds=args.budget,
         n_chains=args.chains,
         seed=args.seed,
+        progress=True,
     )
     print(f"model: {args.model}  ({g!r})")
     print(f"evidence: {evidence or 'none'}")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(df.to_string(float_format=lambda x: f"{x:.4g}"))
     if args.plot:
-        from chainsearch.inference.plots import plot_sampler_comparison
+        from chainsearch.inference.plots import _default_variable, plot_sampler_comparison
 
-        plot_sampler_comparison(df.attrs["results"], variable=args.variable, path=args.plot)
+        results = df.attrs["results"]
+        var = args.variable or _default_variable(results)
+        exact = df.attrs["exact"][var] if df.attrs["exact"] is not None else None
+        plot_sampler_comparison(results, variable=var, exact=exact, states=df.attrs["states"][var], path=args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -171,7 +213,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
     check_output_path(args.output, what="parameter file")
     params = None
-    for path in args.pairs:
+    from tqdm.auto import tqdm
+
+    for path in tqdm(args.pairs, desc="counting", unit="file", disable=None, leave=False):
         part = fit_search_parameters(path, pseudocount=args.pseudocount)
         params = part if params is None else params.merge(part)
     assert params is not None
@@ -199,17 +243,32 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
     from chainsearch._utils import check_output_path
     from chainsearch.maps import OccupancyGrid, build_node_map, plot_node_map
 
+    from tqdm.auto import tqdm
+
     if args.output:
         check_output_path(args.output, what="figure")
-    grid = OccupancyGrid.from_ros(args.map)
-    nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing)
+    source = args.map
+    if source == "aws-small-house" and not Path(source).exists():
+        from chainsearch import datasets
+
+        source = datasets.path("real", "aws-small-house", "map.yaml")
+    with tqdm(total=2 + bool(args.output), desc="node map", unit="step", disable=None, leave=False) as bar:
+        bar.set_postfix_str("reading the map")
+        grid = OccupancyGrid.from_ros(source)
+        bar.update()
+        bar.set_postfix_str("skeleton and nodes")
+        nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing)
+        bar.update()
+        if args.output:
+            bar.set_postfix_str("drawing")
+            plot_node_map(grid, nm, path=args.output)
+            bar.update()
     kinds = Counter(k for _, k in nm.nodes(data="kind"))
     frontier = sum(1 for _, f in nm.nodes(data="frontier") if f)
     print(f"{args.map}: {grid!r}")
     print(f"node map: {nm.number_of_nodes()} nodes ({', '.join(f'{v} {k}' for k, v in sorted(kinds.items()))}), "
           f"{nm.number_of_edges()} edges, {frontier} frontier nodes")
     if args.output:
-        plot_node_map(grid, nm, path=args.output)
         print(f"wrote {args.output}")
     return 0
 
@@ -221,7 +280,8 @@ def _progress(sim, det) -> None:
           end="", flush=True)
 
 
-def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None, intro=""):
+def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None, intro="",
+                params=None):
     from chainsearch._utils import check_output_path
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
@@ -233,9 +293,11 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
     print(f"{house!r}")
     print(_backend_line(backend))
     print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s)")
+    live = None if quiet or not sys.stdout.isatty() else True   # the live line only on a terminal
     r = run_trial(house, target=target, method=method, seed=seed, time_limit=time_limit, start=start,
-                  backend=backend, on_look=None if quiet else _progress)
-    print()
+                  backend=backend, params=params, on_look=None if live is None else _progress)
+    if live is not None:
+        print()
     print(f"{'found' if r.found else 'not found'}: {r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m, "
           f"{r.area_m2:.1f} m^2 of floor seen, {r.replans} replans, {r.compute_s:.1f} s of computing")
     if plot:
@@ -246,7 +308,8 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
 
 def _cmd_search(args: argparse.Namespace) -> int:
     house = _house(args.house)
-    return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot, backend=args.backend)
+    return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot, backend=args.backend,
+                       start=args.start, params=args.params)
 
 
 def _cmd_rerun(args: argparse.Namespace) -> int:
@@ -257,7 +320,7 @@ def _cmd_rerun(args: argparse.Namespace) -> int:
     print(f"trial {args.trial} of {house.name} (experiment seed {args.seed}): target {plan['target']!r}, "
           f"start ({plan['start'][0]:.3f}, {plan['start'][1]:.3f}, {plan['start'][2]:.3f}), seed {plan['seed']}")
     return _run_search(house, plan["target"], args.method, plan["seed"], args.time_limit, args.plot,
-                       quiet=args.quiet, start=plan["start"], backend=args.backend)
+                       quiet=args.quiet, start=plan["start"], backend=args.backend, params=args.params)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -267,7 +330,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
     intro = ("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,\n"
              "with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
-    return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot, intro=intro)
+    return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot, intro=intro, params=args.params)
 
 
 def _cmd_experiment(args: argparse.Namespace) -> int:
@@ -292,7 +355,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     print(_backend_line(args.backend))
     t0 = time.perf_counter()
     df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
-             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend)
+             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params)
     wall = time.perf_counter() - t0
     if args.output:
         import io
@@ -317,88 +380,126 @@ def _wide_tables():
     return pd.option_context("display.width", 200, "display.max_columns", 20)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="chainsearch", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+class _Help(argparse.HelpFormatter):
+    """Every option's default in its help line, where it has one and the help does not say it."""
 
-    p = sub.add_parser("marginals", help="exact posterior marginals of a model file (JSON/YAML document)")
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ("default" not in text and action.option_strings and not action.required
+                and not any(action.default is v for v in (None, False, argparse.SUPPRESS))
+                and action.default != []):
+            text += " (default: %(default)s)"
+        return text
+
+
+def _sub(sub, name: str, help: str):
+    return sub.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".", formatter_class=_Help)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command's argument parser: one sub-command per job, each with its own ``--help``."""
+    from chainsearch import __version__
+    from chainsearch.inference.sampling import samplers
+    from chainsearch.search.agent import methods
+
+    method_names = ", ".join(methods())
+    backends = ("embree", "numpy")
+    parser = argparse.ArgumentParser(prog="chainsearch", description=__doc__.split("\n")[0],
+                                     epilog="Run 'chainsearch COMMAND --help' for the options of one command.")
+    parser.add_argument("--version", action="version", version=f"chainsearch {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = _sub(sub, "marginals", "exact posterior marginals of a model file (a JSON or YAML document)")
     p.add_argument("model", help="model document (.json, .yaml)")
-    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
-    p.add_argument("-v", "--variables", nargs="*", default=None, metavar="VAR", help="only these variables")
+    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE", help="observed states")
+    p.add_argument("-v", "--variables", nargs="*", default=None, metavar="VAR", help="only these variables (default: all)")
     p.set_defaults(func=_cmd_marginals)
 
-    p = sub.add_parser("compare-samplers", help="run several MCMC samplers on a model file and tabulate them")
+    p = _sub(sub, "compare-samplers", "run several MCMC samplers on a model file and tabulate them")
     p.add_argument("model", help="model document (.json, .yaml)")
-    p.add_argument("-s", "--samplers", nargs="*", default=None, help="sampler names (default: all registered)")
-    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE")
+    p.add_argument("-s", "--samplers", nargs="*", default=None, metavar="NAME",
+                   help=f"sampler names, from: {', '.join(samplers())} (default: all registered)")
+    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE", help="observed states")
     group = p.add_mutually_exclusive_group()
-    group.add_argument("-n", "--n-samples", type=_positive_int, default=None, help="draws per chain (default 2000)")
+    group.add_argument("-n", "--n-samples", type=_positive_int, default=None,
+                       help="draws per chain (default: 2000 unless --budget is given)")
     group.add_argument("-b", "--budget", type=_positive_float, default=None, metavar="SECONDS",
-                       help="sampling time per sampler")
-    p.add_argument("--chains", type=_positive_int, default=4)
-    p.add_argument("--seed", type=_non_negative_int, default=0)
+                       help="sampling time per sampler, instead of a number of draws")
+    p.add_argument("--chains", type=_positive_int, default=4, help="chains per sampler")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="trace and autocorrelation plots")
     p.add_argument("--variable", default=None, help="the variable to plot (default: the most uncertain)")
     p.set_defaults(func=_cmd_compare_samplers)
 
-    p = sub.add_parser("fit", help="fit search-model parameters by counting labelled image pairs")
+    p = _sub(sub, "fit", "fit search-model parameters by counting labelled image pairs")
     p.add_argument("pairs", nargs="+", help="labelled-pair files (.csv, .parquet); several are merged")
-    p.add_argument("-o", "--output", required=True, help="parameter file to write (.json)")
-    p.add_argument("--pseudocount", type=_positive_float, default=1.0)
+    p.add_argument("-o", "--output", required=True, metavar="FILE.json", help="parameter file to write")
+    p.add_argument("--pseudocount", type=_positive_float, default=1.0, help="added to every count")
     p.set_defaults(func=_cmd_fit)
 
-    p = sub.add_parser("show", help="print a parameter file readably")
+    p = _sub(sub, "show", "print a parameter file readably")
     p.add_argument("params", help="parameter file (.json)")
     p.add_argument("--top", type=_positive_int, default=5, help="objects listed per room")
     p.set_defaults(func=_cmd_show)
 
-    p = sub.add_parser("nodemap", help="build the node map of a ROS map file and draw it")
-    p.add_argument("map", help="ROS map_server YAML file")
-    p.add_argument("-o", "--output", default=None, metavar="FILE.png")
-    p.add_argument("--robot-radius", type=_positive_float, default=0.2, help="metres (default 0.2)")
-    p.add_argument("--spacing", type=_positive_float, default=1.5, help="waypoint spacing in metres (default 1.5)")
+    p = _sub(sub, "nodemap", "build the node map of a ROS map file and draw it")
+    p.add_argument("map", help="ROS map_server YAML file, or aws-small-house for the shipped real map")
+    p.add_argument("-o", "--output", default=None, metavar="FILE.png", help="draw the node map here")
+    p.add_argument("--robot-radius", type=_positive_float, default=0.2, help="metres")
+    p.add_argument("--spacing", type=_positive_float, default=1.5, help="waypoint spacing in metres")
     p.set_defaults(func=_cmd_nodemap)
 
-    backends = ("embree", "numpy")
-    p = sub.add_parser("search", help="run one search trial in a house spec")
+    def trial_options(p, *, start: bool) -> None:
+        p.add_argument("--method", type=_method, default="chain-graph", help=f"one of: {method_names}")
+        p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
+                       help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+        if start:
+            p.add_argument("--start", type=_start, default=None, metavar="X,Y,YAW",
+                           help="start pose in metres and radians (default: a free pose drawn from the seed)")
+        p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds")
+        p.add_argument("--backend", choices=backends, default=None,
+                       help="ray casting, one of: embree, numpy (default: embree if installed)")
+
+    p = _sub(sub, "search", "run one search trial in a house")
     p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s0-00")
     p.add_argument("--target", required=True, help="object category to find")
-    p.add_argument("--method", type=_method, default="chain-graph")
-    p.add_argument("--seed", type=_non_negative_int, default=0)
-    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds")
-    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
-    p.add_argument("--plot", default=None, metavar="FILE.png")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed")
+    trial_options(p, start=True)
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the search here")
     p.set_defaults(func=_cmd_search)
 
-    p = sub.add_parser("rerun", help="rerun one trial of an experiment by its house and trial number")
+    p = _sub(sub, "rerun", "rerun one trial of an experiment by its house and trial number")
     p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s3-05")
     p.add_argument("--trial", required=True, type=_non_negative_int, help="the trial number of the table's row")
-    p.add_argument("--method", type=_method, default="chain-graph")
-    p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed (default 0)")
-    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds (default 600)")
-    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
-    p.add_argument("--plot", default=None, metavar="FILE.png")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed")
+    trial_options(p, start=False)
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the search here")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_rerun)
 
-    p = sub.add_parser("experiment", help="many trials over houses and methods: Tables 1-2 and Fig. 4")
-    p.add_argument("--houses", nargs="*", default=None, metavar="GLOB",
-                   help="house specs (default: the 60 shipped evaluation houses)")
-    p.add_argument("--trials", type=_positive_int, default=10, help="trials per house (default 10)")
+    p = _sub(sub, "experiment", "many trials over houses and methods: Tables 1-2 and Fig. 4")
+    p.add_argument("--houses", nargs="*", default=None, metavar="HOUSE",
+                   help="house specs, glob patterns or shipped house names (default: the 60 shipped evaluation houses)")
+    p.add_argument("--trials", type=_positive_int, default=10, help="trials per house")
     p.add_argument("--methods", type=_methods, default="chain-graph,coverage,random,oracle",
-                   help="comma-separated (default chain-graph,coverage,random,oracle)")
-    p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores (default 1)")
-    p.add_argument("--seed", type=_non_negative_int, default=0)
-    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds (default 600)")
-    p.add_argument("--backend", choices=backends, default=None, help="ray casting (default: embree if installed)")
+                   help=f"comma-separated, from: {method_names}")
+    p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed")
+    p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
+                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+    p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds per trial")
+    p.add_argument("--backend", choices=backends, default=None,
+                   help="ray casting, one of: embree, numpy (default: embree if installed)")
     p.add_argument("--checkpoint", default=None, metavar="FILE.jsonl",
                    help="append finished trials here and skip those already in it")
-    p.add_argument("-o", "--output", default=None, metavar="FILE.parquet")
-    p.add_argument("--figure", default=None, metavar="FILE.png", help="the search-time histograms")
+    p.add_argument("-o", "--output", default=None, metavar="FILE.parquet", help="write the table of trials here")
+    p.add_argument("--figure", default=None, metavar="FILE.png", help="the search-time histograms (Fig. 4)")
     p.set_defaults(func=_cmd_experiment)
 
-    p = sub.add_parser("demo", help="the main job: a search in a shipped house, with a picture")
-    p.add_argument("--plot", default="demo-search.png", metavar="FILE.png")
+    p = _sub(sub, "demo", "the main job: a search in a shipped house, with a picture")
+    p.add_argument("--plot", default="demo-search.png", metavar="FILE.png", help="draw the search here")
+    p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
+                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
     p.set_defaults(func=_cmd_demo)
     return parser
 

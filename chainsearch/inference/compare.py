@@ -58,6 +58,7 @@ def compare_samplers(
     burn_in: int | None = None,
     seed: int = 0,
     exact_max_factor_size: int = 1_000_000,
+    progress: bool = False,
 ):
     """Run several samplers on the same model and tabulate how they do.
 
@@ -110,7 +111,10 @@ def compare_samplers(
     except InferenceError:
         exact = None
     rows, results = [], {}
-    for name in names:
+    from tqdm.auto import tqdm
+
+    # disable=None: a bar on a terminal only, never in a log or a test's captured output
+    for name in tqdm(names, desc="samplers", unit="sampler", disable=None if progress else True, leave=False):
         draws = n_samples
         bi = burn_in
         # warm-up: loads the compiled kernel and the model's compilation before anything is timed
@@ -146,4 +150,6 @@ def compare_samplers(
         )
     df = pd.DataFrame(rows).set_index("sampler")
     df.attrs["results"] = results
+    df.attrs["exact"] = exact
+    df.attrs["states"] = {v: tuple(g.states(v)) for v in g.variables}
     return df

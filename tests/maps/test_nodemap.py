@@ -7,8 +7,7 @@ import pytest
 import chainsearch as cs
 from chainsearch.maps import OccupancyGrid, build_node_map, safe_space, viewpoints
 
-HOUSE = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "aws_small_house" / "map.yaml"
-needs_house = pytest.mark.skipif(not HOUSE.exists(), reason="../shared/data/real/aws_small_house is not available")
+HOUSE = cs.datasets.path("real", "aws-small-house", "map.yaml")   # a copy of ../shared/data/real/aws_small_house
 
 
 def walls(h, w):
@@ -118,7 +117,6 @@ def test_viewpoints_links_and_the_papers_time_example():
     assert vp.index["c#0"] not in nb[vp.index["a#0"]]  # a and c are not connected
 
 
-@needs_house
 def test_real_map_node_map_properties():
     grid = OccupancyGrid.from_ros(HOUSE)
     nm = build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
@@ -141,7 +139,6 @@ def test_real_map_node_map_properties():
     assert sorted(again.nodes) == sorted(nm.nodes) and sorted(again.edges) == sorted(nm.edges)
 
 
-@needs_house
 def test_nodemap_command_writes_a_picture(tmp_path, capsys):
     from chainsearch.cli import main
 

@@ -133,22 +133,9 @@ def test_view_novelty_counts_the_unseen_floor_in_front_of_each_pose():
     assert view_novelty(poses[1:2], grid, seen, fov=math.radians(45), range_m=4.0)[0] > 0.9
 
 
-AWS = __import__("pathlib").Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "aws_small_house"
-
-
-@pytest.mark.skipif(not (AWS / "map.yaml").exists(), reason="../shared/data/real/aws_small_house is not available")
 def test_a_search_in_a_house_made_from_a_real_ros_map():
-    import pandas as pd
-
     # the user's object list, its model names mapped to the parameters' categories
-    names = {"Bed_01": "bed", "SofaC_01": "sofa", "Refrigerator_01": "refrigerator", "NightStand_01": "nightstand",
-             "Wardrobe_01": "wardrobe", "TVCabinet_01": "tv stand", "ReadingDesk_01": "desk", "Vase_01": "vase",
-             "KitchenTable_01": "dining table", "KitchenCabinet_01": "counter", "Tableware_01": "plate"}
-    objects = pd.read_csv(AWS / "objects.csv")
-    objects = objects[objects["model"].isin(names)].assign(category=lambda d: d["model"].map(names))
-    rooms = [("living room", [(-9.5, -5.5), (0.0, -5.5), (0.0, 5.5), (-9.5, 5.5)]),
-             ("kitchen", [(0.0, -5.5), (9.5, -5.5), (9.5, 5.5), (0.0, 5.5)])]
-    house = cs.world.House.from_ros_map(AWS / "map.yaml", rooms=rooms, objects=objects)
+    house = cs.datasets.aws_small_house()
     # (objects inside what the map marks occupied are hidden by the extruded walls; the kitchen
     # table stands free)
     start = start_in_room_of(house, "dining table")

@@ -13,8 +13,7 @@ from chainsearch.world import Camera, House, Lidar, Robot, Room, WorldObject, em
 from chainsearch.world.geometry import World
 from chainsearch.world.house import object_table
 
-HOUSE_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "aws_small_house"
-needs_aws = pytest.mark.skipif(not (HOUSE_DIR / "map.yaml").exists(), reason="../shared/data/real/aws_small_house is not available")
+HOUSE_DIR = dataset_path("real", "aws-small-house")   # a copy of ../shared/data/real/aws_small_house
 
 
 def box_room(objects=(), inner_wall=None):
@@ -226,7 +225,6 @@ def test_bad_structure_and_bad_spec(tmp_path):
         House.load(tmp_path / "h.json")
 
 
-@needs_aws
 def test_house_from_a_real_ros_map():
     import pandas as pd
 

@@ -1,0 +1,394 @@
+"""The shipped data, by name.
+
+Everything the tutorials, the command line and the experiments read comes from here: the 60
+evaluation and 20 training houses, the labelled image pairs, the default search parameters, the
+example model, the commonsense placement table, and a real SLAM map of a furnished house (the AWS
+RoboMaker small house, MIT-0, with its object list). Nothing depends on the working directory.
+
+Examples
+--------
+>>> import chainsearch as cs
+>>> cs.datasets.house_names("eval")[:3]
+['eval-s0-00', 'eval-s0-01', 'eval-s0-02']
+>>> house = cs.datasets.house("eval-s0-00")
+>>> house.name, len(house.rooms)
+('eval-s0-00', 7)
+>>> cs.datasets.path("params", "default.json").name
+'default.json'
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from chainsearch._datasets import datasets_dir
+from chainsearch.exceptions import DataError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+    from chainsearch.learning import SearchParameters
+    from chainsearch.maps import OccupancyGrid
+    from chainsearch.model import ChainGraph
+    from chainsearch.world import House
+
+__all__ = [
+    "root",
+    "path",
+    "house_names",
+    "house",
+    "houses",
+    "pairs",
+    "default_parameters",
+    "model",
+    "commonsense",
+    "aws_small_house_map",
+    "aws_small_house_objects",
+    "aws_small_house",
+    "AWS_SMALL_HOUSE_CATEGORIES",
+    "AWS_SMALL_HOUSE_ROOMS",
+]
+
+HOUSE_KINDS = ("eval", "train")
+PAIR_FILES = {"training": "training-pairs.csv", "example": "example-pairs.csv"}
+
+#: The AWS small house's model names that are object categories of the default parameters.
+AWS_SMALL_HOUSE_CATEGORIES = {
+    "Bed_01": "bed", "SofaC_01": "sofa", "Refrigerator_01": "refrigerator",
+    "NightStand_01": "nightstand", "Wardrobe_01": "wardrobe", "TVCabinet_01": "tv stand",
+    "ReadingDesk_01": "desk", "Vase_01": "vase", "KitchenTable_01": "dining table",
+    "KitchenCabinet_01": "counter", "Tableware_01": "plate",
+}
+#: Its two rooms as (category, polygon in metres in the map frame): the map has no room labels.
+AWS_SMALL_HOUSE_ROOMS = [
+    ("living room", [(-9.5, -5.5), (0.0, -5.5), (0.0, 5.5), (-9.5, 5.5)]),
+    ("kitchen", [(0.0, -5.5), (9.5, -5.5), (9.5, 5.5), (0.0, 5.5)]),
+]
+
+
+def root() -> Path:
+    """The folder that holds the shipped data.
+
+    Returns
+    -------
+    pathlib.Path
+        The ``datasets/`` folder that ships with the package.
+
+    Raises
+    ------
+    DataError
+        If the folder is missing (the package was installed without its data).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> sorted(p.name for p in cs.datasets.root().iterdir() if p.is_dir())
+    ['commonsense', 'houses', 'models', 'pairs', 'params', 'real']
+    """
+    folder = datasets_dir()
+    if not folder.is_dir():
+        raise DataError(f"the shipped data folder {folder} is missing: install chainsearch from its "
+                        "source tree (pip install -e .), which carries datasets/")
+    return folder
+
+
+def path(*parts: str) -> Path:
+    """The path of one shipped file or folder.
+
+    Parameters
+    ----------
+    *parts : str
+        Its path under the data folder, one part per argument.
+
+    Returns
+    -------
+    pathlib.Path
+        An absolute path that exists.
+
+    Raises
+    ------
+    DataError
+        If there is no such file or folder.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.datasets.path("models", "two-viewpoints.yaml").suffix
+    '.yaml'
+    """
+    target = root().joinpath(*parts)
+    if not target.exists():
+        raise DataError(f"shipped data {'/'.join(parts)!r}: no such file under {root()}")
+    return target
+
+
+def _kind(kind: str) -> str:
+    if kind not in HOUSE_KINDS:
+        raise DataError(f"house kind: expected one of {', '.join(map(repr, HOUSE_KINDS))}, got {kind!r}")
+    return kind
+
+
+def house_names(kind: str = "eval") -> list[str]:
+    """Names of the shipped houses of one kind, sorted.
+
+    Parameters
+    ----------
+    kind : {"eval", "train"}
+        The 60 evaluation houses (5 structures x 12 arrangements) or the 20 training houses.
+
+    Returns
+    -------
+    list of str
+        Names such as ``"eval-s3-05"`` (structure 3, arrangement 5).
+
+    Raises
+    ------
+    DataError
+        For another kind.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> len(cs.datasets.house_names("eval")), len(cs.datasets.house_names("train"))
+    (60, 20)
+    """
+    return sorted(p.stem for p in path("houses", _kind(kind)).glob("*.json"))
+
+
+def house(name: str) -> "House":
+    """One shipped house, by name.
+
+    Parameters
+    ----------
+    name : str
+        An evaluation or training house's name, as listed by :func:`house_names`.
+
+    Returns
+    -------
+    chainsearch.world.House
+        The house, ready for ``cs.search.run_trial``.
+
+    Raises
+    ------
+    DataError
+        If no shipped house has that name.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.datasets.house("train-s1-03").name
+    'train-s1-03'
+    """
+    from chainsearch.world import House
+
+    for kind in HOUSE_KINDS:
+        spec = root() / "houses" / kind / f"{name}.json"
+        if spec.exists():
+            return House.load(spec)
+    raise DataError(f"house {name!r}: not a shipped house (names look like 'eval-s0-00' or "
+                    f"'train-s0-00'; see cs.datasets.house_names())")
+
+
+def houses(kind: str = "eval") -> list["House"]:
+    """All shipped houses of one kind.
+
+    Parameters
+    ----------
+    kind : {"eval", "train"}
+        Evaluation or training houses.
+
+    Returns
+    -------
+    list of chainsearch.world.House
+        In the order of :func:`house_names`.
+
+    Raises
+    ------
+    DataError
+        For another kind.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> [h.name for h in cs.datasets.houses("train")][:2]
+    ['train-s0-00', 'train-s0-01']
+    """
+    return [house(name) for name in house_names(kind)]
+
+
+def pairs(name: str = "training") -> "pd.DataFrame":
+    """Shipped labelled image pairs (the schema of ``docs/reference/labelled-pairs.md``).
+
+    Parameters
+    ----------
+    name : {"training", "example"}
+        ``"training"``: 6,000 pairs collected in the training houses, from which the default
+        parameters are fitted; ``"example"``: 150 pairs from a small synthetic model.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per image, validated.
+
+    Raises
+    ------
+    DataError
+        For another name.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> df = cs.datasets.pairs("example")
+    >>> df["pair"].nunique()
+    150
+    """
+    from chainsearch.learning import read_pairs
+
+    if name not in PAIR_FILES:
+        raise DataError(f"pairs: expected one of {', '.join(map(repr, PAIR_FILES))}, got {name!r}")
+    return read_pairs(path("pairs", PAIR_FILES[name]))
+
+
+def default_parameters() -> "SearchParameters":
+    """The default search parameters, fitted on the training pairs.
+
+    Returns
+    -------
+    chainsearch.SearchParameters
+        Room prior, room-pair table, object-given-room and detector tables.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> params = cs.datasets.default_parameters()
+    >>> "bathroom" in params.rooms
+    True
+    """
+    from chainsearch.learning import SearchParameters
+
+    return SearchParameters.load(path("params", "default.json"))
+
+
+def model(name: str = "two-viewpoints") -> "ChainGraph":
+    """A shipped example model document, loaded.
+
+    Parameters
+    ----------
+    name : str
+        The file's name under ``datasets/models/`` without its suffix.
+
+    Returns
+    -------
+    chainsearch.ChainGraph
+        The validated model.
+
+    Raises
+    ------
+    DataError
+        If there is no such model.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> sorted(cs.datasets.model().variables)[:3]
+    ['E[mug,1]', 'E[mug,2]', 'E[toothbrush,1]']
+    """
+    from chainsearch.model import load_model
+
+    for suffix in (".yaml", ".json"):
+        file = root() / "models" / f"{name}{suffix}"
+        if file.exists():
+            return load_model(file)
+    shipped = sorted(p.stem for p in (root() / "models").iterdir())
+    raise DataError(f"model {name!r}: not a shipped model (shipped: {', '.join(shipped)})")
+
+
+def commonsense() -> "pd.DataFrame":
+    """The commonsense placement table: per object category, its kind, size and room weights.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per object category: ``category``, ``kind`` (furniture or small object), its
+        size in metres, and a placement weight per room category.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> table = cs.datasets.commonsense()
+    >>> len(table), "toothbrush" in set(table["category"])
+    (40, True)
+    """
+    from chainsearch.world.house import object_table
+
+    return object_table().copy()
+
+
+def aws_small_house_map() -> "OccupancyGrid":
+    """The SLAM occupancy map of the AWS RoboMaker small house (5 cm cells).
+
+    Returns
+    -------
+    chainsearch.OccupancyGrid
+        Read from the shipped ROS map_server files (``real/aws-small-house/map.yaml``).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> grid = cs.datasets.aws_small_house_map()
+    >>> grid.data.shape, grid.resolution
+    ((500, 500), 0.05)
+    """
+    from chainsearch.maps import OccupancyGrid
+
+    return OccupancyGrid.from_ros(path("real", "aws-small-house", "map.yaml"))
+
+
+def aws_small_house_objects() -> "pd.DataFrame":
+    """The AWS small house's model instances, as listed by its world file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``name, model, x, y, z, yaw`` (metres and radians in the map frame), and
+        ``category``: the parameters' object category for the models of
+        :data:`AWS_SMALL_HOUSE_CATEGORIES`, empty for walls, lights and the rest.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> objects = cs.datasets.aws_small_house_objects()
+    >>> len(objects), sorted(objects["category"].unique())[:3]
+    (87, ['', 'bed', 'counter'])
+    """
+    import pandas as pd
+
+    table = pd.read_csv(path("real", "aws-small-house", "objects.csv"))
+    return table.assign(category=table["model"].map(AWS_SMALL_HOUSE_CATEGORIES).fillna(""))
+
+
+def aws_small_house() -> "House":
+    """A searchable house made from the real map: its walls from the grid, its objects placed.
+
+    The map has no room labels, so :data:`AWS_SMALL_HOUSE_ROOMS` splits it in two; the objects
+    are the categorised rows of :func:`aws_small_house_objects`.
+
+    Returns
+    -------
+    chainsearch.world.House
+        Made with ``House.from_ros_map``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.aws_small_house()
+    >>> house.name, sorted({r.category for r in house.rooms})
+    ('aws-small-house', ['kitchen', 'living room'])
+    """
+    from chainsearch.world import House
+
+    objects = aws_small_house_objects()
+    objects = objects[objects["category"] != ""]
+    return House.from_ros_map(path("real", "aws-small-house", "map.yaml"), rooms=AWS_SMALL_HOUSE_ROOMS,
+                              objects=objects, name="aws-small-house")
