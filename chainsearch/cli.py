@@ -350,12 +350,16 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
     houses = [_house(f) for f in files]
     methods = args.methods
-    print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
-          f"{args.jobs} jobs, time limit {args.time_limit:.0f} s")
-    print(_backend_line(args.backend))
+
+    def header(left: int) -> None:
+        print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
+              f"{args.jobs} jobs, time limit {args.time_limit:.0f} s")
+        print(_backend_line(args.backend))
+
     t0 = time.perf_counter()
     df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
-             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params)
+             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params,
+             progress=sys.stderr.isatty(), on_start=header)
     wall = time.perf_counter() - t0
     if args.output:
         import io

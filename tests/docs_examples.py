@@ -16,7 +16,8 @@ Every page runs in a fresh empty working directory outside the repository, with 
 command on the ``PATH``, so a page that reads ``datasets/...`` or writes next to the code fails
 here as it would for a user. After the page has run, each picture it shows (``![...](x.png)``)
 must have been written by the page's own code, under the same file name, with the size of the
-picture the page shows.
+picture the page shows (README and tutorials; the results page shows the figures of hour-long
+runs, recorded with their commands).
 """
 
 from __future__ import annotations
@@ -118,7 +119,7 @@ class ReducedParser:
     """``<!-- reduced: OLD => NEW; ... -->``: how the next console block runs in the tests."""
 
     def __init__(self) -> None:
-        self.lexer = DirectiveInHTMLCommentLexer(directive="reduced", arguments=".+")
+        self.lexer = DirectiveInHTMLCommentLexer(directive="reduced", arguments=".+?")
 
     def __call__(self, document: Document):
         for lexed in self.lexer(document):
@@ -155,20 +156,24 @@ def check_pictures(page: Path, written: Path) -> list[str]:
         if not made.exists():
             problems.append(f"{page.name} shows {shown.name}, which its code does not write")
             continue
+        if os.environ.get("CHAINSEARCH_UPDATE_DOC_PICTURES") == "1":
+            shutil.copyfile(made, shown)   # make docs-pictures: the page's pictures from its code
+        if not shown.exists():
+            problems.append(f"{page.name} shows {shown}, which is not there (make docs-pictures)")
+            continue
         with Image.open(shown) as a, Image.open(made) as b:
             if a.size != b.size:
                 problems.append(f"{page.name}: {shown.name} is {a.size[0]} x {a.size[1]} px, "
                                 f"its code writes {b.size[0]} x {b.size[1]} px")
-        if os.environ.get("CHAINSEARCH_UPDATE_DOC_PICTURES") == "1":
-            shutil.copyfile(made, shown)
     return problems
 
 
 def teardown(namespace: dict) -> None:
     os.chdir(namespace["__docs_home__"])
     written = Path(namespace[CWD])
+    page = namespace[PAGE]
     try:
-        problems = check_pictures(namespace[PAGE], written)
+        problems = check_pictures(page, written) if page.name == "README.md" or page.parent.name == "tutorials" else []
     finally:
         shutil.rmtree(written, ignore_errors=True)
     if problems:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -207,6 +207,7 @@ def run(
     checkpoint: str | os.PathLike | None = None,
     params=None,
     backend: str | None = None,
+    on_start: Callable[[int], None] | None = None,
     **options,
 ) -> pd.DataFrame:
     """Run ``n_trials`` per house and method; one row per trial.
@@ -235,6 +236,9 @@ def run(
         The model's parameters (default: the shipped ones).
     backend : {'embree', 'numpy'}, optional
         The ray-cast backend (default: embree when it imports); both give the same rows.
+    on_start : callable, optional
+        Called with the number of trials left to run once every argument and the checkpoint
+        have been checked, before the first trial (the command line prints its header there).
     options
         Passed to :func:`chainsearch.search.run_trial` (method options).
 
@@ -317,6 +321,8 @@ def run(
         kept = "".join(json.dumps(r) + "\n" for r in done.to_dict("records"))
         if text != kept:  # a torn last line, a repeated record or blank lines: rewrite before appending
             atomic_write_text(checkpoint, kept)
+    if on_start is not None:   # every check has passed: a caller may print its header now
+        on_start(len(jobs))
     bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
     out = open(checkpoint, "a") if checkpoint is not None else None
     try:
