@@ -3,7 +3,7 @@
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from chainsearch.maps.nodemap import build_node_map, node_id, safe_space
 from chainsearch.maps.plot import plot_grid, plot_node_map
-from chainsearch.maps.viewpoints import Viewpoints, viewpoints
+from chainsearch.maps.views import Viewpoints, viewpoints
 
 __all__ = [
     "OccupancyGrid",

@@ -26,7 +26,7 @@ from chainsearch.exceptions import ChainsearchError, MapError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
-from chainsearch.maps.viewpoints import viewpoints
+from chainsearch.maps.views import viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
 from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_values
 from chainsearch.world.geometry import BACKENDS

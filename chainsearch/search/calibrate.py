@@ -33,7 +33,7 @@ from chainsearch.exceptions import DataError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
-from chainsearch.maps.viewpoints import viewpoints
+from chainsearch.maps.views import viewpoints
 from chainsearch.search.model import environment_model
 
 __all__ = ["link_strength_scores", "fit_link_strength"]

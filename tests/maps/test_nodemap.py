@@ -150,7 +150,7 @@ def test_nodemap_command_writes_a_picture(tmp_path, capsys):
 def test_travel_times_do_not_depend_on_the_viewpoints_order():
     # viewpoints() lays them out node-major (block repeats); any other order takes the general
     # lookup, and both give the same matrix up to the permutation
-    from chainsearch.maps.viewpoints import Viewpoints
+    from chainsearch.maps.views import Viewpoints
 
     g = nx.Graph()
     for name, xy in {"a": (0.0, 0.0), "b": (2.0, 0.0), "c": (2.0, 3.0)}.items():
