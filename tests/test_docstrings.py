@@ -48,8 +48,15 @@ RAISES = re.compile(r"^\s+raise (\w+)\(", re.MULTILINE)
 
 def problems(path: str) -> list[str]:
     result = validate(path)
-    found = [f"{code}: {message}" for code, message in result["errors"] if code in CHECKS]
-    obj = result.get("obj") if "obj" in result else None
+    found = []
+    for code, message in result["errors"]:
+        if code not in CHECKS:
+            continue
+        if code in ("PR01", "PR02"):   # private fields (a leading underscore) are not documented
+            names = set(re.findall(r"'([^']+)'", message))
+            if names and all(n.lstrip("*").startswith("_") for n in names):
+                continue
+        found.append(f"{code}: {message}")
     import importlib
 
     module, _, qual = path.rpartition(".")

@@ -16,15 +16,25 @@ __all__ = ["plan_search_path", "path_quality", "PathPlan"]
 class PathPlan(tuple):
     """``(path, quality)``, unpackable as a pair, with the colony's state as attributes.
 
-    Attributes
+    Parameters
     ----------
     path : ndarray of int
         Viewpoints from ``start`` (included), each visited once.
     quality : float
-        Eq. 6 of the best prefix: sum of the path's values over the sum of its move times.
+        The path's score under the plan's objective (eq. 6 for ``"ratio"``).
     pheromone : ndarray (n, n)
         The final trails, to pass as ``warm_start`` to the next plan.
     iterations : int
+        Colony iterations run.
+
+    Examples
+    --------
+    >>> from chainsearch import aco
+    >>> times = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]], float)
+    >>> plan = aco.plan_search_path([0.0, 0.2, 0.6], times, start=0, max_steps=2, seed=0)
+    >>> path, quality = plan
+    >>> path.tolist(), quality, plan.pheromone.shape
+    ([0, 1, 2], 0.4, (3, 3))
     """
 
     def __new__(cls, path, quality, pheromone, iterations):
@@ -53,11 +63,38 @@ def _checked_leftover(leftover_time, objective: str) -> float:
 
 def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio",
                  leftover_time: float = 0.0) -> float:
-    """A path's score under ``objective``: eq. 6 (``"ratio"``, the sum of the path's values, each
-    once, over the sum of its move times), its best prefix's eq. 6 (``"best-prefix"``), or one over
-    the expected time to find the target (``"expected-time"``, the mass left off the path charged
-    ``leftover_time`` seconds beyond it), as :func:`plan_search_path` scores paths.
+    """A path's score, as :func:`plan_search_path` scores paths.
 
+    Parameters
+    ----------
+    path : sequence of int
+        Viewpoint indices, the start first.
+    values : (n,) array_like
+        Each viewpoint's value.
+    times : (n, n) array_like
+        Move times between viewpoints, in seconds.
+    include_start : bool
+        Whether the start's own value counts.
+    objective : {"ratio", "best-prefix", "expected-time"}
+        Eq. 6 (the sum of the path's values, each once, over the sum of its move times), its best
+        prefix's eq. 6, or one over the expected time to find the target (the values read as the
+        chances of finding it at each viewpoint).
+    leftover_time : float
+        For ``"expected-time"``: the seconds charged beyond the path to the value left off it.
+
+    Returns
+    -------
+    float
+        The score; larger is better (``inf`` for a ratio over zero time, 0 for a path of one
+        viewpoint).
+
+    Raises
+    ------
+    ACOError
+        For an unknown objective or a negative or non-finite ``leftover_time``.
+
+    Examples
+    --------
     >>> times = np.array([[0, 1, 2], [1, 0, 1], [2, 1, 0]], float)
     >>> values = [0.0, 0.2, 0.6]
     >>> path_quality([0, 1, 2], values, times), path_quality([0, 1, 2], values, times, objective="best-prefix")

@@ -25,15 +25,27 @@ __all__ = ["solve_tsp", "read_tsplib", "tour_length", "TourResult", "nearest_nei
 class TourResult(tuple):
     """``(tour, length)``, unpackable as a pair, with the run's details as attributes.
 
-    Attributes
+    Parameters
     ----------
     tour : ndarray of int
         A permutation of the cities; the tour closes from the last back to the first.
     length : float
+        The tour's length.
     iterations : int
+        Colony iterations run.
     seconds : float
+        Wall time of the run.
     history : list of (iteration, seconds, length)
         Every improvement of the best-so-far tour.
+
+    Examples
+    --------
+    >>> from chainsearch import aco
+    >>> d = np.array([[0, 1, 2, 1], [1, 0, 1, 2], [2, 1, 0, 1], [1, 2, 1, 0]], float)
+    >>> result = aco.solve_tsp(d, seed=0, iterations=10)
+    >>> tour, length = result
+    >>> length, result.iterations
+    (4.0, 10)
     """
 
     def __new__(cls, tour, length, iterations, seconds, history):
@@ -62,11 +74,28 @@ def _check_dist(dist) -> np.ndarray:
 
 
 def nearest_neighbours(dist: np.ndarray, k: int) -> np.ndarray:
-    """(n, k) indices of each city's k nearest other cities, nearest first (ties by index).
+    """The indices of each city's ``k`` nearest other cities, nearest first (ties by index).
 
-    ``dist`` is any finite square matrix (row ``i`` holds the distances from ``i``); the diagonal
-    is ignored.
+    Parameters
+    ----------
+    dist : (n, n) array_like
+        Any finite square matrix (row ``i`` holds the distances from ``i``); the diagonal is
+        ignored.
+    k : int
+        Neighbours per city; at most ``n - 1`` are returned.
 
+    Returns
+    -------
+    ndarray of int, shape (n, min(k, n - 1))
+        Row ``i`` lists the cities nearest to ``i``.
+
+    Raises
+    ------
+    ACOError
+        If ``dist`` is not square or not finite off the diagonal, or ``k`` is negative.
+
+    Examples
+    --------
     >>> d = np.array([[0, 2, 1, 2], [2, 0, 3, 1], [1, 3, 0, 1], [2, 1, 1, 0]], float)
     >>> nearest_neighbours(d, 2).tolist()
     [[2, 1], [3, 0], [0, 3], [1, 2]]
@@ -86,7 +115,26 @@ def nearest_neighbours(dist: np.ndarray, k: int) -> np.ndarray:
 
 
 def tour_length(tour, dist) -> float:
-    """Length of the closed tour (a permutation of the cities)."""
+    """The length of a closed tour.
+
+    Parameters
+    ----------
+    tour : sequence of int
+        A permutation of the cities; the tour returns from the last to the first.
+    dist : (n, n) array_like
+        Distances.
+
+    Returns
+    -------
+    float
+        The sum of the distances along the tour, the closing edge included.
+
+    Examples
+    --------
+    >>> d = np.array([[0, 1, 2], [1, 0, 3], [2, 3, 0]], float)
+    >>> tour_length([0, 1, 2], d)
+    6.0
+    """
     t = np.asarray(tour)
     return float(np.asarray(dist)[t, np.roll(t, -1)].sum())
 
@@ -122,14 +170,22 @@ def solve_tsp(
     dist : (n, n) array_like
         Symmetric, non-negative distances.
     seed : int, Generator or None
+        The same seed gives the same tour.
     time_limit : float, optional
         Seconds of search; ``iterations`` caps the count. Without either, 1,000 iterations.
+    iterations : int, optional
+        The number of colony iterations (at most, with ``time_limit``).
     local_search : {None, '2-opt', '2-opt+or-opt'}
         Applied to every ant's tour.
     n_ants, rho, alpha, beta, candidates, p_best
         MMAS settings; ``n_ants`` and ``rho`` default to the reference values above.
     target : float, optional
         Stop as soon as a tour this short is found.
+
+    Returns
+    -------
+    TourResult
+        ``(tour, length)`` with the run's iterations, seconds and history.
 
     Raises
     ------
@@ -235,9 +291,15 @@ def solve_tsp(
 def read_tsplib(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """Read a TSPLIB file with ``EDGE_WEIGHT_TYPE: EUC_2D``.
 
+    Parameters
+    ----------
+    path : path-like
+        A ``.tsp`` file.
+
     Returns
     -------
     coords : (n, 2) ndarray
+        The cities' coordinates.
     dist : (n, n) ndarray of int64
         ``nint`` of the Euclidean distances, the TSPLIB convention under which the published
         optima hold.
@@ -246,6 +308,18 @@ def read_tsplib(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     ------
     ACOError
         If the file is missing, not EUC_2D, or its coordinates are malformed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from chainsearch import aco
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "square.tsp"
+    >>> lines = ["NAME: square", "TYPE: TSP", "DIMENSION: 4", "EDGE_WEIGHT_TYPE: EUC_2D",
+    ...          "NODE_COORD_SECTION", "1 0 0", "2 0 10", "3 10 10", "4 10 0", "EOF"]
+    >>> _ = f.write_text("\\n".join(lines))
+    >>> xy, dist = aco.read_tsplib(f)
+    >>> dist[0].tolist(), aco.solve_tsp(dist, seed=0, iterations=5).length
+    ([0, 10, 14, 10], 40.0)
     """
     path = Path(path)
     try:

@@ -66,6 +66,26 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     ``eval-s3-05`` in the full experiment is trial 4 of that house run on its own. As in the
     paper, the start is a random free pose and the target the category of a random object.
 
+    Parameters
+    ----------
+    house : chainsearch.world.House
+        The house; its name is part of the trial's seed.
+    trial : int
+        The trial's number, from 0.
+    seed : int, Generator or None
+        The experiment's seed.
+
+    Returns
+    -------
+    dict
+        ``house`` (name), ``trial``, ``target`` (a category), ``start`` (``[x, y, yaw]``) and
+        ``seed`` (the simulation's).
+
+    Raises
+    ------
+    DataError
+        If the house has no objects, or ``trial`` or ``seed`` is not a non-negative int.
+
     Examples
     --------
     >>> import chainsearch as cs
@@ -89,8 +109,34 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
 
 
 def plan_trials(houses, n_trials: int, seed) -> list[dict]:
-    """:func:`trial_plan` of trials ``0 .. n_trials - 1`` of every house, so every method gets
-    the same starts and targets."""
+    """The :func:`trial_plan` of trials ``0 .. n_trials - 1`` of every house.
+
+    Every method of an experiment runs these same trials: the same starts and targets.
+
+    Parameters
+    ----------
+    houses : sequence of House
+        The houses, in order.
+    n_trials : int
+        Trials per house.
+    seed : int, Generator or None
+        The experiment's seed.
+
+    Returns
+    -------
+    list of dict
+        One plan per trial, house by house.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> houses = [cs.datasets.house("eval-s0-00"), cs.datasets.house("eval-s1-00")]
+    >>> plans = plan_trials(houses, 2, seed=0)
+    >>> [(p["house"], p["trial"]) for p in plans]
+    [('eval-s0-00', 0), ('eval-s0-00', 1), ('eval-s1-00', 0), ('eval-s1-00', 1)]
+    >>> plans[2] == trial_plan(houses[1], 0, seed=0)
+    True
+    """
     root = root_seed(seed)
     return [trial_plan(house, k, seed=root) for house in houses for k in range(n_trials)]
 
@@ -129,9 +175,27 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
 
     A row of a published table (its house, trial number and method) is reproduced exactly:
     ``rerun(house, 4, method="chain-graph")`` gives the ``time_s`` of the row
-    ``house == house.name, trial == 4``. ``kwargs`` go to :func:`chainsearch.search.run_trial`
-    (``params``, ``backend``, method options). Returns its
-    :class:`~chainsearch.search.agent.TrialResult`.
+    ``house == house.name, trial == 4``.
+
+    Parameters
+    ----------
+    house : chainsearch.world.House
+        The house of the row.
+    trial : int
+        The row's trial number.
+    method : str
+        The row's method.
+    seed : int
+        The experiment's seed.
+    time_limit : float
+        Simulated seconds, as in the experiment.
+    **kwargs
+        Passed to :func:`chainsearch.search.run_trial` (``params``, ``backend``, method options).
+
+    Returns
+    -------
+    chainsearch.search.TrialResult
+        What the trial did.
 
     Examples
     --------
@@ -157,10 +221,35 @@ def _row_key(r) -> tuple:
 def load_checkpoint(path: str | os.PathLike) -> pd.DataFrame:
     """The trials recorded in a checkpoint file (JSON lines).
 
-    A torn last line (the run stopped while writing it) is ignored; a damaged line elsewhere, a
-    record without the columns :data:`COLUMNS`, or a checkpoint written by an older chainsearch
-    is refused with a :class:`~chainsearch.exceptions.DataError` naming the file and line. A
-    record repeated (the same trial and method twice) is kept once.
+    A torn last line (the run stopped while writing it) is ignored; a record repeated (the same
+    trial and method twice) is kept once.
+
+    Parameters
+    ----------
+    path : path-like
+        The checkpoint; a missing file is an empty checkpoint.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per recorded trial, columns :data:`COLUMNS`.
+
+    Raises
+    ------
+    DataError
+        For a directory, a damaged line before the last, a record without the columns
+        :data:`COLUMNS` (a checkpoint of an older chainsearch), or a malformed trial; the message
+        names the file and line.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import chainsearch as cs
+    >>> ck = pathlib.Path(tempfile.mkdtemp()) / "trials.jsonl"
+    >>> df = cs.experiments.run([cs.datasets.house("eval-s0-00")], methods=["oracle"], n_trials=2,
+    ...                         progress=False, checkpoint=ck)
+    >>> len(load_checkpoint(ck)), len(load_checkpoint(ck.with_name("none.jsonl")))
+    (2, 0)
     """
     rows = []
     path = Path(path)
@@ -215,11 +304,14 @@ def run(
     Parameters
     ----------
     houses : sequence of House
+        The houses, with distinct names (a trial is keyed by its house's name).
     methods : sequence of str
         Names from :func:`chainsearch.search.methods`.
     n_trials : int
         Trials per house; each has a random start and target, the same for every method.
     seed : int, Generator or None
+        The experiment's seed; with the house's name and the trial number it decides each
+        trial (:func:`trial_plan`).
     n_jobs : int
         Parallel jobs (joblib); the active joblib backend decides where they run.
     time_limit : float
@@ -239,7 +331,7 @@ def run(
     on_start : callable, optional
         Called with the number of trials left to run once every argument and the checkpoint
         have been checked, before the first trial (the command line prints its header there).
-    options
+    **options
         Passed to :func:`chainsearch.search.run_trial` (method options).
 
     Returns
@@ -248,6 +340,15 @@ def run(
         Columns :data:`COLUMNS` (``map_s`` ... ``plan_s``: compute seconds by phase of the
         replans, zero for methods that do not replan), and ``SPL`` (success weighted by the oracle's path length over
         the path taken) when ``"oracle"`` is among the methods.
+
+    Raises
+    ------
+    DataError
+        For unknown or repeated methods, an unknown method option, a bad ``n_trials``,
+        ``n_jobs`` or ``time_limit``, no houses or two of one name, or a checkpoint whose rows
+        were computed with other settings (checked before any trial runs).
+    OutputError
+        If the checkpoint cannot be written.
 
     Examples
     --------
@@ -350,7 +451,27 @@ def run(
 
 
 def spl(df: pd.DataFrame) -> np.ndarray:
-    """Success weighted by path length: found * oracle length / max(length, oracle length)."""
+    """Success weighted by path length, per row: found x oracle length / max(length, oracle length).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run` that include the ``"oracle"`` method's rows of the same trials.
+
+    Returns
+    -------
+    ndarray of float
+        One value per row in [0, 1]: 0 where the target was not found, NaN where the oracle did
+        not run the trial.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"house": ["h"] * 3, "trial": [0] * 3, "method": ["oracle", "a", "b"],
+    ...                    "found": [True, True, False], "path_length_m": [2.0, 8.0, 3.0]})
+    >>> spl(df).tolist()
+    [1.0, 0.25, 0.0]
+    """
     best = df[df["method"] == "oracle"].set_index(["house", "trial"])["path_length_m"].to_dict()
     shortest = np.array([best.get(k, np.nan) for k in zip(df["house"], df["trial"])], dtype=float)
     taken = df["path_length_m"].to_numpy(dtype=float)
@@ -363,8 +484,26 @@ def spl(df: pd.DataFrame) -> np.ndarray:
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     """The paper's Tables 1-2 per method: mean and SD of search time and area, success, SPL.
 
-    Also the mean time over the oracle's on the same trials (``x oracle``) when the oracle ran,
-    and the mean compute per trial.
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per method: ``time mean (s)``, ``time SD``, ``area mean (m2)``, ``area SD``,
+        ``success``, ``compute mean (s)``, ``trials``; ``SPL`` and ``x oracle`` (the mean time
+        over the oracle's) when the oracle ran.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s0-00")
+    >>> df = cs.experiments.run([house], methods=["oracle", "coverage"], n_trials=2, progress=False)
+    >>> table = summary(df)
+    >>> list(table.index), float(table.loc["oracle", "x oracle"]), int(table.loc["coverage", "trials"])
+    (['oracle', 'coverage'], 1.0, 2)
     """
     g = df.groupby("method", sort=False)
     out = pd.DataFrame({
@@ -382,7 +521,36 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
 def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = None, time_limit: float | None = None):
     """The paper's Fig. 4: frequency histograms of the search time, one panel per method.
 
-    Saved atomically to ``path`` (PNG) when given. Returns the figure.
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run`.
+    path : path-like, optional
+        Where to save the figure (PNG, written atomically; checked before anything is drawn).
+    methods : sequence of str, optional
+        The panels, in order (default: the methods of ``df`` in their order).
+    time_limit : float, optional
+        The right end of the time axis (default: the longest time in ``df``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Trials found in blue, not found (stopped at the limit) in red; whole numbers of trials
+        on the vertical axis.
+
+    Raises
+    ------
+    OutputError
+        If ``path`` cannot be written.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s0-00")
+    >>> df = cs.experiments.run([house], methods=["oracle", "random"], n_trials=2, progress=False)
+    >>> fig = plot_times(df, time_limit=600)
+    >>> [ax.get_title().split(":")[0] for ax in fig.axes]
+    ['oracle', 'random']
     """
     if path is not None:
         from chainsearch._utils import check_output_path
@@ -409,6 +577,9 @@ def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = N
         ax.set_title(f"{m}: mean {d['time_s'].mean():.1f} s")
         ax.set_xlabel("search time (s)")
     axes[0][0].set_ylabel("trials")
+    from matplotlib.ticker import MaxNLocator
+
+    axes[0][0].yaxis.set_major_locator(MaxNLocator(integer=True))   # counts of trials: whole numbers
     axes[0][-1].legend()
     fig.tight_layout()
     if path is not None:

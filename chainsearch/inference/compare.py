@@ -77,6 +77,8 @@ def compare_samplers(
     exact_max_factor_size : int
         Exact marginals are computed for the error column when variable elimination stays
         below this factor size; otherwise the column is NaN.
+    progress : bool
+        A progress bar over the samplers (on a terminal only).
 
     Returns
     -------
@@ -85,13 +87,25 @@ def compare_samplers(
         the sampled variables per second of sampling), ``ess_bulk_min``, ``tau_int_median``
         (draws), ``rhat_max``, ``flip_rate``, ``max_abs_error`` (against exact marginals),
         ``n_samples``, ``wall_time_s``. ``df.attrs["results"]`` maps each sampler to its
-        :class:`SampleResult`.
+        :class:`SampleResult`, ``df.attrs["exact"]`` holds the exact marginals (or None) and
+        ``df.attrs["states"]`` each variable's state names, for
+        :func:`~chainsearch.plot_sampler_comparison`.
 
     Raises
     ------
     InferenceError
         If neither or both of ``n_samples`` and ``budget_seconds`` are given, or a sampler is
         unknown.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
+    >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    >>> df = cs.compare_samplers(g, ["gibbs", "suwa-todo"], n_samples=2000, seed=0)
+    >>> list(df.index), bool((df["max_abs_error"] < 0.05).all())
+    (['gibbs', 'suwa-todo'], True)
     """
     import pandas as pd
 

@@ -50,15 +50,19 @@ class _AbsorbedGroup:
 
 @dataclass
 class CompiledModel:
-    """A chain graph with evidence, as flat arrays for the kernels.
+    """A chain graph with evidence, as flat arrays for the kernels (``compile_model`` makes one).
 
-    Attributes
+    A kernel factory registered with ``register_sampler`` receives one of these; it is plain
+    data, so a kernel written in numpy or numba reads the arrays directly.
+
+    Parameters
     ----------
     variables : tuple of str
         All variables of the model, in model order.
     kept : ndarray of int, shape (K,)
         Indices (into ``variables``) of the sampled variables, in kernel order.
     cards : ndarray of int, shape (K,)
+        Their numbers of states.
     unary : ndarray of float, shape (K, P)
         Log unary terms of the kept variables; ``P`` is the padded row length (padding ``-inf``).
     pair_ptr, pair_var, pair_off, pair_tables, pair_log_tables
@@ -74,6 +78,33 @@ class CompiledModel:
         ``{variable index: state index}`` of all observed variables.
     absorbed : ndarray of int
         Indices (into ``variables``) of the absorbed variables.
+    all_cards : ndarray of int
+        The number of states of every variable, in model order.
+    ab_parent, ab_parent_kept : ndarray
+        Each absorbed variable's parent: an absorbed index, or a kept index where
+        ``ab_parent_kept``; negative for none or an observed parent.
+    posteriors : object
+        The absorbed variables' posteriors: ``posteriors.rao_blackwell(a)``,
+        ``posteriors.conditional(a)``.
+    index, kept_pos, ab_pos : dict
+        Variable name -> index into ``variables``; variable index -> kept index; variable
+        index -> absorbed index.
+    impossible : str
+        Why the evidence has probability zero, found while compiling, or "" if nothing was.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> for v in "abc":
+    ...     g.add_variable(v, ["off", "on"])
+    >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    >>> g.add_cpd("c", parents=["b"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> m = cs.inference.compile_model(g, {"c": "on"})
+    >>> [m.variables[i] for i in m.kept], [m.variables[i] for i in m.absorbed]   # c is summed out
+    (['a', 'b'], ['c'])
+    >>> m.n_kept, m.cards.tolist(), len(m.colours)
+    (2, [2, 2], 2)
     """
 
     variables: tuple[str, ...]
@@ -487,10 +518,38 @@ def compile_model(
 ) -> CompiledModel:
     """Compile ``g`` with ``evidence`` for the samplers (see the module docstring).
 
+    Leaves with CPDs of at most one parent are summed out exactly; the rest become flat arrays
+    of log tables, with a colouring of the sampled variables for chromatic sweeps. A model that
+    did not change compiles once: later calls with other evidence values reuse the structure.
+
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    evidence : dict, optional
+        ``{variable: state label}``.
+    max_factor_size : int
+        Largest table (entries) a factor may have.
+
+    Returns
+    -------
+    CompiledModel
+        The arrays the kernels read.
+
     Raises
     ------
     EvidenceError
         Unknown variables or states in the evidence.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
+    >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    >>> m = cs.inference.compile_model(g, {"a": "on"})
+    >>> [m.variables[i] for i in m.kept], m.evidence
+    (['b'], {0: 1})
     """
     ev_names = check_evidence(g, evidence)
     index = g._position

@@ -224,7 +224,39 @@ def exact_joint(
 ) -> np.ndarray:
     """The posterior joint of ``variables`` given ``evidence``, axes in the order given.
 
-    Observed variables among ``variables`` keep an axis, one-hot on the observed state.
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    variables : sequence of str
+        The query set; observed variables among them keep an axis, one-hot on the observed state.
+    evidence : dict, optional
+        ``{variable: state label}``.
+    max_factor_size : int
+        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+
+    Returns
+    -------
+    ndarray
+        Shape ``(card of variables[0], card of variables[1], ...)``, summing to 1.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown or repeated variables, unknown states, or evidence of probability zero.
+    InferenceError
+        If the elimination would build a factor larger than ``max_factor_size``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> cs.exact_joint(g, ["rain", "wet"]).round(2)
+    array([[0.72, 0.08],
+           [0.04, 0.16]])
     """
     ev = check_evidence(g, evidence)
     variables = name_list(variables, "variables", EvidenceError, known=dict.fromkeys(g.variables))
@@ -245,7 +277,36 @@ def log_probability_of_evidence(
 ) -> float:
     """``log p(evidence)`` under the LWF joint (0.0 for empty evidence).
 
-    Returns ``-inf`` for impossible evidence rather than raising.
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    evidence : dict
+        ``{variable: state label}``.
+    max_factor_size : int
+        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+
+    Returns
+    -------
+    float
+        The log probability; ``-inf`` for impossible evidence rather than an error.
+
+    Raises
+    ------
+    EvidenceError
+        Unknown variables or states.
+    InferenceError
+        If the elimination would build a factor larger than ``max_factor_size``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> round(cs.log_probability_of_evidence(g, {"wet": "yes"}), 4)
+    -1.4271
     """
     ev = check_evidence(g, evidence)
     if not ev:
@@ -268,5 +329,37 @@ def probability_of_evidence(
     *,
     max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
 ) -> float:
-    """``p(evidence)`` under the LWF joint; see :func:`log_probability_of_evidence`."""
+    """``p(evidence)`` under the LWF joint; see :func:`log_probability_of_evidence`.
+
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    evidence : dict
+        ``{variable: state label}``.
+    max_factor_size : int
+        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+
+    Returns
+    -------
+    float
+        The probability (0.0 for impossible evidence, 1.0 for none).
+
+    Raises
+    ------
+    EvidenceError
+        Unknown variables or states.
+    InferenceError
+        If the elimination would build a factor larger than ``max_factor_size``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> round(cs.probability_of_evidence(g, {"wet": "yes"}), 3)     # 0.8 x 0.1 + 0.2 x 0.8
+    0.24
+    """
     return float(np.exp(log_probability_of_evidence(g, evidence, max_factor_size=max_factor_size)))

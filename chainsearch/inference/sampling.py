@@ -34,10 +34,31 @@ _REGISTRY: dict[str, Callable[[CompiledModel], Any]] = {}
 def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, overwrite: bool = False) -> None:
     """Register a kernel factory under ``name`` (see the module docstring for the protocol).
 
+    Parameters
+    ----------
+    name : str
+        The name ``cs.sample(..., sampler=name)`` and ``compare_samplers`` will know it by.
+    factory : callable
+        Called with the :class:`CompiledModel` of each run; returns the kernel, an object with
+        ``init(rng, n_chains)`` and ``step(rng, state)`` (and optionally a compiled ``run``).
+    overwrite : bool
+        Replace a kernel already registered under ``name``.
+
     Raises
     ------
     InferenceError
         If ``name`` is taken and ``overwrite`` is False, or ``factory`` is not callable.
+
+    Examples
+    --------
+    A name is registered once; the built-in kernels are plugged in the same way:
+
+    >>> import chainsearch as cs
+    >>> from chainsearch.inference import gibbs
+    >>> cs.register_sampler("gibbs", gibbs.build_kernel)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.InferenceError: sampler 'gibbs' is already registered; pass overwrite=True to replace it
     """
     if not isinstance(name, str) or not name:
         raise InferenceError(f"sampler name: expected a non-empty string, got {name!r}")
@@ -49,7 +70,19 @@ def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, over
 
 
 def samplers() -> list[str]:
-    """Names of the registered samplers."""
+    """Names of the registered samplers, in the order they were registered.
+
+    Returns
+    -------
+    list of str
+        At least ``"gibbs"``, ``"suwa-todo"`` and ``"metropolis"``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.samplers()[:3]
+    ['gibbs', 'suwa-todo', 'metropolis']
+    """
     return list(_REGISTRY)
 
 
@@ -60,23 +93,43 @@ register_sampler("metropolis", metropolis.build_kernel)
 
 @dataclass
 class SampleResult:
-    """The draws of an MCMC run and what can be computed from them.
+    """The draws of an MCMC run and what can be computed from them (``cs.sample`` returns one).
 
-    Attributes
+    Parameters
     ----------
     variables : tuple of str
         All variables of the model; ``draws``' last axis follows this order.
     kept_draws : ndarray of int, shape (n_chains, n_samples, n_kept)
         Draws of the sampled variables (``kept_variables``).
     kept_variables : tuple of str
+        The variables actually sampled (the others are observed or summed out exactly).
     kept_conditionals : ndarray of float32, shape (n_chains, n_samples, n_kept, P), or None
         The full conditional of each sampled variable at each recorded update; averaged, they
         give Rao-Blackwellised marginals.
     sampler : str
-    n_updates, n_changes : int
-        Site updates made (burn-in included) and how many changed the state.
+        The kernel's registered name.
+    n_updates : int
+        Site updates made, burn-in included.
+    n_changes : int
+        How many of them changed the state.
     wall_time : float
         Seconds spent compiling and sampling.
+    sampling_time : float
+        Seconds spent sampling.
+    model : CompiledModel
+        The compiled model the chains ran on.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
+    >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    >>> r = cs.sample(g, n_samples=1000, n_chains=2, seed=0)
+    >>> r.draws.shape, r.kept_variables, r.marginals()["a"].round(1)
+    ((2, 1000, 2), ('a', 'b'), array([0.5, 0.5]))
+    >>> list(r.diagnostics().columns)
+    ['ess_bulk', 'rhat', 'tau_int', 'mcse']
     """
 
     variables: tuple[str, ...]
