@@ -67,6 +67,11 @@ def fit_counts(
         A column name or per-row weights: aggregated rows with a count column count as repeated
         rows.
 
+    Returns
+    -------
+    ChainGraph
+        A new model with the same variables and factors; ``g`` is left as it was.
+
     Raises
     ------
     DataError

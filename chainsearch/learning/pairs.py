@@ -82,11 +82,36 @@ def validate_pairs(
     The copy has list columns as Python lists of str, ``view`` as int, and rows ordered by
     ``(pair, view)``. Row numbers in messages count data rows from 1, as a spreadsheet shows them.
 
+    Parameters
+    ----------
+    pairs : pandas.DataFrame
+        One row per image, the columns of :data:`PAIR_COLUMNS` (``docs/reference/labelled-pairs.md``).
+    rooms, categories : sequence of str, optional
+        Vocabularies to check the rooms and object categories against.
+    source : str, optional
+        The file the table came from, named in error messages.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The normalised copy; ``pairs`` itself is not changed.
+
     Raises
     ------
     DataError
         On an empty table, a missing column, a bad list or view, a pair that lacks one of its
         two views (or has one twice), or a room or category outside the given vocabulary.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> pairs = cs.datasets.pairs("example")
+    >>> cs.validate_pairs(pairs).equals(pairs)
+    True
+    >>> cs.validate_pairs(pairs.drop(index=1))
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.DataError: row 1, column 'pair': pair 0 needs exactly one image of view 0 and one of view 1, got 1 and 0
     """
     if not isinstance(pairs, pd.DataFrame):
         raise DataError(f"{_where(source)}expected a pandas DataFrame of labelled pairs, got {type(pairs).__name__}")
@@ -172,11 +197,32 @@ def read_pairs(
 ) -> pd.DataFrame:
     """Read and validate a labelled-pair file (CSV or Parquet, by suffix).
 
+    Parameters
+    ----------
+    path : path-like
+        A ``.csv`` or ``.parquet`` file (list columns as JSON lists in CSV).
+    rooms, categories : sequence of str, optional
+        Vocabularies to check the rooms and object categories against.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The validated table (see :func:`validate_pairs`).
+
     Raises
     ------
     DataError
         If the file cannot be read or does not follow the schema; the message names the file,
         the row and the column.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import chainsearch as cs
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "pairs.parquet"
+    >>> _ = cs.write_pairs(cs.datasets.pairs("example"), path)
+    >>> cs.read_pairs(path).shape
+    (300, 6)
     """
     path = Path(path)
     fmt = _format(path)
@@ -203,7 +249,35 @@ def read_pairs(
 
 
 def write_pairs(pairs: pd.DataFrame, path: str | os.PathLike) -> Path:
-    """Validate and write a labelled-pair table (CSV or Parquet, by suffix), atomically."""
+    """Validate and write a labelled-pair table (CSV or Parquet, by suffix), atomically.
+
+    Parameters
+    ----------
+    pairs : pandas.DataFrame
+        The table; it is validated first, so a bad table writes nothing.
+    path : path-like
+        A ``.csv`` or ``.parquet`` file.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    DataError
+        If the table does not follow the schema or the suffix is neither.
+    OutputError
+        If the file cannot be written.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import chainsearch as cs
+    >>> path = cs.write_pairs(cs.datasets.pairs("example"), pathlib.Path(tempfile.mkdtemp()) / "p.csv")
+    >>> path.name, cs.read_pairs(path).equals(cs.datasets.pairs("example"))
+    ('p.csv', True)
+    """
     path = Path(path)
     fmt = _format(path)
     df = validate_pairs(pairs, source=str(path))

@@ -49,17 +49,23 @@ def _normalise(counts: np.ndarray, pseudocount: float, axis) -> np.ndarray:
 class SearchParameters:
     """Fitted parameters of the search model, with the counts they came from.
 
-    Attributes
+    Made by :func:`fit_search_parameters` (or :meth:`from_counts`); saved and loaded as JSON
+    with a format version and a checksum. Fits merge exactly, by adding counts (``a + b``).
+
+    Parameters
     ----------
     rooms : tuple of str
         The room categories, R of them.
     categories : tuple of str
         The object categories, C of them.
-    pseudocount : float
-        The symmetric Dirichlet pseudocount used for the probabilities.
     counts : dict of ndarray
         ``room`` (R,), ``room_pair`` (R, R) symmetric, ``object`` (R, C), ``detection`` (2, 2)
         indexed ``[E, O]``, and ``pairs`` (number of pairs) and ``images`` as 0-d arrays.
+    pseudocount : float
+        The symmetric Dirichlet pseudocount used for the probabilities.
+
+    Attributes
+    ----------
     room_prior : ndarray (R,)
         ``P(V = r)``.
     room_pair : ndarray (R, R)
@@ -321,10 +327,25 @@ def fit_search_parameters(
     pseudocount : float
         Symmetric Dirichlet pseudocount (0 for maximum likelihood).
 
+    Returns
+    -------
+    SearchParameters
+        The probabilities and the counts they came from.
+
     Raises
     ------
     DataError
-        If the data does not follow the schema.
+        If the data does not follow the schema, or the pseudocount is negative.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> params = cs.fit_search_parameters(cs.datasets.pairs("example"), pseudocount=1.0)
+    >>> params
+    <SearchParameters: 7 rooms, 27 categories, 150 pairs, pseudocount 1>
+    >>> print(params.detection.round(3))      # rows: absent, present; columns: not reported, reported
+    [[0.991 0.009]
+     [0.053 0.947]]
     """
     rooms = name_list(rooms, "rooms", DataError) if rooms is not None else None
     categories = name_list(categories, "categories", DataError) if categories is not None else None

@@ -28,15 +28,68 @@ __all__ = ["build_node_map", "node_id", "safe_space"]
 
 
 def node_id(xy) -> str:
-    """The stable key of a node at ``xy`` (metres): millimetres, ``"x:y"``."""
+    """The stable key of a node at ``xy`` (metres): its position in millimetres, ``"x:y"``.
+
+    A node that does not move keeps its key when the map grows and the node map is rebuilt.
+
+    Parameters
+    ----------
+    xy : sequence of float
+        The node's position in metres in the map frame.
+
+    Returns
+    -------
+    str
+        ``"<x mm>:<y mm>"``, rounded to the millimetre.
+
+    Examples
+    --------
+    >>> node_id((1.2345, -0.5))
+    '1234:-500'
+    """
     return f"{int(round(xy[0] * 1000))}:{int(round(xy[1] * 1000))}"
 
 
 def safe_space(grid: OccupancyGrid, robot_radius: float, *, free_threshold: int = 25, occupied_threshold: int = 65) -> np.ndarray:
     """Cells where the robot's centre may be: known free, farther than ``robot_radius`` from any
-    occupied cell (bool array of the grid's shape)."""
+    occupied cell.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The map.
+    robot_radius : float
+        Metres; occupied cells are inflated by it (unknown cells are not safe either).
+    free_threshold, occupied_threshold : int
+        Occupancy values at or below which a cell is free, at or above which it is occupied.
+
+    Returns
+    -------
+    ndarray of bool
+        The grid's shape, True where the robot fits.
+
+    Raises
+    ------
+    MapError
+        If ``robot_radius`` is negative or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> from chainsearch.maps import safe_space
+    >>> d = np.zeros((20, 20), dtype=np.int8)
+    >>> d[:, 10] = 100                                   # a wall down the middle
+    >>> grid = cs.OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+    >>> safe = safe_space(grid, 0.2)
+    >>> bool(safe[10, 2]), bool(safe[10, 8])             # 0.4 m and 0.1 m from the wall
+    (True, False)
+    """
     from skimage.morphology import isotropic_dilation
 
+    if isinstance(robot_radius, bool) or not isinstance(robot_radius, (int, float, np.floating, np.integer)) \
+            or not np.isfinite(robot_radius) or robot_radius < 0:
+        raise MapError(f"robot_radius: expected a finite number of metres >= 0, got {robot_radius!r}")
     occupied = grid.occupied(occupied_threshold)
     radius = robot_radius / grid.resolution
     inflated = isotropic_dilation(occupied, radius) if radius > 0 and occupied.any() else occupied

@@ -14,7 +14,30 @@ _KIND_STYLE = {"end": ("o", "tab:orange"), "branch": ("s", "tab:red"), "waypoint
 
 
 def plot_grid(grid: OccupancyGrid, ax=None):
-    """Draw the grid: occupied black, free white, unknown grey, in map-frame metres."""
+    """Draw an occupancy grid: occupied black, free white, unknown grey, in map-frame metres.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The map.
+    ax : matplotlib Axes, optional
+        Draw into these axes (default: a new figure).
+
+    Returns
+    -------
+    matplotlib Axes
+        The axes drawn into.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> from chainsearch.maps import plot_grid
+    >>> grid = cs.OccupancyGrid(np.zeros((20, 40), dtype=np.int8), 0.05, (1.0, 2.0, 0.0))
+    >>> ax = plot_grid(grid)
+    >>> [round(float(v), 2) for v in ax.get_xlim()], [round(float(v), 2) for v in ax.get_ylim()]
+    ([1.0, 3.0], [2.0, 3.0])
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -35,17 +58,38 @@ def plot_node_map(grid: OccupancyGrid, node_map, ax=None, *, path=None, crop: bo
     Parameters
     ----------
     grid : OccupancyGrid
+        The map the node map was built from.
     node_map : networkx.Graph
         From :func:`~chainsearch.build_node_map`.
     ax : matplotlib Axes, optional
+        Draw into these axes (default: a new figure).
     path : path-like, optional
-        Save the figure there (PNG), atomically.
+        Save the figure there (PNG), atomically; checked before anything is drawn.
     crop : bool
         Zoom to the known part of the map.
+    title : str, optional
+        The axes' title (default: the node and edge counts).
 
     Returns
     -------
     matplotlib Axes
+        The axes drawn into; the legend names the node kinds and the frontier ring.
+
+    Raises
+    ------
+    OutputError
+        If ``path`` cannot be written.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.full((40, 80), 100, dtype=np.int8)
+    >>> d[5:35, 5:75] = 0
+    >>> grid = cs.OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+    >>> ax = cs.plot_node_map(grid, cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0))
+    >>> sorted(t.get_text() for t in ax.get_legend().get_texts())[:2]
+    ['end (2)', 'waypoint (2)']
     """
     if path is not None:
         from chainsearch._utils import check_output_path

@@ -15,9 +15,10 @@ __all__ = ["Viewpoints", "viewpoints"]
 
 @dataclass(frozen=True)
 class Viewpoints:
-    """``n`` viewpoints per node of a node map, one every ``2 pi / n`` radians.
+    """``n`` viewpoints per node of a node map, one every ``2 pi / n`` radians (:func:`viewpoints`
+    makes them).
 
-    Attributes
+    Parameters
     ----------
     ids : tuple of str
         ``"<node>#<k>"`` for the k-th heading of a node.
@@ -26,7 +27,20 @@ class Viewpoints:
     poses : (N, 3) ndarray
         ``x, y, yaw`` (metres, radians) in the map frame.
     per_node : int
+        Headings per node.
     node_map : networkx.Graph
+        The node map they stand on.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.full((40, 80), 100, dtype=np.int8)
+    >>> d[5:35, 5:75] = 0
+    >>> grid = cs.OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+    >>> vp = cs.viewpoints(cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0), n=4)
+    >>> len(vp), vp.ids[:2], vp.per_node
+    (16, ('975:1025#0', '975:1025#1'), 4)
     """
 
     ids: tuple[str, ...]
@@ -137,10 +151,33 @@ class Viewpoints:
 def viewpoints(node_map: nx.Graph, n: int = 8) -> Viewpoints:
     """``n`` viewpoints on every node of ``node_map`` (headings ``2 pi k / n``), in node order.
 
+    Parameters
+    ----------
+    node_map : networkx.Graph
+        From :func:`~chainsearch.build_node_map`: nodes with an ``xy`` attribute.
+    n : int
+        Headings per node (the paper's 8: one every 45 degrees).
+
+    Returns
+    -------
+    Viewpoints
+        Their ids, nodes and poses, with ``links`` and ``travel_times``.
+
     Raises
     ------
     MapError
         If ``n`` is not a positive integer or a node has no ``xy``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.full((40, 80), 100, dtype=np.int8)
+    >>> d[5:35, 5:75] = 0
+    >>> grid = cs.OccupancyGrid(d, 0.05, (0.0, 0.0, 0.0))
+    >>> vp = cs.viewpoints(cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0), n=8)
+    >>> len(vp), vp.poses[1].round(3).tolist()
+    (32, [0.975, 1.025, 0.785])
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise MapError(f"viewpoints n: expected a positive integer, got {n!r}")
