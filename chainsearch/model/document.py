@@ -138,6 +138,11 @@ def build_model(
         Index sets and named tables that add to (and override) the document's own, so that one
         template document can be instantiated for many index sets and parameter sets.
 
+    Returns
+    -------
+    ChainGraph
+        The model, validated entry by entry.
+
     Raises
     ------
     FormatError
@@ -292,7 +297,31 @@ def _plain_state(s: Any, var: str) -> Any:
 
 
 def to_document(g: ChainGraph) -> dict[str, Any]:
-    """The expanded declarative document of ``g``; :func:`build_model` reads it back exactly."""
+    """The expanded declarative document of ``g``; :func:`build_model` reads it back exactly.
+
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+
+    Returns
+    -------
+    dict
+        ``format``, ``version``, ``variables``, ``potentials`` and ``cpds``, every family written
+        out (JSON- and YAML-ready).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> doc = cs.to_document(g)
+    >>> doc["variables"], doc["cpds"]
+    ([{'name': 'rain', 'states': ['no', 'yes']}], [{'child': 'rain', 'parents': [], 'table': [0.8, 0.2]}])
+    >>> cs.build_model(doc) == g
+    True
+    """
     return {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
@@ -314,7 +343,34 @@ def _is_yaml(path: Path) -> bool:
 
 
 def save_model(g: ChainGraph, path: str | os.PathLike) -> Path:
-    """Write ``g`` as a document (JSON or YAML, by suffix), atomically."""
+    """Write ``g`` as a document (JSON or YAML, by suffix), atomically.
+
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    path : path-like
+        ``.json``, ``.yaml`` or ``.yml``.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    OutputError
+        If the file cannot be written (nothing is left half-written).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> import chainsearch as cs
+    >>> g = cs.datasets.model()
+    >>> path = cs.save_model(g, pathlib.Path(tempfile.mkdtemp()) / "model.json")
+    >>> cs.load_model(path) == g
+    True
+    """
     path = Path(path)
     doc = to_document(g)
     if _is_yaml(path):
@@ -332,7 +388,34 @@ def load_model(
     index: Mapping[str, Any] | None = None,
     tables: Mapping[str, Any] | None = None,
 ) -> ChainGraph:
-    """Read a document (JSON or YAML, by suffix) and build the model; see :func:`build_model`."""
+    """Read a document (JSON or YAML, by suffix) and build the model; see :func:`build_model`.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.json``, ``.yaml`` or ``.yml``.
+    index, tables : mapping, optional
+        Index sets and named tables that add to (and override) the document's own.
+
+    Returns
+    -------
+    ChainGraph
+        The model.
+
+    Raises
+    ------
+    FormatError
+        If the file cannot be read or does not follow the schema; the message names the file.
+    ModelError
+        If an entry is an invalid variable or factor; the message names the file and entry.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.load_model(cs.datasets.path("models", "two-viewpoints.yaml"))
+    >>> g
+    <ChainGraph: 10 variables, 8 CPDs, 1 potential, 9 chain components>
+    """
     path = Path(path)
     doc = read_document(path, "model file", yaml=_is_yaml(path))
     try:

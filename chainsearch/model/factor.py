@@ -14,7 +14,10 @@ __all__ = ["Factor"]
 class Factor:
     """One table of a chain graph: a CPD or an undirected potential.
 
-    Attributes
+    ``ChainGraph`` makes them as tables are added (``g.cpd(child)``, ``g.potentials``); they are
+    immutable.
+
+    Parameters
     ----------
     kind : {'cpd', 'potential'}
         A CPD ``P(child | parents)`` or a non-negative potential.
@@ -24,6 +27,16 @@ class Factor:
         Read-only, of shape ``tuple(cardinality(v) for v in variables)``.
     child : str or None
         The CPD's child, None for a potential.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> f = g.cpd("wet")
+    >>> f.kind, f.variables, f.parents, f.child, f.table.flags.writeable
+    ('cpd', ('rain', 'wet'), ('rain',), 'wet', False)
     """
 
     kind: Literal["cpd", "potential"]

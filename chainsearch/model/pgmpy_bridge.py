@@ -24,10 +24,33 @@ def from_pgmpy(model: Any) -> ChainGraph:
     State names survive; variables without state names get ``0 .. card-1``. A Markov network's
     factors become potentials (its connected parts become chain components).
 
+    Parameters
+    ----------
+    model : pgmpy.models.DiscreteBayesianNetwork or DiscreteMarkovNetwork
+        The model, with its tables.
+
+    Returns
+    -------
+    ChainGraph
+        CPDs for a Bayesian network, potentials for a Markov network.
+
     Raises
     ------
     ModelError
         If the model is of another type, has no tables, or a table is invalid.
+
+    Examples
+    --------
+    >>> from pgmpy.factors.discrete import TabularCPD
+    >>> from pgmpy.models import DiscreteBayesianNetwork
+    >>> import chainsearch as cs
+    >>> bn = DiscreteBayesianNetwork([("rain", "wet")])
+    >>> bn.add_cpds(TabularCPD("rain", 2, [[0.8], [0.2]], state_names={"rain": ["no", "yes"]}),
+    ...             TabularCPD("wet", 2, [[0.9, 0.2], [0.1, 0.8]], evidence=["rain"], evidence_card=[2],
+    ...                        state_names={"wet": ["no", "yes"], "rain": ["no", "yes"]}))
+    >>> g = cs.from_pgmpy(bn)
+    >>> g.cpd("wet").table.tolist(), cs.exact_marginals(g, {"wet": "yes"})["rain"].round(3)
+    ([[0.9, 0.1], [0.2, 0.8]], array([0.333, 0.667]))
     """
     from pgmpy.models import DiscreteBayesianNetwork, DiscreteMarkovNetwork
 
@@ -81,10 +104,34 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
     every chain component's normaliser ``Z(x_pa)`` is constant; otherwise this raises, unless
     ``normalise=True``, which adds the factor ``1 / Z(x_pa)`` of each such component.
 
+    Parameters
+    ----------
+    g : ChainGraph
+        A valid model.
+    normalise : bool
+        Add each non-constant normaliser as a factor instead of refusing.
+
+    Returns
+    -------
+    pgmpy.models.DiscreteBayesianNetwork or pgmpy.models.DiscreteMarkovNetwork
+        With the same state names and tables.
+
     Raises
     ------
     ModelError
         If the Markov network would not be exact and ``normalise`` is False.
+
+    Examples
+    --------
+    >>> from pgmpy.inference import VariableElimination
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> bn = cs.to_pgmpy(g)
+    >>> type(bn).__name__, VariableElimination(bn).query(["rain"], evidence={"wet": "yes"}).values.round(3)
+    ('DiscreteBayesianNetwork', array([0.333, 0.667]))
     """
     from pgmpy.factors.discrete import DiscreteFactor, TabularCPD
     from pgmpy.models import DiscreteBayesianNetwork, DiscreteMarkovNetwork
@@ -142,10 +189,34 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
 def read_bif(path: str | os.PathLike) -> ChainGraph:
     """Read a BIF file through pgmpy's reader into a :class:`ChainGraph`.
 
+    Parameters
+    ----------
+    path : path-like
+        A ``.bif`` file (the bnlearn repository's format).
+
+    Returns
+    -------
+    ChainGraph
+        A Bayesian network: one CPD per variable, with the file's state names.
+
     Raises
     ------
     FormatError
         If the file cannot be read or parsed.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from pgmpy.readwrite import BIFWriter
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "wet.bif"
+    >>> BIFWriter(cs.to_pgmpy(g)).write_bif(str(path))
+    >>> cs.read_bif(path).cpd("wet").table.tolist()
+    [[0.9, 0.1], [0.2, 0.8]]
     """
     from pgmpy.readwrite import BIFReader
 
