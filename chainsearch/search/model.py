@@ -67,7 +67,37 @@ ENVIRONMENT_TEMPLATE = {
 
 
 def pairwise_table(params: SearchParameters, kind: str = "ratio", *, strength: float = 1.0) -> np.ndarray:
-    """The potential between linked viewpoints: ``"ratio"`` or ``"joint"``, raised to ``strength``."""
+    """The potential between linked viewpoints' rooms.
+
+    Parameters
+    ----------
+    params : SearchParameters
+        The fitted parameters; ``params.room_pair`` is the joint ``P(Vi, Vj)`` of adjacent views.
+    kind : {"ratio", "joint"}
+        ``"ratio"``: ``P(Vi, Vj) / (P(Vi) P(Vj))``, which leaves each room's marginal near its prior
+        when nothing is observed; ``"joint"``: ``P(Vi, Vj)`` itself.
+    strength : float
+        The exponent the table is raised to (1: as counted; below 1: weaker links).
+
+    Returns
+    -------
+    ndarray, shape (R, R)
+        Symmetric and positive, over ``params.rooms``.
+
+    Raises
+    ------
+    ModelError
+        For another ``kind``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from chainsearch.search import default_parameters, pairwise_table
+    >>> params = default_parameters()
+    >>> table = pairwise_table(params, "ratio", strength=0.1)
+    >>> table.shape, bool(np.allclose(table, table.T)), bool((np.diag(table) > 1).all())
+    ((7, 7), True, True)
+    """
     joint = params.room_pair
     if kind == "joint":
         table = joint
@@ -110,6 +140,18 @@ def environment_model(
     pairwise, strength
         The link potential (see :func:`pairwise_table`).
 
+    Returns
+    -------
+    ChainGraph
+        ``V[v]`` (room) per viewpoint, linked by potentials; ``E[c,v]`` and ``O[c,v]`` per
+        category at observed viewpoints; ``E[target,v]`` elsewhere.
+
+    Raises
+    ------
+    ModelError
+        For a target outside ``params.categories``, a link to an unknown viewpoint, or an
+        unknown ``pairwise`` kind.
+
     Examples
     --------
     >>> from chainsearch.search import default_parameters
@@ -126,6 +168,10 @@ def environment_model(
     >>> bool(np.allclose(a, b))
     True
     """
+    n = len(viewpoint_ids)
+    for link in links:
+        if len(link) != 2 or not all(isinstance(k, (int, np.integer)) and 0 <= k < n for k in link):
+            raise ModelError(f"links: expected pairs of viewpoint indices in 0..{n - 1}, got {tuple(link)!r}")
     index, tables = environment_inputs(viewpoint_ids, links, params, target=target, observed=observed,
                                        detections=detections, pairwise=pairwise, strength=strength)
     return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
@@ -208,5 +254,25 @@ def look_likelihood(detections: Sequence[Iterable[str]], params: SearchParameter
 
 
 def detection_evidence(observations: Mapping[str, frozenset], categories: Sequence[str]) -> dict:
-    """Evidence ``{O[c, v]: 0/1}`` for every category at every observed viewpoint."""
+    """Evidence ``{O[c,v]: 0 or 1}`` for every category at every observed viewpoint.
+
+    Parameters
+    ----------
+    observations : mapping of str to a set of str
+        The categories reported from each viewpoint looked from.
+    categories : sequence of str
+        Every category of the model.
+
+    Returns
+    -------
+    dict
+        ``{"O[<category>,<viewpoint>]": 1 if reported else 0}``, evidence for
+        :func:`environment_model` with ``observed=``.
+
+    Examples
+    --------
+    >>> from chainsearch.search import detection_evidence
+    >>> detection_evidence({"a#0": {"toilet"}}, ["toilet", "bed"])
+    {'O[toilet,a#0]': 1, 'O[bed,a#0]': 0}
+    """
     return {f"O[{c},{v}]": int(c in seen) for v, seen in observations.items() for c in categories}

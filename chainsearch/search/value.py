@@ -25,7 +25,25 @@ NOVELTY_UNKNOWN = ("count", "skip", "block")
 
 
 def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
-    """Mutual information (nats) of 2 x 2 joints given entrywise (arrays of equal shape)."""
+    """Mutual information (nats) of 2 x 2 joints given entrywise.
+
+    Parameters
+    ----------
+    p11, p10, p01, p00 : array_like
+        The joint's four entries, ``P(E = 1, O = 1)`` and so on; broadcast together.
+
+    Returns
+    -------
+    ndarray
+        The mutual information of each joint, in nats, never negative (0 where a marginal is 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from chainsearch.search import mutual_information_2x2
+    >>> mutual_information_2x2([0.5, 0.25], [0.0, 0.25], [0.0, 0.25], [0.5, 0.25]).round(4)
+    array([0.6931, 0.    ])
+    """
     p11, p10, p01, p00 = (np.asarray(x, dtype=np.float64) for x in np.broadcast_arrays(p11, p10, p01, p00))
     pe1, pe0 = p11 + p10, p01 + p00
     po1, po0 = p11 + p01, p10 + p00
@@ -89,7 +107,9 @@ def viewpoint_values(
     viewpoint_ids, links
         As given to :func:`~chainsearch.search.model.environment_model`.
     params : SearchParameters
+        The parameters the model was built with.
     target : str
+        The target category.
     observed : sequence of str
         Viewpoints already looked from: their value is 0.
     mutual_information : bool
@@ -99,6 +119,18 @@ def viewpoint_values(
     -------
     value, p_target, mi : ndarray (N,)
         ``value = p_target + mi``; all three are zero at observed viewpoints.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> from chainsearch.search import default_parameters, environment_model, viewpoint_values
+    >>> params = default_parameters()
+    >>> ids, links = ["a#0", "a#1", "b#0", "b#1"], [(0, 1), (1, 2), (2, 3), (0, 2)]
+    >>> g = environment_model(ids, links, params, target="towel", detections={"a#0": {"toilet"}})
+    >>> r = cs.sample(g, n_samples=2000, n_chains=4, seed=0)
+    >>> value, p, mi = viewpoint_values(r, ids, links, params, "towel", observed=["a#0"])
+    >>> float(value[0]), bool((value[1:] > 0).all()), bool(np.allclose(value, p + mi))
+    (0.0, True, True)
     """
     ids = list(viewpoint_ids)
     n = len(ids)
