@@ -72,20 +72,59 @@ def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses
 def register_method(name: str, fn: Callable, options: Sequence[str] = ()) -> None:
     """Register a search method: ``fn(sim, options)`` drives ``sim`` until it ends.
 
-    ``options`` names the method's own options, which :func:`run_trial` then accepts for it on
-    top of :data:`OPTIONS`.
+    Parameters
+    ----------
+    name : str
+        The name :func:`run_trial` and the experiments will know it by.
+    fn : callable
+        ``fn(sim, options)``: drives the simulated robot until it reports or time runs out.
+    options : sequence of str
+        The method's own options, which :func:`run_trial` then accepts for it on top of
+        :data:`OPTIONS`.
+
+    Examples
+    --------
+    The built-in methods are registered this way:
+
+    >>> from chainsearch.search import methods
+    >>> methods()
+    ['chain-graph', 'probability-only', 'greedy', 'coverage', 'random', 'oracle']
     """
     _METHODS[name] = fn
     _METHOD_OPTIONS[name] = tuple(options)
 
 
 def methods() -> list[str]:
-    """Names of the search methods."""
+    """Names of the search methods, in the order they were registered.
+
+    Returns
+    -------
+    list of str
+        The paper's method (``"chain-graph"``), its two ablations, and the baselines.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.search.methods()
+    ['chain-graph', 'probability-only', 'greedy', 'coverage', 'random', 'oracle']
+    """
     return list(_METHODS)
 
 
 def default_parameters() -> SearchParameters:
-    """The shipped default parameters (fitted on the training houses)."""
+    """The shipped default parameters (fitted on the training houses).
+
+    Returns
+    -------
+    SearchParameters
+        The same as ``cs.datasets.default_parameters()``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.search.default_parameters()
+    <SearchParameters: 7 rooms, 40 categories, 6000 pairs, pseudocount 1>
+    """
     from chainsearch._datasets import dataset_path
 
     return SearchParameters.load(dataset_path("params", "default.json"))
@@ -93,7 +132,52 @@ def default_parameters() -> SearchParameters:
 
 @dataclass
 class TrialResult:
-    """What one search trial did."""
+    """What one search trial did (:func:`run_trial` returns one).
+
+    Parameters
+    ----------
+    method, target : str
+        The method and the target category.
+    start : (x, y, yaw)
+        The start pose.
+    found : bool
+        The target was reported and truly in view.
+    reported : bool
+        The method reported the target (a report of a target not in view is a false report).
+    time_s : float
+        Simulated seconds until the report or the end.
+    area_m2 : float
+        Floor area the camera saw.
+    path_length_m : float
+        Distance driven.
+    path : list of (x, y, yaw)
+        The poses the robot went through.
+    replans : int
+        Model-based replans (0 for methods that do not replan).
+    compute_s : float
+        Seconds of computing.
+    timings : dict
+        Compute seconds by phase (``map``, ``model``, ``inference``, ``value``, ``plan``).
+    detections : list
+        Each camera frame's reported categories.
+    grid : OccupancyGrid
+        The map built.
+    node_map : networkx.Graph
+        The last node map.
+    backend : str
+        The ray-cast backend used.
+    stopped : str
+        Why it ended: ``"reported"``, ``"time limit"``, ``"exhausted"`` (the method gave up) or
+        ``"boxed in: ..."``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> r = cs.search.run_trial(cs.datasets.house("eval-s1-00"), target="bed", start=(2.0, 2.0, 0.0),
+    ...                         method="coverage", seed=0)
+    >>> r.method, r.found, round(r.time_s, 1), r.backend in ("embree", "numpy")
+    ('coverage', True, 28.5, True)
+    """
 
     method: str
     target: str
@@ -703,22 +787,31 @@ def run_trial(
     Parameters
     ----------
     house : House
+        The house to search (``cs.datasets.house(name)``, ``cs.world.generate_house``,
+        ``House.from_ros_map``).
     target : str
         An object category (absent from the house: the trial ends, not found, at the time limit).
     start : (x, y, yaw), optional
         A random free pose by default.
     method : str
+        One of :func:`methods`.
     params : SearchParameters, optional
         The model's parameters (default: the shipped ones).
     seed : int, Generator or None
         The same seed reproduces the trial exactly.
     time_limit : float
         Simulated seconds.
+    robot_radius : float
+        Metres; the node map keeps the robot this far from obstacles.
+    linear_speed, angular_speed : float
+        Metres and radians per second (the paper's simulated robot: 1 m/s, 45 deg/s).
+    odometry_noise : float
+        Relative error of each move (the paper's 5 cm per metre).
     backend : {'embree', 'numpy'}, optional
         The ray-cast backend (default: embree when it imports). Both give the same trial.
     on_look : callable, optional
         Called as ``on_look(sim, detection)`` after every camera frame (for progress lines).
-    options
+    **options
         Method options: ``sampler``, ``n_samples``, ``chains`` (2), ``links``, ``pairwise``, ``strength`` (the
         link potential's exponent, :data:`DEFAULT_STRENGTH` by default), ``persist`` (each
         replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
@@ -738,6 +831,32 @@ def run_trial(
         viewpoint, 16), ``warm_start`` (each plan starts from the last one's rest), and for
         ``"random"``, ``step`` (metres per forward move, 0.5). :data:`OPTIONS` lists them; any
         other name is refused.
+
+    Returns
+    -------
+    TrialResult
+        Whether the target was found, the simulated time, floor area seen, path, replans and
+        compute by phase.
+
+    Raises
+    ------
+    ChainsearchError
+        For an unknown method or option (the message lists the known ones).
+    WorldError
+        For a bad target, time limit, speed, radius or backend, or a start pose that is not
+        free.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> r = cs.search.run_trial(house, target="bed", start=(2.0, 2.0, 0.0), method="oracle", seed=0)
+    >>> r.found, round(r.time_s, 1), r.stopped
+    (True, 2.6, 'reported')
+    >>> cs.search.run_trial(house, target="bed", method="chain-graph", horizon_s=30)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.ChainsearchError: option horizon_s: not an option of run_trial; expected one of (...)
     """
     if method not in _METHODS:
         raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
