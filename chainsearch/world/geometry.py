@@ -100,14 +100,41 @@ def _box(obj):
 class World:
     """Ray casting in a :class:`~chainsearch.world.house.House`.
 
+    One trimesh mesh of the floors, walls and objects; rays go through embree when it imports,
+    else trimesh's numpy intersector, and both give the same hits. ``house.world`` builds one
+    on first use.
+
+    Parameters
+    ----------
+    house : House
+        The house.
+    backend : {"embree", "numpy"}, optional
+        The ray-cast backend (default: embree when it imports).
+
     Attributes
     ----------
     mesh : trimesh.Trimesh
+        Every face of the house.
     instances : list of Instance
         ``instances[face_instance[f]]`` is what face ``f`` belongs to.
     face_instance : ndarray of int
+        The instance of each face.
     object_instance : ndarray of int
         The instance id of each of ``house.objects``.
+
+    Raises
+    ------
+    WorldError
+        For an unknown backend, or embree when embreex does not import.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> world = cs.world.World(cs.world.generate_house(0, seed=1), backend="numpy")
+    >>> dist, inst = world.first_hits(np.array([[3.0, 2.5, 0.245]]), np.array([[1.0, 0.0, 0.0]]))
+    >>> world.instances[inst[0]].kind, bool(dist[0] > 0)
+    ('wall', True)
     """
 
     def __init__(self, house, *, backend: str | None = None) -> None:

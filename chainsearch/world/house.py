@@ -74,7 +74,22 @@ STRUCTURES: dict[int, dict] = {
 
 @dataclass(frozen=True)
 class Room:
-    """A room: its category and its floor polygon ((k, 2) metres, counter-clockwise)."""
+    """A room: its category and its floor polygon.
+
+    Parameters
+    ----------
+    category : str
+        One of :data:`ROOMS` for generated houses; any name for a house from a map.
+    polygon : tuple of (x, y)
+        The floor's corners in metres, counter-clockwise.
+
+    Examples
+    --------
+    >>> from chainsearch.world import Room
+    >>> room = Room("kitchen", ((0, 0), (4, 0), (4, 3), (0, 3)))
+    >>> room.category, room.shape.area
+    ('kitchen', 12.0)
+    """
 
     category: str
     polygon: tuple[tuple[float, float], ...]
@@ -88,7 +103,22 @@ class Room:
 
 @dataclass(frozen=True)
 class Door:
-    """A door: the two rooms it joins (indices) and its opening as a segment of the shared wall."""
+    """A door: the two rooms it joins and its opening as a segment of the shared wall.
+
+    Parameters
+    ----------
+    rooms : (int, int)
+        Indices into ``House.rooms``.
+    a, b : (x, y)
+        The opening's ends, in metres.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> door = cs.datasets.house("eval-s0-00").doors[0]
+    >>> len(door.rooms), len(door.a)
+    (2, 2)
+    """
 
     rooms: tuple[int, int]
     a: tuple[float, float]
@@ -97,7 +127,32 @@ class Door:
 
 @dataclass(frozen=True)
 class WorldObject:
-    """An object of the house: a box of ``size`` (metres) centred at ``(x, y)``, standing on ``z``."""
+    """An object of the house: a box of ``size`` (metres) centred at ``(x, y)``, standing on ``z``.
+
+    Parameters
+    ----------
+    name : str
+        Unique within the house.
+    category : str
+        The object category the camera reports.
+    kind : {"furniture", "object"}
+        Furniture stands on the floor and occludes; small objects stand on furniture or the floor.
+    room : int
+        Index into ``House.rooms``, -1 if unknown.
+    x, y, z : float
+        The box's centre on the floor plan and the height it stands on, in metres.
+    size : (float, float, float)
+        Its extent along x, y and z, in metres.
+    yaw : float
+        Its rotation about the vertical, in radians.
+
+    Examples
+    --------
+    >>> from chainsearch.world import WorldObject
+    >>> mug = WorldObject("mug-1", "mug", "object", 0, 1.0, 2.0, 0.9, (0.1, 0.1, 0.12))
+    >>> mug.footprint().bounds
+    (0.95, 1.95, 1.05, 2.05)
+    """
 
     name: str
     category: str
@@ -127,16 +182,32 @@ class WorldObject:
 class House:
     """A house: rooms, walls (shapely polygons, extruded to ``WALL_HEIGHT``), doors and objects.
 
-    Attributes
+    Made by :func:`generate_house`, :meth:`from_ros_map` or :meth:`load`; ``house.world`` is
+    its ray-cast world, built on first use.
+
+    Parameters
     ----------
     name : str
+        Its name (trials of an experiment are keyed by it).
     rooms : list of Room
+        The rooms.
     walls : list of (k, 2) coordinate tuples
         Wall footprints, door openings already cut out.
     doors : list of Door
+        The doors.
     objects : list of WorldObject
+        Furniture and small objects.
     structure : int or None
         The structure it was generated from (None for a house from a map).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> house
+    <House 'structure0': 13.5 m x 9.0 m, 7 rooms, 6 doors, 77 objects of 37 categories>
+    >>> cs.world.House.from_dict(house.to_dict()) == house
+    True
     """
 
     name: str
@@ -425,14 +496,36 @@ def generate_house(structure: int, *, seed=None, n_objects: int | None = None, n
     """A house of one of the five structures (0-3: 13.5 m x 9 m, 4: 22 m x 14.5 m).
 
     The seed decides door positions, furniture and object placement: the same seed gives the same
-    house. ``n_objects`` small objects are placed (default 60, or 110 in the large structure),
-    besides the furniture.
+    house. Furniture and objects follow the commonsense table (``cs.datasets.commonsense()``).
+
+    Parameters
+    ----------
+    structure : int
+        0 to 4, the paper's five layouts (:data:`STRUCTURES`).
+    seed : int, Generator or None
+        Decides doors and placement.
+    n_objects : int, optional
+        Small objects placed besides the furniture (default 60, or 110 in the large structure).
+    name : str, optional
+        The house's name (default ``"structure<k>"``).
+
+    Returns
+    -------
+    House
+        Seven rooms (nine in the large structure), their doors, furniture and objects.
+
+    Raises
+    ------
+    MapError
+        For an unknown structure.
 
     Examples
     --------
     >>> h = generate_house(0, seed=1)
     >>> [r.category for r in h.rooms][:3], len(h.doors)
     (['living room', 'kitchen', 'dining room'], 6)
+    >>> generate_house(0, seed=1) == h
+    True
     """
     if structure not in STRUCTURES:
         raise MapError(f"structure: expected one of {sorted(STRUCTURES)}, got {structure!r}")

@@ -26,12 +26,30 @@ class Robot:
     Parameters
     ----------
     pose : (x, y, yaw)
+        The start pose, metres and radians.
     linear_speed, angular_speed : float
         m/s and rad/s (defaults: the paper's 1 m/s and 45 deg/s; ``Robot.real(...)`` for 0.15 m/s
         and 20 deg/s).
     odometry_noise : float
         Standard deviation (metres) of the position error after each move (the paper: 0.05).
     seed : int, Generator or None
+        For the odometry noise.
+    time_s, path_length_m : float
+        The clock and the distance driven so far (0 at the start).
+    trajectory : list of (x, y, yaw)
+        The poses so far; set from ``pose``.
+
+    Examples
+    --------
+    The paper's motion model: 45 degrees and 2 m at 45 deg/s and 1 m/s take 3 s.
+
+    >>> import math
+    >>> from chainsearch.world import Robot
+    >>> robot = Robot((1.0, 2.5, 0.0))
+    >>> robot.move([(3.0, 2.5)], math.radians(45))
+    3.0
+    >>> robot.time_s, robot.path_length_m, len(robot.trajectory)
+    (3.0, 2.0, 2)
     """
 
     pose: tuple[float, float, float]

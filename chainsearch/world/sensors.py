@@ -8,13 +8,46 @@ from dataclasses import dataclass
 import numpy as np
 
 from chainsearch._utils import check_random_state
+from chainsearch.exceptions import WorldError
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 
 __all__ = ["Lidar", "Camera", "Detection", "render_labels", "empty_grid", "true_grid", "seen_floor"]
 
 
 def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> OccupancyGrid:
-    """An all-unknown grid covering ``house`` with ``margin`` metres around it."""
+    """An all-unknown occupancy grid covering ``house``, for the robot to map into.
+
+    Parameters
+    ----------
+    house : House
+        The house; the grid covers its bounds.
+    resolution : float
+        Cell size in metres.
+    margin : float
+        Metres of grid around the house's bounds.
+
+    Returns
+    -------
+    OccupancyGrid
+        Every cell unknown (-1).
+
+    Raises
+    ------
+    WorldError
+        For a resolution that is not positive, or a negative margin.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> grid = cs.world.empty_grid(cs.world.generate_house(0, seed=1))
+    >>> grid
+    <OccupancyGrid 310 x 220 cells at 0.05 m (15.5 m x 11.0 m), origin (-1.0, -1.0, 0.0), 0% known>
+    """
+    for value, what in ((resolution, "resolution"), (margin, "margin")):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(value) or value < 0 or (what == "resolution" and value == 0):
+            raise WorldError(f"empty_grid {what}: expected a finite number of metres "
+                             f"{'> 0' if what == 'resolution' else '>= 0'}, got {value!r}")
     xmin, ymin, xmax, ymax = house.bounds()
     w = int(math.ceil((xmax - xmin + 2 * margin) / resolution))
     h = int(math.ceil((ymax - ymin + 2 * margin) / resolution))
@@ -75,6 +108,27 @@ class Lidar:
     catalogue's sizes, so the beams never graze the top of an object (a 0.25 m kettle is seen);
     a height within :data:`~chainsearch.world.geometry.PLANE_CLEARANCE` of a horizontal face of
     the world is refused when the scan is cast.
+
+    Parameters
+    ----------
+    beams : int
+        Rays per scan, evenly spaced from the robot's heading.
+    range_m : float
+        Metres; beams without a return closer than this report ``inf``.
+    height : float
+        Metres above the floor.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> lidar, grid = cs.world.Lidar(), cs.world.empty_grid(house)
+    >>> ranges = lidar.scan(house.world, (3.0, 2.5, 0.0))
+    >>> ranges.shape, bool((ranges[ranges < lidar.range_m] > 0).all())
+    ((360,), True)
+    >>> _ = lidar.update(grid, (3.0, 2.5, 0.0), ranges)
+    >>> bool((grid.data == 0).sum() > 10_000)
+    True
     """
 
     beams: int = 360
@@ -117,7 +171,25 @@ class Lidar:
 
 @dataclass(frozen=True)
 class Detection:
-    """What the camera reported from one pose: categories, and the objects truly visible."""
+    """What the camera reported from one pose: categories, and the objects truly visible.
+
+    Parameters
+    ----------
+    categories : frozenset of str
+        The categories reported (with the camera's misses and false reports).
+    visible : tuple of int
+        Indices into ``house.objects`` of the objects truly in view.
+    visible_categories : frozenset of str
+        Their categories: what an error-free camera would report.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> det = cs.world.Camera().detect(house.world, (3.0, 2.5, 0.0), seed=0)
+    >>> sorted(det.visible_categories), sorted(det.categories)     # a false report
+    (['plant'], ['hair dryer', 'plant'])
+    """
 
     categories: frozenset[str]
     visible: tuple[int, ...]  # indices into house.objects
@@ -141,6 +213,16 @@ class Camera:
         Lowest and highest elevation seen, radians from the horizontal.
     false_negative, false_positive : float
         Probability of missing a visible category, and of reporting an invisible one.
+
+    Examples
+    --------
+    >>> import math
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> cam = cs.world.Camera(fov=math.radians(60), false_negative=0.0, false_positive=0.0)
+    >>> det = cam.detect(house.world, (3.0, 2.5, 0.0), seed=0)
+    >>> det.categories == det.visible_categories
+    True
     """
 
     fov: float = math.radians(45)
@@ -219,7 +301,37 @@ class Camera:
 
 
 def seen_floor(world, pose, camera: Camera, grid_shape_like: OccupancyGrid, seen: np.ndarray) -> np.ndarray:
-    """Mark in ``seen`` (bool, grid-shaped) the floor cells inside the camera's view fan; returns it."""
+    """Mark in ``seen`` the floor cells inside the camera's view fan from ``pose``; returns it.
+
+    Parameters
+    ----------
+    world : World
+        The ray-cast world (``house.world``).
+    pose : (x, y, yaw)
+        The camera's pose.
+    camera : Camera
+        Its field of view and range.
+    grid_shape_like : OccupancyGrid
+        The grid whose cells ``seen`` indexes.
+    seen : ndarray of bool
+        The grid's shape; changed in place.
+
+    Returns
+    -------
+    ndarray of bool
+        ``seen``, with the cells of this view set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> grid = cs.world.empty_grid(house)
+    >>> seen = cs.world.seen_floor(house.world, (3.0, 2.5, 0.0), cs.world.Camera(), grid,
+    ...                            np.zeros(grid.shape, dtype=bool))
+    >>> bool(0.5 < seen.sum() * grid.resolution ** 2 < 10)      # square metres of floor in view
+    True
+    """
     from skimage.draw import polygon as draw_polygon
 
     poly = camera.floor_polygon(world, pose)
@@ -236,8 +348,30 @@ def seen_floor(world, pose, camera: Camera, grid_shape_like: OccupancyGrid, seen
 def render_labels(world, pose, width: int = 64, height: int = 48, *, camera: Camera | None = None) -> np.ndarray:
     """An instance-id image from ``pose`` (pinhole, the camera's horizontal field of view).
 
-    Returns an int array (height, width): ``world.instances[id]`` tells what each pixel shows
-    (-1 for nothing). Row 0 is the top of the image.
+    Parameters
+    ----------
+    world : World
+        The ray-cast world (``house.world``).
+    pose : (x, y, yaw)
+        The camera's pose.
+    width, height : int
+        The image's size in pixels.
+    camera : Camera, optional
+        Field of view, range and height (default ``Camera()``).
+
+    Returns
+    -------
+    ndarray of int, shape (height, width)
+        ``world.instances[id]`` tells what each pixel shows (-1 for nothing). Row 0 is the top.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> labels = cs.world.render_labels(house.world, (3.0, 2.5, 0.0), 64, 48)
+    >>> labels.shape, sorted({house.world.instances[i].kind for i in np.unique(labels) if i >= 0})
+    ((48, 64), ['floor', 'furniture', 'object', 'wall'])
     """
     cam = camera or Camera()
     x, y, yaw = pose
