@@ -36,9 +36,6 @@ def plot_house(house, ax=None, *, labels: bool = True, poses=None, camera=None, 
         _, ax = plt.subplots(figsize=(max(6, (xmax - xmin) * 0.8), max(4, (ymax - ymin) * 0.8)))
     for r in house.rooms:
         ax.add_patch(Patch(r.polygon, closed=True, fc=ROOM_COLOURS.get(r.category, "#eeeeee"), ec="none", zorder=0))
-        if labels:
-            c = r.shape.representative_point()
-            ax.text(c.x, c.y, r.category, ha="center", va="center", fontsize=8, color="#555555", zorder=5)
     for w in house.walls:
         ax.add_patch(Patch(w, closed=True, fc="#333333", ec="none", zorder=2))
     for d in house.doors:
@@ -63,6 +60,8 @@ def plot_house(house, ax=None, *, labels: bool = True, poses=None, camera=None, 
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title or repr(house).strip("<>"))
+    if labels:
+        _label_rooms(ax, house)
     if path is not None:
         from chainsearch._utils import atomic_write_bytes
 
@@ -70,3 +69,27 @@ def plot_house(house, ax=None, *, labels: bool = True, poses=None, camera=None, 
         ax.figure.savefig(buf, format="png", dpi=100, bbox_inches="tight")
         atomic_write_bytes(path, buf.getvalue())
     return ax
+
+
+def _label_rooms(ax, house) -> None:
+    """Each room's category inside it: on one line if it fits the room's width, else one word per
+    line, else turned upright, else smaller, so that labels of narrow rooms do not run into each
+    other (the sizes are measured with the figure's renderer, in the axes' final scale)."""
+    ax.apply_aspect()
+    renderer = ax.figure.canvas.get_renderer()
+    to_data = ax.transData.inverted()
+    for r in house.rooms:
+        x0, y0, x1, y1 = r.shape.bounds
+        room_w, room_h = 0.9 * (x1 - x0), 0.9 * (y1 - y0)
+        c = r.shape.representative_point()
+        words = r.category.replace(" ", "\n")
+        for text, rotation, size in ((r.category, 0, 8), (words, 0, 8), (r.category, 90, 8), (words, 0, 6)):
+            t = ax.text(c.x, c.y, text, ha="center", va="center", fontsize=size, rotation=rotation,
+                        color="#555555", zorder=5, multialignment="center")
+            (a, b), (e, f) = to_data.transform(t.get_window_extent(renderer).get_points())
+            if abs(e - a) <= room_w and abs(f - b) <= room_h:
+                break
+            t.remove()
+        else:
+            ax.text(c.x, c.y, words, ha="center", va="center", fontsize=6, color="#555555", zorder=5,
+                    multialignment="center")
