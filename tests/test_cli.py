@@ -13,12 +13,7 @@ def test_marginals_command_prints_posteriors(capsys):
     assert out.count("\n") == 4  # header, evidence, two variables
 
 
-def test_demo_runs_a_search_and_draws_it(capsys, tmp_path):
-    png = tmp_path / "demo.png"
-    assert main(["demo", "--plot", str(png)]) == 0
-    out = capsys.readouterr().out
-    assert "searching for 'toothbrush'" in out and "found:" in out
-    assert png.read_bytes()[:4] == b"\x89PNG"
+# the demo (`chainsearch demo`) runs in the README's console block, with its output and picture
 
 
 def test_search_command(capsys, tmp_path):
@@ -110,3 +105,84 @@ def test_rerun_replays_one_trial_of_the_experiment(capsys):
     r = rerun(house, 3, method="random", time_limit=30)
     assert f"{r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m" in out
     assert "ray casting: " in out and "trimesh" in out
+
+
+def test_version_and_python_dash_m(capsys):
+    import subprocess
+    import sys
+
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"chainsearch {cs.__version__}"
+    run = subprocess.run([sys.executable, "-m", "chainsearch", "--version"], capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.strip() == f"chainsearch {cs.__version__}"
+
+
+def test_help_lists_every_choice_and_default_without_markup(capsys):
+    import pytest
+
+    from chainsearch.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    for name, command in sub.choices.items():
+        text = command.format_help()
+        assert "``" not in text and ":func:" not in text and ":class:" not in text, name
+        assert "(default: None)" not in text, name
+    for name in ("search", "rerun", "experiment"):
+        text = " ".join(sub.choices[name].format_help().split())
+        for method in cs.search.methods():
+            assert method in text, (name, method)
+        assert "(default: 600.0)" in text
+    text = " ".join(sub.choices["compare-samplers"].format_help().split())
+    assert all(s in text for s in cs.samplers())
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "Run 'chainsearch COMMAND --help'" in capsys.readouterr().out
+
+
+def test_search_takes_a_start_and_a_users_parameters(capsys, tmp_path):
+    params = cs.fit_search_parameters(cs.datasets.pairs("example"))
+    path = params.save(tmp_path / "mine.json")
+    assert main(["search", "--house", "eval-s1-00", "--target", "bed", "--method", "oracle", "--start", "2,2,0",
+                 "--params", str(path)]) == 0
+    out = capsys.readouterr().out
+    r = cs.search.run_trial(cs.datasets.house("eval-s1-00"), target="bed", start=(2.0, 2.0, 0.0), method="oracle",
+                            seed=0, params=params)
+    assert f"found: {r.time_s:.1f} s simulated" in out
+
+
+def test_bad_arguments_fail_before_any_output(capsys, tmp_path):
+    import pytest
+
+    for argv in (["search", "--house", "eval-s1-00", "--target", "bed", "--start", "2,2"],
+                 ["search", "--house", "eval-s1-00", "--target", "bed", "--params", str(tmp_path / "none.json")],
+                 ["experiment", "--methods", "chain-graph,teleport"],
+                 ["demo", "--params", str(tmp_path / "none.json")]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        captured = capsys.readouterr()
+        assert exc.value.code == 2 and captured.out == "", argv
+        assert "error:" in captured.err
+    model = dataset_path("models", "two-viewpoints.yaml")
+    assert main(["compare-samplers", str(model), "-s", "gibbs", "hmc"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "hmc" in captured.err
+    assert main(["compare-samplers", str(model), "--variable", "V9"]) == 2
+    assert capsys.readouterr().out == ""
+    # a checkpoint of other settings is refused before the run's header is printed
+    ck = tmp_path / "ck.jsonl"
+    assert main(["experiment", "--houses", "eval-s0-00", "--trials", "1", "--methods", "oracle",
+                 "--checkpoint", str(ck)]) == 0
+    capsys.readouterr()
+    assert main(["experiment", "--houses", "eval-s0-00", "--trials", "1", "--methods", "oracle",
+                 "--time-limit", "60", "--checkpoint", str(ck)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "other settings" in captured.err
+
+
+def test_nodemap_knows_the_shipped_real_map(capsys):
+    assert main(["nodemap", "aws-small-house"]) == 0
+    assert "node map: 102 nodes (34 branch, 16 end, 52 waypoint), 112 edges" in capsys.readouterr().out
