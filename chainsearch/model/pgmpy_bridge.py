@@ -214,7 +214,7 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
     >>> g.add_cpd("rain", table=[0.8, 0.2])
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "wet.bif"
-    >>> BIFWriter(cs.to_pgmpy(g)).write_bif(str(path))
+    >>> BIFWriter(cs.to_pgmpy(g)).write(str(path))
     >>> cs.read_bif(path).cpd("wet").table.tolist()
     [[0.9, 0.1], [0.2, 0.8]]
     """
