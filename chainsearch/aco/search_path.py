@@ -42,6 +42,9 @@ class PathPlan(tuple):
         obj.path, obj.quality, obj.pheromone, obj.iterations = path, quality, pheromone, iterations
         return obj
 
+    def __init__(self, path, quality, pheromone, iterations) -> None:  # noqa: D107  (set in __new__)
+        super().__init__()
+
 
 OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
 

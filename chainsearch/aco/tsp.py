@@ -54,6 +54,9 @@ class TourResult(tuple):
         obj.iterations, obj.seconds, obj.history = iterations, seconds, history
         return obj
 
+    def __init__(self, tour, length, iterations, seconds, history) -> None:  # noqa: D107  (set in __new__)
+        super().__init__()
+
 
 def _check_dist(dist) -> np.ndarray:
     d = np.asarray(dist)
