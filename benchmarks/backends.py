@@ -26,7 +26,7 @@ import chainsearch as cs
 from chainsearch._datasets import dataset_path
 from chainsearch.world import Camera, Lidar, render_labels
 from chainsearch.world.geometry import World
-from chainsearch.world.training import sample_free_pose
+from chainsearch.world.poses import sample_free_pose
 
 
 class Twin:

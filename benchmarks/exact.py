@@ -47,8 +47,8 @@ def compare(label: str, g: cs.ChainGraph, pg_model, evidence: dict) -> None:
     names = [v for v in g.variables if v not in evidence]
 
     def ours():
-        g._lwf_cache = None  # time the whole job, normalisers included
-        return cs.exact_marginals(g, evidence=evidence)
+        fresh = g.copy()  # a new model, so nothing is cached: the whole job is timed, normalisers included
+        return cs.exact_marginals(fresh, evidence=evidence)
 
     def theirs():
         return {v: ve.query([v], evidence=evidence or None, show_progress=False) for v in names}

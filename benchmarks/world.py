@@ -12,7 +12,7 @@ import numpy as np
 
 from chainsearch.world import Camera, Lidar, empty_grid, generate_house
 from chainsearch.world.geometry import World
-from chainsearch.world.training import sample_free_pose
+from chainsearch.world.poses import sample_free_pose
 
 
 def main() -> None:

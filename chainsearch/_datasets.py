@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from chainsearch.exceptions import ChainsearchError
+from chainsearch.exceptions import DataError
 
 __all__ = ["datasets_dir", "dataset_path"]
 
@@ -19,10 +19,10 @@ def dataset_path(*parts: str) -> Path:
 
     Raises
     ------
-    ChainsearchError
+    DataError
         If the file is not there (the package was installed without its data).
     """
     path = datasets_dir().joinpath(*parts)
     if not path.exists():
-        raise ChainsearchError(f"shipped data file {'/'.join(parts)!r} not found under {datasets_dir()}")
+        raise DataError(f"shipped data file {'/'.join(parts)!r} not found under {datasets_dir()}")
     return path

@@ -31,9 +31,9 @@ def check_random_state(seed: int | np.random.Generator | None) -> np.random.Gene
         return seed
     if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
         return np.random.default_rng(seed)
-    raise TypeError(
-        f"seed must be None, an int or a numpy.random.Generator, got {type(seed).__name__}"
-    )
+    from chainsearch.exceptions import OptionError
+
+    raise OptionError(f"seed: expected None, an int or a numpy.random.Generator, got {type(seed).__name__}")
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:

@@ -14,10 +14,10 @@ __all__ = [
     "InferenceError",
     "FormatError",
     "DataError",
-    "NotFittedError",
     "MapError",
     "WorldError",
     "OutputError",
+    "OptionError",
 ]
 
 
@@ -68,5 +68,9 @@ class OutputError(ChainsearchError, OSError):
     """
 
 
-class NotFittedError(ChainsearchError, ValueError, AttributeError):
-    """A learner was used before ``fit`` was called."""
+class OptionError(ChainsearchError, ValueError):
+    """An option or a name is not one the call knows: an unknown method, sampler or option, a
+    bad option value, or a name registered twice.
+
+    The message names the option, what was expected (the known names) and what was given.
+    """

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from chainsearch._utils import atomic_write_text, check_output_path
-from chainsearch.exceptions import DataError
+from chainsearch.exceptions import DataError, OptionError
 
 __all__ = ["run", "rerun", "summary", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
            "PHASES"]
@@ -94,7 +94,7 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     >>> p == trial_plan(house, 3, seed=0), p["target"] in house.categories, sorted(p)
     (True, True, ['house', 'seed', 'start', 'target', 'trial'])
     """
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     if not house.objects:
         raise DataError(f"house {house.name!r}: it has no objects to search for")
@@ -343,8 +343,10 @@ def run(
 
     Raises
     ------
+    OptionError
+        For unknown or repeated methods or an unknown method option.
     DataError
-        For unknown or repeated methods, an unknown method option, a bad ``n_trials``,
+        For a bad ``n_trials``,
         ``n_jobs`` or ``time_limit``, no houses or two of one name, or a checkpoint whose rows
         were computed with other settings (checked before any trial runs).
     OutputError
@@ -371,10 +373,10 @@ def run(
         raise DataError(f"methods: expected a non-empty sequence of method names, got {methods!r}")
     bad = [m for m in methods if m not in known()]
     if bad:
-        raise DataError(f"methods: unknown {bad}; expected names from {known()}")
+        raise OptionError(f"methods: unknown {bad}; expected names from {known()}")
     repeated = sorted({m for m in methods if methods.count(m) > 1})
     if repeated:
-        raise DataError(f"methods: each method once, got {repeated} more than once")
+        raise OptionError(f"methods: each method once, got {repeated} more than once")
     for m in methods:  # a misspelt option fails here, before any trial runs
         check_options(m, options)
     if isinstance(n_trials, (bool, np.bool_)) or not isinstance(n_trials, (int, np.integer)) or n_trials < 1:

@@ -2,6 +2,8 @@
 
 from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.exact import (
+    LWFFactorisation,
+    lwf_factorisation,
     exact_joint,
     exact_marginals,
     log_probability_of_evidence,
@@ -12,6 +14,8 @@ from chainsearch.inference.compare import compare_samplers
 from chainsearch.inference.plots import plot_sampler_comparison
 
 __all__ = [
+    "lwf_factorisation",
+    "LWFFactorisation",
     "exact_marginals",
     "exact_joint",
     "probability_of_evidence",

@@ -7,7 +7,7 @@ from collections.abc import Hashable, Mapping, Sequence
 import numpy as np
 
 from chainsearch._utils import name_list
-from chainsearch.exceptions import InferenceError
+from chainsearch.exceptions import InferenceError, OptionError
 from chainsearch.inference.diagnostics import ess_bulk, rhat, tau_int
 from chainsearch.inference.exact import exact_marginals
 from chainsearch.inference.sampling import SampleResult, sample, samplers as registered
@@ -93,7 +93,7 @@ def compare_samplers(
 
     Raises
     ------
-    InferenceError
+    OptionError
         If neither or both of ``n_samples`` and ``budget_seconds`` are given, or a sampler is
         unknown.
 
@@ -109,17 +109,17 @@ def compare_samplers(
     """
     import pandas as pd
 
-    names = list(registered() if samplers is None else name_list(samplers, "samplers", InferenceError,
+    names = list(registered() if samplers is None else name_list(samplers, "samplers", OptionError,
                                                                   known=registered()))
     if not names:
-        raise InferenceError(f"samplers: expected names from {registered()}, got none")
+        raise OptionError(f"samplers: expected names from {registered()}, got none")
     if (n_samples is None) == (budget_seconds is None):
-        raise InferenceError(
+        raise OptionError(
             f"compare_samplers: give exactly one of n_samples and budget_seconds, got n_samples={n_samples!r}, "
             f"budget_seconds={budget_seconds!r}"
         )
     if budget_seconds is not None and not budget_seconds > 0:
-        raise InferenceError(f"budget_seconds: expected a positive number, got {budget_seconds!r}")
+        raise OptionError(f"budget_seconds: expected a positive number, got {budget_seconds!r}")
     try:
         exact = exact_marginals(g, evidence=evidence, max_factor_size=exact_max_factor_size)
     except InferenceError:

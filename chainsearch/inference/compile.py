@@ -31,11 +31,17 @@ import numpy as np
 
 from chainsearch._utils import without_gc
 from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
-from chainsearch.inference.exact import _lwf, check_evidence
+from chainsearch.inference._cache import ModelCache
+from chainsearch.inference.exact import check_evidence, lwf_factorisation
 from chainsearch.model.chain_graph import ChainGraph
 
 __all__ = ["CompiledModel", "compile_model"]
 
+
+
+# derived from a model, kept here and keyed by the model and its version (see _cache)
+_COMPILED: ModelCache = ModelCache()     # the structure and the last evidence's arrays
+_ABSORBABLE: ModelCache = ModelCache()   # the variables summed out exactly
 
 @dataclass(frozen=True)
 class _AbsorbedGroup:
@@ -208,8 +214,8 @@ def _absorbable(g: ChainGraph) -> list[str]:
     and each of its children is absorbable with it as the only parent.
     """
     # Reads the model's internals directly: this runs over every variable of large models.
-    factors = g._factors
-    cpd_of = {v: factors[i] for v, i in g._cpd_of.items()}
+    factors = g.factors()
+    cpd_of = g.cpd_map
     in_potential = {v for f in factors if f.kind == "potential" for v in f.variables}
     kids: dict[str, list[str]] = {}
     for f in factors:
@@ -223,7 +229,7 @@ def _absorbable(g: ChainGraph) -> list[str]:
 
     verdict: dict[str, bool] = {}
     out: list[str] = []
-    for root in g._states:
+    for root in g.state_map:
         if root in verdict:
             continue
         stack = [(root, False)]
@@ -248,12 +254,13 @@ def _absorbable(g: ChainGraph) -> list[str]:
 
 def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size: int) -> _Structure:
     names = g.variables
-    index = g._position
+    index = dict(g.positions)  # a snapshot: the structure outlives later changes to the model
     absorbed_names, ab_set = _absorbable_cached(g)
     ab_index = {v: i for i, v in enumerate(absorbed_names)}
     kept = [index[v] for v in names if v not in ab_set and v not in observed_kept_key]
     kslot = {vi: k for k, vi in enumerate(kept)}
-    all_cards = np.array([len(g._states[v]) for v in names], dtype=np.int64)
+    states = g.state_map
+    all_cards = np.array([len(states[v]) for v in names], dtype=np.int64)
 
     # --- absorbed trees: parents, levels, stacked CPDs
     n_ab = len(absorbed_names)
@@ -261,10 +268,10 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
     ab_parent_kept = np.zeros(n_ab, dtype=bool)
     ab_cards = np.array([all_cards[index[v]] for v in absorbed_names], dtype=np.int64)
     level = np.zeros(n_ab, dtype=np.int64)
-    factors, cpd_index = g._factors, g._cpd_of
-    cpd_table = {v: factors[cpd_index[v]].table for v in absorbed_names}
+    cpd_of = g.cpd_map
+    cpd_table = {v: cpd_of[v].table for v in absorbed_names}
     for a, v in enumerate(absorbed_names):  # children come first
-        pa = factors[cpd_index[v]].parents
+        pa = cpd_of[v].parents
         if pa:
             p = pa[0]
             if p in ab_set:
@@ -293,7 +300,7 @@ def _structure(g: ChainGraph, observed_kept_key: frozenset[str], max_factor_size
             groups.append(_AbsorbedGroup(m, cpd, ab_parent[m], ab_parent_kept[m], c))
 
     # The kept variables' factors (absorbed variables appear only in their own CPDs).
-    lwf = _lwf(g, max_factor_size)
+    lwf = lwf_factorisation(g, max_factor_size=max_factor_size)
     # A factor holds an absorbed variable only as the child of its CPD (an absorbed variable's
     # children are absorbed, it is in no potential, and no normaliser is built over it).
     factors = [(tuple(sc), t) for _, (sc, t) in lwf.factors if sc[-1] not in ab_set]
@@ -552,13 +559,13 @@ def compile_model(
     (['b'], {0: 1})
     """
     ev_names = check_evidence(g, evidence)
-    index = g._position
+    index = g.positions
     absorbed_names = _absorbable_cached(g)[1]
     observed_kept = frozenset(ev_names.keys() - absorbed_names)
-    key = (g._version, observed_kept, max_factor_size)
-    cache = getattr(g, "_compile_cache", None)
-    if cache is not None and cache[0] == key:
-        st, finished = cache[1], cache[2]
+    key = (observed_kept, max_factor_size)
+    cache = _COMPILED.lookup(g, key)
+    if cache is not None:
+        st, finished = cache
     else:
         st = _structure(g, observed_kept, max_factor_size)
         finished = None
@@ -567,7 +574,7 @@ def compile_model(
     ev_kept_key = tuple(sorted(ev_kept.items()))
     if finished is None or finished[0] != ev_kept_key:
         finished = (ev_kept_key, _finish(g, st.base, ev_kept))
-    g._compile_cache = (key, st, finished)  # type: ignore[attr-defined]
+    _COMPILED.store(g, (st, finished), key)
     arrays = dict(finished[1])
     unary = arrays.pop("unary").copy()
     impossible = arrays.pop("impossible")
@@ -721,10 +728,8 @@ class _Absorbed:
 
 
 def _absorbable_cached(g: ChainGraph) -> tuple[list[str], frozenset[str]]:
-    cache = getattr(g, "_absorb_cache", None)
-    if cache is not None and cache[0] == g._version:
-        return cache[1]
-    out = _absorbable(g)
-    result = (out, frozenset(out))
-    g._absorb_cache = (g._version, result)  # type: ignore[attr-defined]
-    return result
+    def make():
+        out = _absorbable(g)
+        return out, frozenset(out)
+
+    return _ABSORBABLE.get(g, None, make)

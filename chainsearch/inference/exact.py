@@ -16,10 +16,13 @@ import numpy as np
 
 from chainsearch._utils import name_list
 from chainsearch.exceptions import EvidenceError, ModelError
+from chainsearch.inference._cache import ModelCache
 from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE, WorkFactor, all_marginals, eliminate
 from chainsearch.model.chain_graph import ChainGraph
 
 __all__ = [
+    "lwf_factorisation",
+    "LWFFactorisation",
     "exact_marginals",
     "exact_joint",
     "probability_of_evidence",
@@ -29,20 +32,85 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class _LWF:
-    factors: tuple[tuple[int, WorkFactor], ...]  # (component index, factor)
+class LWFFactorisation:
+    """The LWF joint of a chain graph as a product of factors, one list per chain component.
+
+    Parameters
+    ----------
+    factors : tuple of (int, (variables, table))
+        Each factor with the index of the chain component it belongs to: the component's
+        potentials, the CPDs into it, and its normaliser ``1 / Z(x_pa)`` where that is not constant.
+    component_of : dict
+        ``{variable: component index}`` into ``g.chain_components()``.
+    component_parents : tuple of frozenset of int
+        Each component's parent components.
+    normalisers : tuple of (variables, table)
+        The ``1 / Z(x_pa)`` factors (also inside ``factors``).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> for v in "pab":
+    ...     g.add_variable(v, [0, 1])
+    >>> g.add_cpd("p", table=[0.5, 0.5])
+    >>> g.add_potential(["a", "b"], [[4.0, 1.0], [1.0, 1.0]])
+    >>> g.add_cpd("a", parents=["p"], table=[[0.9, 0.1], [0.2, 0.8]])   # into {a, b}: Z(p) varies
+    >>> lwf = cs.inference.lwf_factorisation(g)
+    >>> len(lwf.factors), [f[0] for f in lwf.normalisers], lwf.component_parents
+    (4, [('p',)], (frozenset(), frozenset({0})))
+    """
+
+    factors: tuple[tuple[int, WorkFactor], ...]
     component_of: dict[str, int]
-    component_parents: tuple[frozenset[int], ...]  # parent component indices
-    normalisers: tuple[WorkFactor, ...]  # the 1 / Z(x_pa) factors, also inside ``factors``
+    component_parents: tuple[frozenset[int], ...]
+    normalisers: tuple[WorkFactor, ...]
 
 
-def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
-    cached = getattr(g, "_lwf_cache", None)
-    if cached is not None and cached[0] == g._version:
-        return cached[1]
+_LWF_CACHE: ModelCache[LWFFactorisation] = ModelCache()
+
+
+def lwf_factorisation(g: ChainGraph, *, max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE) -> LWFFactorisation:
+    """The LWF factorisation of ``g``: every factor of its joint, by chain component.
+
+    Computed once per model version (kept here, not on the model).
+
+    Parameters
+    ----------
+    g : ChainGraph
+        The model.
+    max_factor_size : int
+        Largest intermediate factor (entries) allowed while computing the normalisers.
+
+    Returns
+    -------
+    LWFFactorisation
+        The factors and the component structure.
+
+    Raises
+    ------
+    ModelError
+        If a component's factors have total weight zero for some parent configuration.
+    InferenceError
+        If a normaliser would need a factor larger than ``max_factor_size``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> g = cs.ChainGraph()
+    >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
+    >>> g.add_cpd("rain", table=[0.8, 0.2])
+    >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    >>> [(i, f[0]) for i, f in cs.inference.lwf_factorisation(g).factors]
+    [(0, ('rain',)), (1, ('rain', 'wet'))]
+    """
+    return _LWF_CACHE.get(g, max_factor_size, lambda: _factorise(g, max_factor_size))
+
+
+def _factorise(g: ChainGraph, max_factor_size: int) -> LWFFactorisation:
     comps = g.chain_components()
     comp_of = {v: i for i, c in enumerate(comps) for v in c}
-    cards = {v: len(s) for v, s in g._states.items()}
+    cards = {v: len(s) for v, s in g.state_map.items()}
     by_comp: list[list[WorkFactor]] = [[] for _ in comps]
     n_cpds = [0] * len(comps)
     for f in g.factors():
@@ -79,9 +147,7 @@ def _lwf(g: ChainGraph, max_factor_size: int) -> _LWF:
             out.append((i, (pa, 1.0 / z)))
             normalisers.append((pa, 1.0 / z))
         # A constant normaliser only rescales the joint; results are normalised at the end.
-    result = _LWF(tuple(out), comp_of, tuple(parents_of), tuple(normalisers))
-    g._lwf_cache = (g._version, result)  # type: ignore[attr-defined]
-    return result
+    return LWFFactorisation(tuple(out), comp_of, tuple(parents_of), tuple(normalisers))
 
 
 def check_evidence(g: ChainGraph, evidence: Mapping[str, Hashable] | None) -> dict[str, int]:
@@ -91,7 +157,7 @@ def check_evidence(g: ChainGraph, evidence: Mapping[str, Hashable] | None) -> di
     if not isinstance(evidence, Mapping):
         raise EvidenceError(f"evidence: expected a mapping {{variable: state}}, got {type(evidence).__name__}")
     out = {}
-    all_states = g._states  # read directly: evidence can name thousands of variables
+    all_states = g.state_map  # no copy: evidence can name thousands of variables
     for name, state in evidence.items():
         states = all_states.get(name) if isinstance(name, str) else None
         if states is None:
@@ -129,8 +195,8 @@ def _relevant_factors(
 
 
 def _joint(g, variables, ev, max_factor_size) -> tuple[np.ndarray, float]:
-    lwf = _lwf(g, max_factor_size)
-    cards = {v: len(s) for v, s in g._states.items()}
+    lwf = lwf_factorisation(g, max_factor_size=max_factor_size)
+    cards = {v: len(s) for v, s in g.state_map.items()}
     factors = _relevant_factors(g, lwf, variables, ev)
     free = [v for v in variables if v not in ev]
     table, log_scale = eliminate(factors, free, cards, max_factor_size=max_factor_size)
@@ -199,8 +265,8 @@ def exact_marginals(
     _joint(g, [], ev, max_factor_size)  # raises once on impossible evidence or an empty model
     free = [v for v in names if v not in ev]
     if len(free) > 2:
-        lwf = _lwf(g, max_factor_size)
-        cards = {v: len(s) for v, s in g._states.items()}
+        lwf = lwf_factorisation(g, max_factor_size=max_factor_size)
+        cards = {v: len(s) for v, s in g.state_map.items()}
         marg = all_marginals(_relevant_factors(g, lwf, free, ev), cards, max_factor_size=max_factor_size)
     else:
         marg = {v: _joint(g, [v], ev, max_factor_size)[0] for v in free}
@@ -311,8 +377,8 @@ def log_probability_of_evidence(
     ev = check_evidence(g, evidence)
     if not ev:
         return 0.0
-    lwf = _lwf(g, max_factor_size)
-    cards = {v: len(s) for v, s in g._states.items()}
+    lwf = lwf_factorisation(g, max_factor_size=max_factor_size)
+    cards = {v: len(s) for v, s in g.state_map.items()}
     # Constant normalisers were dropped from the factors: compare with the same product unobserved.
     num_f = _relevant_factors(g, lwf, [], ev)
     den_f = _relevant_factors(g, lwf, list(ev), {})

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from chainsearch._utils import check_random_state, name_list
-from chainsearch.exceptions import EvidenceError, InferenceError
+from chainsearch.exceptions import EvidenceError, OptionError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.diagnostics import indicator_diagnostics
@@ -46,7 +46,7 @@ def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, over
 
     Raises
     ------
-    InferenceError
+    OptionError
         If ``name`` is taken and ``overwrite`` is False, or ``factory`` is not callable.
 
     Examples
@@ -58,14 +58,14 @@ def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, over
     >>> cs.register_sampler("gibbs", gibbs.build_kernel)
     Traceback (most recent call last):
     ...
-    chainsearch.exceptions.InferenceError: sampler 'gibbs' is already registered; pass overwrite=True to replace it
+    chainsearch.exceptions.OptionError: sampler 'gibbs' is already registered; pass overwrite=True to replace it
     """
     if not isinstance(name, str) or not name:
-        raise InferenceError(f"sampler name: expected a non-empty string, got {name!r}")
+        raise OptionError(f"sampler name: expected a non-empty string, got {name!r}")
     if not callable(factory):
-        raise InferenceError(f"sampler {name!r}: expected a callable factory, got {type(factory).__name__}")
+        raise OptionError(f"sampler {name!r}: expected a callable factory, got {type(factory).__name__}")
     if name in _REGISTRY and not overwrite:
-        raise InferenceError(f"sampler {name!r} is already registered; pass overwrite=True to replace it")
+        raise OptionError(f"sampler {name!r} is already registered; pass overwrite=True to replace it")
     _REGISTRY[name] = factory
 
 
@@ -215,11 +215,11 @@ class SampleResult:
         anchor. Observed variables: one-hot.
         """
         m = self.model
-        names = self.variables if variables is None else name_list(variables, "marginals", InferenceError)
+        names = self.variables if variables is None else name_list(variables, "marginals", EvidenceError)
         index = self._index()
         unknown = [v for v in names if v not in index]
         if unknown:
-            raise InferenceError(f"marginals: unknown variable(s) {unknown[:5]}")
+            raise EvidenceError(f"marginals: unknown variable(s) {unknown[:5]}")
         kpos, apos = self._positions()
         freq = self._kept_frequencies()  # (n_kept, max_card)
         wanted = [apos[index[v]] for v in names if index[v] in apos and index[v] not in m.evidence]
@@ -319,7 +319,7 @@ class SampleResult:
         """Monte Carlo standard error of each marginal's entries (NaN where a state never varies)."""
         from chainsearch.inference.diagnostics import mcse_of_mean
 
-        names = self.variables if variables is None else name_list(variables, "mcse", InferenceError)
+        names = self.variables if variables is None else name_list(variables, "mcse", EvidenceError)
         return {v: mcse_of_mean(self._series(v)) for v in names}
 
     def __repr__(self) -> str:
@@ -332,7 +332,7 @@ class SampleResult:
 
 def _check_positive(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InferenceError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+        raise OptionError(f"{name}: expected an integer >= {minimum}, got {value!r}")
     return int(value)
 
 
@@ -340,10 +340,10 @@ def _start_from(state, model: CompiledModel, initial, n_chains: int, sampler: st
     """``state`` with the named variables set as ``initial`` says (see :func:`sample`)."""
     chains = [initial] * n_chains if isinstance(initial, Mapping) else list(initial)
     if len(chains) != n_chains or not all(isinstance(c, Mapping) for c in chains):
-        raise InferenceError(f"initial: expected a mapping or {n_chains} mappings (one per chain), got {initial!r:.80}")
+        raise OptionError(f"initial: expected a mapping or {n_chains} mappings (one per chain), got {initial!r:.80}")
     x = getattr(state, "x", None)
     if not isinstance(x, np.ndarray) or x.shape != (n_chains, model.n_kept):
-        raise InferenceError(f"initial: the {sampler!r} sampler's states cannot be set")
+        raise OptionError(f"initial: the {sampler!r} sampler's states cannot be set")
     x = x.copy()
     for c, start in enumerate(chains):
         for name, s in start.items():
@@ -353,7 +353,7 @@ def _start_from(state, model: CompiledModel, initial, n_chains: int, sampler: st
                 continue
             card = int(model.cards[k])
             if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or not 0 <= s < card:
-                raise InferenceError(f"initial: variable {name!r} has states 0..{card - 1}, got {s!r}")
+                raise OptionError(f"initial: variable {name!r} has states 0..{card - 1}, got {s!r}")
             x[c, k] = s
     return type(state)(x)
 
@@ -401,8 +401,8 @@ def sample(
 
     Raises
     ------
-    InferenceError
-        On an unknown sampler or bad run lengths.
+    OptionError
+        On an unknown sampler, bad run lengths or bad initial states.
     EvidenceError
         On unknown evidence variables or states, and on evidence of probability zero (as
         :func:`~chainsearch.inference.exact.exact_marginals` refuses it): found while compiling
@@ -421,7 +421,7 @@ def sample(
     array([0.33, 0.67])
     """
     if sampler not in _REGISTRY:
-        raise InferenceError(f"sampler: expected one of {samplers()}, got {sampler!r}")
+        raise OptionError(f"sampler: expected one of {samplers()}, got {sampler!r}")
     n_samples = _check_positive("n_samples", n_samples, 1)
     n_chains = _check_positive("n_chains", n_chains, 1)
     burn_in = _check_positive("burn_in", burn_in, 0)

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
+from chainsearch.exceptions import OptionError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel
 
@@ -214,7 +215,7 @@ class SweepKernel:
 
     def __init__(self, model: CompiledModel, name: str) -> None:
         if name not in RULES:
-            raise ValueError(f"SweepKernel rule: expected one of {sorted(RULES)}, got {name!r}")
+            raise OptionError(f"SweepKernel rule: expected one of {sorted(RULES)}, got {name!r}")
         self.model = model
         self.name = name
         self.rule = RULES[name]

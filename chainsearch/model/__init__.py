@@ -1,9 +1,11 @@
-"""The chain-graph DSL: variables, CPDs, potentials, the declarative form and the pgmpy bridge."""
+"""The chain-graph DSL: variables, CPDs, potentials and the declarative document form.
+
+pgmpy models and BIF files come in and go out through :mod:`chainsearch.interop`.
+"""
 
 from chainsearch.model.chain_graph import CPD_TOLERANCE, ChainGraph
 from chainsearch.model.document import build_model, load_model, save_model, to_document
 from chainsearch.model.factor import Factor
-from chainsearch.model.pgmpy_bridge import from_pgmpy, read_bif, to_pgmpy
 
 __all__ = [
     "ChainGraph",
@@ -13,7 +15,4 @@ __all__ = [
     "to_document",
     "load_model",
     "save_model",
-    "from_pgmpy",
-    "to_pgmpy",
-    "read_bif",
 ]

@@ -17,8 +17,9 @@ Every ``add_*`` call is checked before anything changes: a rejected call raises
 from __future__ import annotations
 
 import heapq
-from collections.abc import Hashable, Iterable, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from contextlib import contextmanager
+from types import MappingProxyType
 from typing import Any
 
 import networkx as nx
@@ -528,6 +529,29 @@ class ChainGraph:
     def variables(self) -> tuple[str, ...]:
         """Variable names in the order they were added."""
         return tuple(self._states)
+
+    # --- the read interface for inference: no copies, no checks, for models of any size
+
+    @property
+    def version(self) -> int:
+        """A counter bumped by every change to the model: what derived caches key on."""
+        return self._version
+
+    @property
+    def state_map(self) -> Mapping[str, tuple[Hashable, ...]]:
+        """Every variable's states, ``{name: states}``, in variable order (a read-only view)."""
+        return MappingProxyType(self._states)
+
+    @property
+    def positions(self) -> Mapping[str, int]:
+        """Every variable's position in :attr:`variables`, ``{name: index}`` (a read-only view)."""
+        return MappingProxyType(self._position)
+
+    @property
+    def cpd_map(self) -> Mapping[str, Factor]:
+        """Each child's CPD, ``{child: factor}``, in the order the CPDs were added."""
+        factors = self._factors
+        return {v: factors[i] for v, i in self._cpd_of.items()}
 
     @property
     def graph(self) -> nx.DiGraph:

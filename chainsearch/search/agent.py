@@ -22,7 +22,7 @@ import numpy as np
 
 from chainsearch import aco
 from chainsearch._utils import check_number, check_random_state
-from chainsearch.exceptions import ChainsearchError, MapError, WorldError
+from chainsearch.exceptions import MapError, OptionError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
@@ -32,7 +32,7 @@ from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_va
 from chainsearch.world.geometry import BACKENDS
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor, true_grid
-from chainsearch.world.training import clear_of_floor_objects, is_free, sample_free_pose
+from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free_pose
 
 __all__ = ["TrialResult", "run_trial", "methods", "register_method", "default_parameters"]
 
@@ -69,8 +69,10 @@ def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses
     return hit >= frames
 
 
-def register_method(name: str, fn: Callable, options: Sequence[str] = ()) -> None:
+def register_method(name: str, fn: Callable, *, options: Sequence[str] = (), overwrite: bool = False) -> None:
     """Register a search method: ``fn(sim, options)`` drives ``sim`` until it ends.
+
+    Like :func:`chainsearch.register_sampler`, a name is registered once unless ``overwrite``.
 
     Parameters
     ----------
@@ -81,15 +83,33 @@ def register_method(name: str, fn: Callable, options: Sequence[str] = ()) -> Non
     options : sequence of str
         The method's own options, which :func:`run_trial` then accepts for it on top of
         :data:`OPTIONS`.
+    overwrite : bool
+        Replace a method already registered under ``name``.
+
+    Raises
+    ------
+    OptionError
+        If ``name`` is taken and ``overwrite`` is False, ``name`` is not a non-empty string, or
+        ``fn`` is not callable.
 
     Examples
     --------
-    The built-in methods are registered this way:
+    The built-in methods are registered this way, each once:
 
-    >>> from chainsearch.search import methods
+    >>> from chainsearch.search import methods, register_method
     >>> methods()
     ['chain-graph', 'probability-only', 'greedy', 'coverage', 'random', 'oracle']
+    >>> register_method("coverage", print)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: method 'coverage' is already registered; pass overwrite=True to replace it
     """
+    if not isinstance(name, str) or not name:
+        raise OptionError(f"method name: expected a non-empty string, got {name!r}")
+    if not callable(fn):
+        raise OptionError(f"method {name!r}: expected a callable, got {type(fn).__name__}")
+    if name in _METHODS and not overwrite:
+        raise OptionError(f"method {name!r} is already registered; pass overwrite=True to replace it")
     _METHODS[name] = fn
     _METHOD_OPTIONS[name] = tuple(options)
 
@@ -467,23 +487,23 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
 def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     params: SearchParameters = opts["params"]
     if sim.target not in params.categories:
-        raise ChainsearchError(f"target {sim.target!r} is not a category of the parameters")
+        raise OptionError(f"target {sim.target!r} is not a category of the parameters")
     # each look enters as the likelihood of what it saw (the same posterior as E/O variables
     # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
     # builds the E/O form instead
     evidence = opts.get("evidence", "likelihood")
     if evidence not in ("likelihood", "variables"):
-        raise ChainsearchError(f'option evidence: expected "likelihood" or "variables", got {evidence!r}')
+        raise OptionError(f'option evidence: expected "likelihood" or "variables", got {evidence!r}')
     as_variables = evidence == "variables"
     unknown = opts.get("unknown", DEFAULT_UNKNOWN)
     if unknown not in NOVELTY_UNKNOWN:
-        raise ChainsearchError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
+        raise OptionError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
     persist = opts.get("persist", DEFAULT_PERSIST)
     wander = opts.get("wander", DEFAULT_WANDER)
     recount = opts.get("recount", DEFAULT_RECOUNT)
     for name, setting in (("persist", persist), ("wander", wander), ("recount", recount)):
         if not isinstance(setting, (bool, np.bool_)):
-            raise ChainsearchError(f"option {name}: expected True or False, got {setting!r}")
+            raise OptionError(f"option {name}: expected True or False, got {setting!r}")
     cam = sim.camera
     near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
     sim.look()
@@ -730,12 +750,12 @@ OPTIONS = ("aco_beam", "aco_iterations", "aco_polish", "aco_regrow", "aco_reloca
 
 
 def check_options(method: str, names) -> None:
-    """Raise :class:`ChainsearchError` naming the first of ``names`` that is not an option of
+    """Raise :class:`OptionError` naming the first of ``names`` that is not an option of
     ``method`` (:data:`OPTIONS`, and those it was registered with)."""
     known = OPTIONS + _METHOD_OPTIONS.get(method, ())
     unknown_names = sorted(set(names) - set(known))
     if unknown_names:
-        raise ChainsearchError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
+        raise OptionError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
 
 
 def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:
@@ -840,8 +860,9 @@ def run_trial(
 
     Raises
     ------
-    ChainsearchError
-        For an unknown method or option (the message lists the known ones).
+    OptionError
+        For an unknown method or option, or a bad option value (the message lists the known
+        names).
     WorldError
         For a bad target, time limit, speed, radius or backend, or a start pose that is not
         free.
@@ -856,10 +877,10 @@ def run_trial(
     >>> cs.search.run_trial(house, target="bed", method="chain-graph", horizon_s=30)
     Traceback (most recent call last):
     ...
-    chainsearch.exceptions.ChainsearchError: option horizon_s: not an option of run_trial; expected one of (...)
+    chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial; expected one of (...)
     """
     if method not in _METHODS:
-        raise ChainsearchError(f"method: expected one of {methods()}, got {method!r}")
+        raise OptionError(f"method: expected one of {methods()}, got {method!r}")
     check_options(method, options)
     if not isinstance(target, str) or not target:
         raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")

@@ -17,53 +17,10 @@ import numpy as np
 import pandas as pd
 
 from chainsearch._utils import atomic_write_bytes, check_random_state
+from chainsearch.world.poses import is_free, sample_free_pose
 from chainsearch.world.sensors import Camera, render_labels
 
-__all__ = ["sample_free_pose", "scene_room", "collect_pairs", "is_free", "clear_of_floor_objects"]
-
-
-def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
-    """Whether a robot of radius ``clearance`` fits at (x, y): inside a room, clear of walls and furniture."""
-    from shapely.geometry import Point, Polygon
-
-    p = Point(x, y)
-    r = house.room_at((x, y))
-    if r < 0:
-        return False
-    if p.distance(house.rooms[r].shape.exterior) < clearance + 0.05:
-        return False
-    if any(Polygon(w).distance(p) < clearance for w in house.walls):
-        return False
-    return not any(o.kind == "furniture" and o.footprint().distance(p) < clearance for o in house.objects)
-
-
-def clear_of_floor_objects(house, x: float, y: float, clearance: float) -> bool:
-    """Whether a robot of radius ``clearance`` at (x, y) is clear of every object standing on the
-    floor (a robot cannot stand on a handbag, and its lidar would start inside one)."""
-    from shapely.geometry import Point
-
-    p = Point(x, y)
-    return not any(o.kind == "object" and o.z < 1e-6 and o.footprint().distance(p) < clearance for o in house.objects)
-
-
-def sample_free_pose(house, rng, *, clearance: float = 0.3, headings: int = 8, max_tries: int = 1000):
-    """A random pose (x, y, yaw) with free space around it; yaw one of ``headings`` directions.
-
-    A robot of radius ``clearance`` fits there: inside a room, clear of walls and furniture
-    (:func:`is_free`) and of the objects standing on the floor (:func:`clear_of_floor_objects`).
-    """
-    from chainsearch.exceptions import WorldError
-
-    rng = check_random_state(rng)
-    area = np.array([r.shape.area for r in house.rooms])
-    for _ in range(max_tries):
-        room = house.rooms[int(rng.choice(len(area), p=area / area.sum()))]
-        xmin, ymin, xmax, ymax = room.shape.bounds
-        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
-        if is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance):
-            return (float(x), float(y), 2 * math.pi * int(rng.integers(headings)) / headings)
-    raise WorldError(f"house {house.name!r}: no free pose for a robot of radius {clearance:g} m found in {max_tries} "
-                     "tries (is there floor clear of walls, furniture and floor objects?)")
+__all__ = ["scene_room", "collect_pairs"]
 
 
 def scene_room(world, labels: np.ndarray, pose) -> int:

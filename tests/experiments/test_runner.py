@@ -81,7 +81,7 @@ def test_a_corrupt_checkpoint_is_refused(tmp_path, houses):
 
 
 def test_bad_arguments_are_refused(houses):
-    with pytest.raises(cs.DataError, match="teleport"):
+    with pytest.raises(cs.OptionError, match="teleport"):
         run(houses, methods=["teleport"], n_trials=1, progress=False)
     with pytest.raises(cs.DataError, match="n_trials"):
         run(houses, methods=["oracle"], n_trials=0, progress=False)
@@ -91,7 +91,7 @@ def test_bad_arguments_are_refused(houses):
 
 def test_a_misspelt_option_fails_before_any_trial_runs(houses, tmp_path):
     checkpoint = tmp_path / "trials.jsonl"
-    with pytest.raises(cs.ChainsearchError, match="option horizn: not an option of run_trial"):
+    with pytest.raises(cs.OptionError, match="option horizn: not an option of run_trial"):
         run(houses, methods=["oracle"], n_trials=1, progress=False, checkpoint=checkpoint, horizn=8)
     assert not checkpoint.exists() or checkpoint.read_text() == ""
 

@@ -28,9 +28,9 @@ def test_compare_samplers_with_a_time_budget():
 
 
 def test_compare_samplers_errors():
-    with pytest.raises(cs.InferenceError, match="exactly one of n_samples and budget_seconds"):
+    with pytest.raises(cs.OptionError, match="exactly one of n_samples and budget_seconds"):
         cs.compare_samplers(model())
-    with pytest.raises(cs.InferenceError, match="expected names from"):
+    with pytest.raises(cs.OptionError, match="expected names from"):
         cs.compare_samplers(model(), ["nope"], n_samples=10)
 
 

@@ -161,9 +161,9 @@ def test_a_query_given_as_one_string_a_number_or_with_repeats_is_refused(bad):
         cs.exact_marginals(g, variables=bad)
     with pytest.raises(cs.EvidenceError, match="^variables: expected"):
         exact_joint(g, bad)
-    with pytest.raises(cs.InferenceError, match="^marginals: expected"):
+    with pytest.raises(cs.EvidenceError, match="^marginals: expected"):
         cs.sample(g, n_samples=20, seed=0).marginals(bad)
     if isinstance(bad, str):
-        with pytest.raises(cs.InferenceError, match="^samplers: expected a sequence of names, got the single string"):
+        with pytest.raises(cs.OptionError, match="^samplers: expected a sequence of names, got the single string"):
             compare_samplers(g, bad, n_samples=20)
     assert g == before

@@ -93,7 +93,7 @@ def test_diagnostics_table():
     ],
 )
 def test_bad_arguments(kwargs, match):
-    with pytest.raises(cs.InferenceError, match=match):
+    with pytest.raises(cs.OptionError, match=match):
         cs.sample(two_views(), **kwargs)
     with pytest.raises(cs.EvidenceError):
         cs.sample(two_views(), evidence={"V9": "x"})
@@ -130,7 +130,7 @@ def test_chains_start_where_initial_says_and_continue_from_last_states(sampler):
     ([{"a": 0}], "2 mappings"),
 ])
 def test_bad_initial_states_are_named(initial, match):
-    with pytest.raises(cs.InferenceError, match=match):
+    with pytest.raises(cs.OptionError, match=match):
         cs.sample(sticky_pair(), n_samples=5, n_chains=2, initial=initial)
 
 
@@ -155,7 +155,7 @@ def test_register_a_third_party_kernel():
     cs.register_sampler("coin", Independent)
     try:
         assert "coin" in cs.samplers()
-        with pytest.raises(cs.InferenceError, match="already registered"):
+        with pytest.raises(cs.OptionError, match="already registered"):
             cs.register_sampler("coin", Independent)
         g = cs.ChainGraph()
         g.add_variable("a", [0, 1])

@@ -16,7 +16,7 @@ def house():
 
 def start_seeing(house, category):
     """A free pose from which the noiseless camera sees an object of ``category``."""
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     rng = np.random.default_rng(0)
     truth = Camera(false_negative=0.0, false_positive=0.0)
@@ -81,7 +81,7 @@ def test_unknown_method_and_target():
 
 def start_in_room_of(house, category, seed=0):
     """A free pose in the room of the (only) object of ``category``."""
-    from chainsearch.world.training import is_free
+    from chainsearch.world.poses import is_free
 
     (obj,) = house.objects_of(category)
     room = house.rooms[house.room_at((obj.x, obj.y))]
@@ -191,7 +191,7 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     import networkx as nx
 
     from chainsearch.search.agent import robot_component
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     rng = np.random.default_rng(3)
     a, b = (np.array(sample_free_pose(house, rng)[:2]) for _ in range(2))
@@ -225,7 +225,7 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
 def test_a_robot_with_nothing_left_crosses_to_another_part_along_free_cells(house):
     import networkx as nx
 
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     rng = np.random.default_rng(5)
     a = np.array(sample_free_pose(house, rng)[:2])
@@ -253,7 +253,7 @@ def test_a_robot_with_nothing_left_crosses_to_another_part_along_free_cells(hous
 def test_a_robot_with_nothing_left_looks_from_the_place_farthest_from_its_looks(house):
     import networkx as nx
 
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     rng = np.random.default_rng(6)
     a = np.array(sample_free_pose(house, rng)[:2])
@@ -285,7 +285,7 @@ def test_a_false_report_needs_three_false_sightings_within_four_frames(house):
     # a look reports it at a rate of 0.3 * (0.3 ** 2 + 2 * 0.3 ** 2 * 0.7) = 0.065 (0.09 if one
     # confirming frame were enough)
     from chainsearch.search.agent import _Sim
-    from chainsearch.world.training import sample_free_pose
+    from chainsearch.world.poses import sample_free_pose
 
     absent = "no such thing"
     start = sample_free_pose(house, np.random.default_rng(0))

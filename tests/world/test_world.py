@@ -7,6 +7,7 @@ import pytest
 from shapely.geometry import Polygon
 
 import chainsearch as cs
+from chainsearch.world.poses import sample_free_pose
 from chainsearch._datasets import dataset_path
 from chainsearch.maps import OccupancyGrid
 from chainsearch.world import Camera, House, Lidar, Robot, Room, WorldObject, empty_grid, generate_house, render_labels
@@ -117,7 +118,7 @@ def test_embree_and_numpy_backends_agree_on_the_sensors_rays(name):
     rec = _Recorder(World(house, backend="embree"))
     rng = np.random.default_rng(0)
     for _ in range(6):
-        pose = cs.world.training.sample_free_pose(house, rng)
+        pose = sample_free_pose(house, rng)
         Lidar().scan(rec, pose)
         Camera().visible_objects(rec, pose)
         Camera().floor_polygon(rec, pose)

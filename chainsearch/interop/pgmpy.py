@@ -158,10 +158,9 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
         bn.check_model()
         return bn
 
-    from chainsearch.inference.exact import _lwf
-    from chainsearch.inference.elimination import DEFAULT_MAX_FACTOR_SIZE
+    from chainsearch.inference import lwf_factorisation
 
-    extra = list(_lwf(g, DEFAULT_MAX_FACTOR_SIZE).normalisers)
+    extra = list(lwf_factorisation(g).normalisers)
     if extra and not normalise:
         raise ModelError(
             "to_pgmpy: a Markov network of this chain graph's factors would not be exact: the "

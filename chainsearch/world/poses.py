@@ -1,0 +1,63 @@
+"""Where a robot fits in a house: free-space checks and random free poses.
+
+Used by the simulation (start poses, the oracle's goals), the experiments (each trial's start)
+and pair collection (each pair's first view).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from chainsearch._utils import check_random_state
+from chainsearch.exceptions import WorldError
+
+__all__ = ["is_free", "clear_of_floor_objects", "sample_free_pose"]
+
+#: A pose's position is this much farther than ``clearance`` from the room's outline.
+ROOM_MARGIN = 0.05
+#: Objects whose base is below this height (metres) stand on the floor.
+ON_THE_FLOOR = 1e-6
+
+
+def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
+    """Whether a robot of radius ``clearance`` fits at (x, y): inside a room, clear of walls and furniture."""
+    from shapely.geometry import Point, Polygon
+
+    p = Point(x, y)
+    r = house.room_at((x, y))
+    if r < 0:
+        return False
+    if p.distance(house.rooms[r].shape.exterior) < clearance + ROOM_MARGIN:
+        return False
+    if any(Polygon(w).distance(p) < clearance for w in house.walls):
+        return False
+    return not any(o.kind == "furniture" and o.footprint().distance(p) < clearance for o in house.objects)
+
+
+def clear_of_floor_objects(house, x: float, y: float, clearance: float) -> bool:
+    """Whether a robot of radius ``clearance`` at (x, y) is clear of every object standing on the
+    floor (a robot cannot stand on a handbag, and its lidar would start inside one)."""
+    from shapely.geometry import Point
+
+    p = Point(x, y)
+    return not any(o.kind == "object" and o.z < ON_THE_FLOOR and o.footprint().distance(p) < clearance for o in house.objects)
+
+
+def sample_free_pose(house, rng, *, clearance: float = 0.3, headings: int = 8, max_tries: int = 1000):
+    """A random pose (x, y, yaw) with free space around it; yaw one of ``headings`` directions.
+
+    A robot of radius ``clearance`` fits there: inside a room, clear of walls and furniture
+    (:func:`is_free`) and of the objects standing on the floor (:func:`clear_of_floor_objects`).
+    """
+    rng = check_random_state(rng)
+    area = np.array([r.shape.area for r in house.rooms])
+    for _ in range(max_tries):
+        room = house.rooms[int(rng.choice(len(area), p=area / area.sum()))]
+        xmin, ymin, xmax, ymax = room.shape.bounds
+        x, y = rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)
+        if is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance):
+            return (float(x), float(y), 2 * math.pi * int(rng.integers(headings)) / headings)
+    raise WorldError(f"house {house.name!r}: no free pose for a robot of radius {clearance:g} m found in {max_tries} "
+                     "tries (is there floor clear of walls, furniture and floor objects?)")
