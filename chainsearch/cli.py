@@ -197,12 +197,10 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(df.to_string(float_format=lambda x: f"{x:.4g}"))
     if args.plot:
-        from chainsearch.inference.plots import _default_variable, plot_sampler_comparison
+        from chainsearch.inference.plots import plot_sampler_comparison
 
-        results = df.attrs["results"]
-        var = args.variable or _default_variable(results)
-        exact = df.attrs["exact"][var] if df.attrs["exact"] is not None else None
-        plot_sampler_comparison(results, variable=var, exact=exact, states=df.attrs["states"][var], path=args.plot)
+        plot_sampler_comparison(df.attrs["results"], variable=args.variable, exact=df.attrs["exact"] or None,
+                                states=df.attrs["states"], path=args.plot)
         print(f"wrote {args.plot}")
     return 0
 

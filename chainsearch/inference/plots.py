@@ -38,12 +38,13 @@ def plot_sampler_comparison(
         Sampler name -> :class:`SampleResult` (e.g. ``compare_samplers(...).attrs["results"]``).
     variable : str, optional
         A sampled variable; by default the most uncertain one.
-    exact : sequence of float, optional
-        The variable's exact marginal, when it is known (``exact_marginals``): the running
-        estimates are drawn against its value as a dashed line.
-    states : sequence, optional
-        The variable's state names, for the trace's axis (``g.states(variable)``); state
-        indices without them.
+    exact : sequence of float, or mapping, optional
+        The variable's exact marginal, when it is known (``exact_marginals``), or every
+        variable's (``compare_samplers(...).attrs["exact"]``): the running estimates are drawn
+        against its value as a dashed line.
+    states : sequence, or mapping, optional
+        The variable's state names, or every variable's (``attrs["states"]``), for the trace's
+        axis; state indices without them.
     max_lag, trace_draws : int
         Lags of the autocorrelation panel; draws shown in the trace panel.
     path : path-like, optional
@@ -92,6 +93,8 @@ def plot_sampler_comparison(
                                 f"(sampled: {', '.join(r.kept_variables)})")
     first = next(iter(results.values()))
     n_states = int(first.model.cards[first.kept_variables.index(var)])
+    exact = exact.get(var) if isinstance(exact, Mapping) else exact
+    states = states.get(var) if isinstance(states, Mapping) else states
     for what, given in (("exact", exact), ("states", states)):
         if given is not None and len(given) != n_states:
             raise EvidenceError(f"plot_sampler_comparison: {what} has {len(given)} entries, "

@@ -1,0 +1,68 @@
+"""The architecture holds: the layers of DESIGN.md, a standalone ant colony, no private reach.
+
+The import contracts live in pyproject.toml (``[tool.importlinter]``) and are checked by
+import-linter's ``lint-imports``, which anyone can run for the report.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "chainsearch"
+BIN = Path(sys.executable).parent
+
+
+def test_the_import_contracts_are_kept():
+    run = subprocess.run([str(BIN / "lint-imports")], cwd=PACKAGE.parent, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "0 broken" in run.stdout
+
+
+def test_the_ant_colony_loads_numpy_and_numba_only():
+    code = ("import sys, chainsearch.aco\n"
+            "ours = sorted(m for m in sys.modules if m.startswith('chainsearch'))\n"
+            "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'pandas', 'networkx', 'matplotlib', "
+            "'trimesh', 'pgmpy', 'skimage', 'skan', 'shapely', 'joblib', 'tqdm', 'arviz_stats', 'pyarrow'})\n"
+            "print(ours); print(heavy)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    loaded = eval(out[0])
+    assert "chainsearch.aco.tsp" in loaded
+    assert all(m in ("chainsearch", "chainsearch.exceptions") or m.startswith("chainsearch.aco") for m in loaded), loaded
+    assert eval(out[1]) == []
+
+
+def test_import_chainsearch_loads_the_subpackages_on_first_use():
+    code = "import sys, chainsearch\nprint(sorted(m for m in sys.modules if m.startswith('chainsearch')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert eval(out) == ["chainsearch", "chainsearch.exceptions"]
+
+
+def _subpackage(path: Path) -> str:
+    rel = path.relative_to(PACKAGE).parts
+    return rel[0] if len(rel) > 1 else ""
+
+
+def test_no_private_name_is_used_across_subpackages():
+    """A module of ``chainsearch.A`` imports no ``_private`` module or name of ``chainsearch.B``.
+
+    The package's own shared helpers (``chainsearch._utils``, ``chainsearch._datasets``) are
+    the package's, not a subpackage's: every subpackage may use them.
+    """
+    reach = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        home = _subpackage(path)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.ImportFrom) or not (node.module or "").startswith("chainsearch."):
+                continue
+            parts = node.module.split(".")
+            if len(parts) < 3 or parts[1] == home:
+                continue   # a top-level helper, or the module's own subpackage
+            private = [p for p in parts[2:] if p.startswith("_")] + \
+                [a.name for a in node.names if a.name.startswith("_")]
+            if private:
+                reach.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: {node.module} {private}")
+    assert reach == []
