@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import time as _time
 from collections.abc import Sequence
 
 import numpy as np
 
-from chainsearch.aco import _kernels as K
 from chainsearch.aco._common import ACOError, check_seed
+from chainsearch.aco._plan import Planner
+from chainsearch.aco._plan_settings import PlanSettings, candidate_lists
+from chainsearch.aco._scoring import OBJECTIVES, checked_leftover, score_paths
 
 __all__ = ["plan_search_path", "path_quality", "PathPlan"]
 
@@ -44,24 +45,6 @@ class PathPlan(tuple):
 
     def __init__(self, path, quality, pheromone, iterations) -> None:  # noqa: D107  (set in __new__)
         super().__init__()
-
-
-OBJECTIVES = ("ratio", "best-prefix", "expected-time")  # codes 0, 1, 2 of the compiled scorer
-
-
-def _finite_non_negative(x) -> bool:
-    """Whether ``x`` is a finite number of at least 0 (not a bool)."""
-    return not isinstance(x, bool) and isinstance(x, (int, float, np.integer, np.floating)) \
-        and bool(np.isfinite(x) and x >= 0)
-
-
-def _checked_leftover(leftover_time, objective: str) -> float:
-    """``leftover_time`` as a float, checked: finite, at least 0, and only with "expected-time"."""
-    if not _finite_non_negative(leftover_time):
-        raise ACOError(f"leftover_time: expected a finite number of seconds of at least 0, got {leftover_time!r}")
-    if leftover_time and objective != "expected-time":
-        raise ACOError(f'leftover_time: applies to objective "expected-time" only, got objective {objective!r}')
-    return float(leftover_time)
 
 
 def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio",
@@ -105,111 +88,18 @@ def path_quality(path: Sequence[int], values, times, *, include_start: bool = Tr
     """
     if objective not in OBJECTIVES:
         raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-    leftover = _checked_leftover(leftover_time, objective)
+    leftover = checked_leftover(leftover_time, objective)
     p = np.asarray(path, dtype=np.int64)
     v = np.asarray(values, dtype=np.float64)
     t = np.asarray(times, dtype=np.float64)
     if p.size < 2:
         return 0.0
     if objective != "ratio":
-        return float(_score(p[None], v, t, include_start, objective, leftover)[0][0])
+        return float(score_paths(p[None], v, t, include_start, objective, leftover)[0][0])
     seen = p if include_start else p[1:]
     total_time = float(t[p[:-1], p[1:]].sum())
     value = float(v[np.unique(seen)].sum())
     return value / total_time if total_time > 0 else np.inf
-
-
-def _path_arrays(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool):
-    """For -1-padded paths (ants, L): which entries are real, their values, and cumulative times."""
-    valid = paths >= 0
-    safe = np.where(valid, paths, 0)
-    vals = np.where(valid, values[safe], 0.0)
-    if not include_start:
-        vals[:, 0] = 0.0
-    step_t = np.where(valid[:, 1:], times[safe[:, :-1], safe[:, 1:]], 0.0)
-    cum_t = np.concatenate([np.zeros((len(paths), 1)), np.cumsum(step_t, axis=1)], axis=1)
-    return valid, vals, cum_t
-
-
-
-
-def _score(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool, objective: str,
-           leftover: float = 0.0):
-    """Each ant's score (higher is better) and the length of the path it stands for."""
-    if objective == "best-prefix":
-        return _best_prefixes(paths, values, times, include_start)
-    valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
-    m = paths.shape[0]
-    length = valid.sum(axis=1)
-    if objective == "ratio":
-        total_t = cum_t[np.arange(m), length - 1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q = np.where(total_t > 0, vals.sum(axis=1) / np.where(total_t > 0, total_t, 1.0), np.inf)
-        q = np.where(length > 1, q, -np.inf)
-        return q, length
-    if objective == "expected-time":
-        mass = max(float(values.sum()), 1e-300)
-        p = vals / mass
-        t_end = cum_t[np.arange(m), length - 1]
-        expected = (p * cum_t).sum(axis=1) + (1.0 - p.sum(axis=1)) * (t_end + leftover)
-        with np.errstate(divide="ignore"):
-            q = np.where(expected > 0, 1.0 / np.where(expected > 0, expected, 1.0), np.inf)
-        return np.where(length > 1, q, -np.inf), length
-    raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-
-
-def _best_prefixes(paths: np.ndarray, values: np.ndarray, times: np.ndarray, include_start: bool):
-    """For each ant's path: the best eq. 6 quality over its prefixes, and that prefix's length."""
-    m, L = paths.shape
-    valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
-    cum_v = np.cumsum(vals, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        q = np.where(valid & (np.arange(L) > 0)[None, :], cum_v / np.where(cum_t > 0, cum_t, np.nan), -np.inf)
-    q = np.where(np.isnan(q), np.inf, q)  # zero-time moves with value: as good as it gets
-    k = np.argmax(q, axis=1)
-    return q[np.arange(m), k], k + 1
-
-
-def _checked_shares(key_shares) -> tuple:
-    """``key_shares`` as a non-empty tuple of non-negative finite numbers or None, checked."""
-    try:
-        shares = tuple(key_shares)
-    except TypeError:
-        raise ACOError(f"key_shares: expected a sequence of shares (numbers of at least 0, or None), "
-                       f"got {key_shares!r}") from None
-    for share in shares:
-        if share is not None and not _finite_non_negative(share):
-            raise ACOError(f"key_shares: expected numbers of at least 0 or None, got {key_shares!r}")
-    if not shares:
-        raise ACOError("key_shares: expected at least one share, got an empty sequence")
-    return shares
-
-
-def _candidate_lists(neighbours, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Validated adjacency lists as CSR arrays ``(ptr, flat)``: each row without its own index
-    and without repeats (the first of each kept, in the given order)."""
-    if len(neighbours) != n:
-        raise ACOError(f"neighbours: expected {n} adjacency lists, got {len(neighbours)}")
-    rows = [nb if isinstance(nb, np.ndarray) else list(nb) for nb in neighbours]
-    try:
-        lists = [np.asarray(nb, dtype=np.int64).reshape(-1) for nb in rows]
-    except (TypeError, ValueError) as exc:
-        raise ACOError(f"neighbours: expected sequences of integer indices ({exc})") from None
-    sizes = np.array([a.size for a in lists], dtype=np.int64)
-    flat = np.concatenate(lists) if lists else np.zeros(0, dtype=np.int64)
-    row = np.repeat(np.arange(n, dtype=np.int64), sizes)
-    bad = (flat < 0) | (flat >= n)
-    if bad.any():
-        i = int(row[np.argmax(bad)])
-        raise ACOError(f"neighbours[{i}]: expected indices in [0, {n}), got {lists[i].tolist()}")
-    keep = flat != row
-    _, first = np.unique(row * n + flat, return_index=True)
-    once = np.zeros(flat.size, dtype=bool)
-    once[first] = True
-    keep &= once
-    ptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(row[keep], minlength=n), out=ptr[1:])
-    return ptr, flat[keep]
 
 
 def plan_search_path(
@@ -378,42 +268,22 @@ def plan_search_path(
         raise ACOError(f"times: expected a square ({n}, {n}) matrix matching values, got shape {t.shape}")
     if not np.isfinite(t).all() or (t < 0).any():
         raise ACOError("times: expected finite, non-negative times")
-    if objective not in OBJECTIVES:
-        raise ACOError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
-    # the settings whose defaults depend on the objective (see the parameters)
-    ratio = objective == "ratio"
-    beam = (None if ratio else 256) if beam is None else beam  # the ratio's: once the moves are known
-    per_end = 4 if per_end is None else per_end
-    key_shares = ((1.0, 0.5) if ratio else (None,)) if key_shares is None else key_shares
-    scout = (192 if ratio else 0) if scout is None else scout
-    regrow = (96 if ratio else 0) if regrow is None else regrow
-    relocate = ratio if relocate is None else relocate
-    for name, setting, least in (("reroute", reroute, 0), ("polish", polish, 0),
-                                 ("beam", 0 if beam is None else beam, 0), ("per_end", per_end, 1),
-                                 ("scout", scout, 0), ("regrow", regrow, 0)):
-        if isinstance(setting, bool) or not isinstance(setting, (int, np.integer)) or setting < least:
-            raise ACOError(f"{name}: expected an integer of at least {least}, got {setting!r}")
-    key_shares = _checked_shares(key_shares)
-    leftover = _checked_leftover(leftover_time, objective)
-    if not isinstance(relocate, (bool, np.bool_)):
-        raise ACOError(f"relocate: expected True, False or None, got {relocate!r}")
+    settings = PlanSettings(
+        max_steps=max_steps, n_ants=n_ants, iterations=iterations, time_limit=time_limit, alpha=alpha, beta=beta,
+        rho=rho, p_best=p_best, include_start=include_start, objective=objective, local_search=local_search,
+        ls_ants=ls_ants, kicks=kicks, reroute=reroute, polish=polish, beam=beam, per_end=per_end,
+        key_shares=key_shares, scout=scout, regrow=regrow, relocate=relocate, leftover_time=leftover_time)
     if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or not 0 <= start < n:
         raise ACOError(f"start: expected an index in [0, {n}), got {start!r}")
     if n == 1:
         return PathPlan(np.array([start]), 0.0, np.zeros((1, 1)), 0)
-    max_steps = n - 1 if max_steps is None else int(max_steps)
-    if not 1 <= max_steps:
-        raise ACOError(f"max_steps: expected at least 1, got {max_steps}")
-    max_steps = min(max_steps, n - 1)
-    # candidate lists
-    if neighbours is None:
+    if neighbours is None:  # every other viewpoint
         cand_ptr = np.arange(n + 1, dtype=np.int64) * (n - 1)
         grid = np.broadcast_to(np.arange(n), (n, n))
         cand = grid[~np.eye(n, dtype=bool)].astype(np.int64)  # row i: every j != i
     else:
-        cand_ptr, cand = _candidate_lists(neighbours, n)
-    if beam is None:  # the ratio's: 1920 with up to 16 moves per viewpoint, narrower with more
-        beam = int(min(1920, max(192, 30720 * n // max(1, cand.size))))
+        cand_ptr, cand = candidate_lists(neighbours, n)
+    settings = settings.resolved(n, cand.size)
     seen0 = np.zeros(n, dtype=np.bool_)
     value = v.copy()
     if visited is not None:
@@ -423,171 +293,8 @@ def plan_search_path(
         value[idx] = 0.0
         seen0[idx] = True
         seen0[start] = False
-    rng = check_seed(seed)
-    if iterations is None and time_limit is None:
-        iterations = 100
-    p_x = np.exp(np.log(p_best) / max(2, max_steps))
-    avg = max(1.0, (np.diff(cand_ptr).mean() + 1) / 2)
-
-    def bounds(q):
-        t_max = max(q, 1e-12) / rho
-        return t_max * (1 - p_x) / (p_x * avg), t_max
-
-    code = OBJECTIVES.index(objective)
-
-    def scored(padded):  # a -1-padded path's (score, length), as the colony scores it
-        q, k = _score(padded[None], value, t, include_start, objective, leftover)
-        return float(q[0]), int(k[0])
-
-    def better(q1, k1, q0, k0):
-        """Whether a path of ``k1`` viewpoints scoring ``q1`` beats the best (``k0``, ``q0``): at
-        a fixed horizon a longer path (one not cut short by a dead end) wins first."""
-        if code != 1 and k1 != k0:
-            return k1 > k0
-        return q1 > q0 + 1e-15
-
-    # initial best: the greedy path on value / time
-    greedy = K.construct_paths(value, t, cand_ptr, cand, np.ones((n, n)), 0.0, 8.0, start, max_steps,
-                               np.zeros((1, max_steps)), seen0)
-    best_q, gk = scored(greedy[0])
-    best_path = greedy[0, :gk].copy()
-    tau_min, tau_max = bounds(best_q)
-    if isinstance(warm_start, PathPlan):
-        warm_start = warm_start.pheromone
-    if warm_start is not None and np.ndim(warm_start) == 2:
-        tau = np.clip(np.array(warm_start, dtype=np.float64), tau_min, tau_max)
-        if tau.shape != (n, n):
-            raise ACOError(f"warm_start: expected a ({n}, {n}) pheromone matrix, got {tau.shape}")
-    else:
-        tau = np.full((n, n), tau_max)
-        if warm_start is not None:
-            wp = np.asarray(warm_start, dtype=np.int64)
-            if wp.size >= 2 and wp[0] == start and wp.max() < n and wp.min() >= 0:
-                padded = np.full((1, max_steps + 1), -1, dtype=np.int64)
-                padded[0, : min(wp.size, max_steps + 1)] = wp[: max_steps + 1]
-                q, k = scored(padded[0])
-                if better(q, k, best_q, best_path.size):
-                    best_q, best_path = q, wp[:k].copy()
-    cand_rows = np.repeat(np.arange(n), np.diff(cand_ptr))
-    mass = max(float(value.sum()), 1e-300)
-    allowed = np.zeros((n, n), dtype=np.bool_)
-    allowed[cand_rows, cand] = True
-
-    by_index = cand[np.lexsort((cand, cand_rows))]  # each row's candidates in index order
-
-    def improve(path, length):  # the local search, in place; returns the new score
-        return K.improve_path(path, length, value, t, cand_ptr, by_index, allowed, seen0, code, include_start, mass,
-                              leftover, 50)
-
-    def relocate_(path, length):  # drop-and-insert moves, in place
-        return K.relocate_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass, leftover, 50)
-
-    def reroute_(path, length, width):  # exhaustive re-routing of stretches, in place
-        return K.reroute_path(path, length, value, t, cand_ptr, cand, allowed, seen0, code, include_start, mass,
-                              leftover, width, 20)
-
-    # beams rank partial paths by accrued expected time (2) or by value - q * time (0)
-    rank = 2 if code == 2 else 0
-    zobrist = rng.integers(0, 2**62, n, dtype=np.int64) if beam > 0 or regrow else None
-    t_move = []  # the median candidate move time, computed the first time a key share needs it
-
-    def grown(prefix, width, ends, share, lam):  # a beam's completion of ``prefix`` and its (score, length)
-        keys = zobrist
-        if share is not None and rank == 0:  # only viewpoints worth a move tell sets apart
-            if not t_move:
-                t_move.append(float(np.median(t[cand_rows, cand])) if cand.size else 0.0)
-            keys = np.where(value >= share * lam * t_move[0], zobrist, 0)
-        bp = K.beam_path(value, t, cand_ptr, cand, seen0, prefix, max_steps, int(width), ends, code, rank, lam,
-                         include_start, mass, leftover, keys)
-        return bp, *scored(bp)
-
-    def lam_now():
-        return best_q if np.isfinite(best_q) else 0.0
-
-    if beam > 0:
-        # Dinkelbach: each pass ranks by the best q so far (with a scout, narrow passes find q);
-        # then, for the ratio objectives, one wide beam per key share not yet run, at that q
-        scouting = scout > 0 and rank == 0
-        width, ends = (scout, 2) if scouting else (beam, per_end)
-        for _ in range(2 if scouting else 1 if rank == 2 else 3):
-            bp, bq, bk = grown(np.array([start]), width, ends, key_shares[0], lam_now())
-            if not better(bq, bk, best_q, best_path.size):
-                break
-            best_q, best_path = bq, bp[:bk].copy()
-        wide = [] if rank == 2 else list(enumerate(key_shares))[0 if scouting else 1:]
-        lam = lam_now()
-        for i, share in wide:  # the first share's beam is ``beam`` wide, the others half that
-            bp, bq, bk = grown(np.array([start]), beam if i == 0 else max(1, beam // 2), per_end, share, lam)
-            if better(bq, bk, best_q, best_path.size):
-                best_q, best_path = bq, bp[:bk].copy()
-        tau_min, tau_max = bounds(best_q)
-    if local_search and best_path.size > 1:
-        padded = np.full(max_steps + 1, -1, dtype=np.int64)
-        padded[: best_path.size] = best_path
-        best_q = float(improve(padded, best_path.size))
-        best_path = padded[: best_path.size].copy()
-        tau_min, tau_max = bounds(best_q)
-    np.clip(tau, tau_min, tau_max, out=tau)  # the seed may have moved the bounds either way
-    t0 = _time.perf_counter()
-    it = 0
-    while True:
-        if iterations is not None and it >= iterations:
-            break
-        if time_limit is not None and _time.perf_counter() - t0 >= time_limit:
-            break
-        it += 1
-        u = rng.random((n_ants, max_steps))
-        paths = K.construct_paths(value, t, cand_ptr, cand, tau, alpha, beta, start, max_steps, u, seen0)
-        q, k = _score(paths, value, t, include_start, objective, leftover)
-        full = (k == k.max()) | (code == 1)  # a path cut short by a dead end ranks below full ones
-        if local_search:
-            order = np.argsort(-q) if full.all() else np.lexsort((-q, ~full))
-            for a in order[:ls_ants]:
-                if k[a] > 1:
-                    q[a] = improve(paths[a], int(k[a]))
-        ib = int(np.argmax(np.where(full, q, -np.inf)))
-        if local_search and reroute >= 2 and k[ib] > 2:
-            q[ib] = reroute_(paths[ib], int(k[ib]), int(reroute))
-        if local_search and relocate and k[ib] > 2:
-            q[ib] = relocate_(paths[ib], int(k[ib]))
-        for _ in range(kicks if local_search and best_path.size > 2 else 0):
-            # iterated-local-search kicks of the best path: replace two random viewpoints by
-            # random allowed ones, re-optimise, keep it if it is better
-            trial = np.full(max_steps + 1, -1, dtype=np.int64)
-            trial[: best_path.size] = best_path
-            K.perturb_path(trial, best_path.size, allowed, seen0, rng.random(8))
-            tq = improve(trial, best_path.size)
-            if tq > best_q + 1e-15:
-                best_q, best_path = float(tq), trial[: best_path.size].copy()
-                tau_min, tau_max = bounds(best_q)
-        if better(float(q[ib]), int(k[ib]), best_q, best_path.size):
-            best_q, best_path = float(q[ib]), paths[ib, : k[ib]].copy()
-            tau_min, tau_max = bounds(best_q)
-        dep = best_path if it % 5 == 0 else paths[ib, : k[ib]]
-        dep_q = best_q if it % 5 == 0 else float(q[ib])
-        # only candidate moves carry trails: evaporate, deposit and clamp just those
-        K.update_trails(tau, cand_ptr, cand, dep, dep_q, rho, tau_min, tau_max)
-    if regrow > 0 and best_path.size > 2:
-        # large-neighbourhood moves: keep a prefix (every second one), let a beam grow the rest again
-        for cut in range(1, best_path.size - 1, 2):
-            bp, bq, bk = grown(best_path[: cut + 1].copy(), regrow, 2, key_shares[0], lam_now())
-            if better(bq, bk, best_q, best_path.size):
-                best_q, best_path = bq, bp[:bk].copy()
-    if local_search and (polish >= 2 or relocate) and best_path.size > 2:
-        padded = np.full(max_steps + 1, -1, dtype=np.int64)
-        padded[: best_path.size] = best_path
-        for _ in range(20):
-            if polish >= 2:
-                reroute_(padded, best_path.size, int(polish))
-            if relocate:
-                relocate_(padded, best_path.size)
-            q2 = improve(padded, best_path.size)
-            if q2 <= best_q + 1e-15:
-                break
-            best_q = float(q2)
-        best_path = padded[: best_path.size].copy()
-    # trails off the candidate lists, and all of them when a longer path scored less, follow
-    # the final bounds
-    tau_min, tau_max = bounds(best_q)
-    np.clip(tau, tau_min, tau_max, out=tau)
-    return PathPlan(best_path, best_q, tau, it)
+    planner = Planner(value, t, int(start), cand_ptr, cand, seen0, settings, check_seed(seed))
+    planner.seed(warm_start)
+    planner.colony()
+    planner.finish()
+    return PathPlan(planner.best_path, planner.best_q, planner.tau, planner.iterations_run)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chainsearch.aco import _kernels as K
+from chainsearch.aco import _tsp_kernels as K
 from chainsearch.aco._common import ACOError, check_seed
 
 __all__ = ["solve_tsp", "read_tsplib", "tour_length", "TourResult", "nearest_neighbours"]

@@ -1,4 +1,5 @@
 import itertools
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -6,8 +7,13 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from chainsearch import aco
-from chainsearch.aco import _kernels as K
-from chainsearch.aco.search_path import OBJECTIVES, _candidate_lists, _score
+from chainsearch.aco import _beam, _path_kernels, _path_moves
+
+# the compiled kernels of the three modules under one name, as the planner sees them
+K = SimpleNamespace(**{n: getattr(m, n) for m in (_beam, _path_kernels, _path_moves) for n in m.__all__})
+from chainsearch.aco._plan_settings import candidate_lists as _candidate_lists
+from chainsearch.aco._scoring import OBJECTIVES
+from chainsearch.aco._scoring import score_paths as _score
 
 
 def instance(seed):

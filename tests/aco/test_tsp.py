@@ -61,7 +61,7 @@ def test_tours_are_permutations_and_seeds_reproduce(n, seed, ls):
 
 
 def test_local_search_never_lengthens_a_tour():
-    from chainsearch.aco import _kernels as K
+    from chainsearch.aco import _tsp_kernels as K
 
     d = random_instance(60, 3)
     nn = aco.nearest_neighbours(d, 10)
@@ -120,7 +120,7 @@ def test_nothing_under_aco_imports_other_chainsearch_code_but_the_exception_base
                 # the exception base (which imports nothing), so that ACOError is a ChainsearchError
                 assert mod.startswith("chainsearch.aco") or (mod == "chainsearch.exceptions" and path.name == "_common.py"), \
                     f"{path.name} imports {mod}"
-            assert mod.split(".")[0] in {"chainsearch", "numpy", "numba", "__future__", "time", "os", "pathlib", "collections", "typing"}, f"{path.name} imports {mod}"
+            assert mod.split(".")[0] in {"chainsearch", "numpy", "numba", "__future__", "time", "os", "pathlib", "collections", "typing", "enum", "dataclasses"}, f"{path.name} imports {mod}"
 
 
 @settings(max_examples=60, deadline=None)
