@@ -26,88 +26,15 @@ import networkx as nx
 import numpy as np
 
 from chainsearch.exceptions import ModelError
+from chainsearch.model.bulk import fill_many
+from chainsearch.model.checks import as_table, check_states
 from chainsearch.model.factor import Factor
+from chainsearch.model.structure import Components, semi_directed_path
 
 __all__ = ["ChainGraph", "CPD_TOLERANCE"]
 
 #: Largest allowed deviation from 1 of a CPD row sum.
 CPD_TOLERANCE = 1e-9
-
-
-def _as_table(table: Any, what: str) -> np.ndarray:
-    try:
-        arr = np.array(table, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ModelError(f"{what}: expected a numeric table, got {type(table).__name__} ({exc})") from None
-    if arr.dtype == object:  # pragma: no cover - np.array with float dtype never returns object
-        raise ModelError(f"{what}: expected a numeric table, got a ragged sequence")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ModelError(f"{what}: expected finite entries, got {arr[idx]} at index {idx}")
-    if (arr < 0).any():
-        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
-        raise ModelError(f"{what}: expected non-negative entries, got {arr[idx]} at index {idx}")
-    arr.setflags(write=False)
-    return arr
-
-
-def _check_states(name: str, states: Any) -> tuple[Hashable, ...]:
-    """The state labels of variable ``name`` as a tuple: at least one, hashable, distinct."""
-    if isinstance(states, (str, bytes)) or not isinstance(states, Iterable):
-        raise ModelError(f"variable {name!r}: expected a sequence of state labels, got {states!r}")
-    states = tuple(states)
-    if not states:
-        raise ModelError(f"variable {name!r}: expected at least one state, got an empty list")
-    try:
-        unique = len(set(states))
-    except TypeError:
-        raise ModelError(f"variable {name!r}: expected hashable state labels, got {list(states)!r}") from None
-    if unique != len(states):
-        seen: set = set()
-        dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
-        raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
-    return states
-
-
-class _Components:
-    """Union-find over variables for the undirected (chain) components, with member lists."""
-
-    def __init__(self) -> None:
-        self.parent: dict[str, str] = {}
-        self.members: dict[str, list[str]] = {}
-        self.emits: set[str] = set()  # roots of components with a directed edge leaving a member
-
-    def copy(self) -> "_Components":
-        new = _Components()
-        new.parent = dict(self.parent)
-        new.members = {k: list(v) for k, v in self.members.items()}
-        new.emits = set(self.emits)
-        return new
-
-    def add(self, v: str) -> None:
-        self.parent[v] = v
-        self.members[v] = [v]
-
-    def find(self, v: str) -> str:
-        root = v
-        while self.parent[root] != root:
-            root = self.parent[root]
-        while self.parent[v] != root:  # path compression
-            self.parent[v], v = root, self.parent[v]
-        return root
-
-    def union(self, a: str, b: str) -> None:
-        ra, rb = self.find(a), self.find(b)
-        if ra == rb:
-            return
-        if len(self.members[ra]) < len(self.members[rb]):
-            ra, rb = rb, ra
-        self.parent[rb] = ra
-        self.members[ra].extend(self.members.pop(rb))
-        if rb in self.emits:
-            self.emits.discard(rb)
-            self.emits.add(ra)
 
 
 class ChainGraph:
@@ -132,7 +59,7 @@ class ChainGraph:
         self._cpd_of: dict[str, int] = {}
         self._nx = nx.DiGraph()
         self._lazy = False  # the graph is made from the factors on first use: see _graph
-        self._components = _Components()
+        self._components = Components()
         self._version = 0  # bumped on every change; caches key on it
         self._memo: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] | None = None  # see _bulk
         self._components_cache: tuple[int, list[frozenset[str]]] | None = None
@@ -185,7 +112,7 @@ class ChainGraph:
             hit = memo.get((id(table), cpd))
             if hit is not None and hit[0] is table:
                 return hit[1], hit[2]
-        arr = _as_table(table, what)
+        arr = as_table(table, what)
         rows_ok = cpd and arr.ndim > 0 and bool(np.all(np.abs(arr.sum(axis=-1) - 1.0) <= CPD_TOLERANCE))
         if memo is not None:
             memo[(id(table), cpd)] = (table, arr, rows_ok)
@@ -211,7 +138,7 @@ class ChainGraph:
             raise ModelError(f"variable name: expected a non-empty string, got {name!r}")
         if name in self._states:
             raise ModelError(f"variable {name!r}: the name is already used (states {list(self._states[name])})")
-        states = _check_states(name, states)
+        states = check_states(name, states)
         self._states[name] = states
         self._position[name] = len(self._position)
         self._graph.add_node(name, states=states)
@@ -295,110 +222,10 @@ class ChainGraph:
         if self._states:
             raise ModelError("_add_many: the model must be empty")
         try:
-            self._fill_many(variables, potentials, cpds)
+            fill_many(self, variables, potentials, cpds)
         except ModelError:
             self.__init__()  # type: ignore[misc]
             raise
-
-    def _fill_many(self, variables, potentials, cpds) -> None:
-        states_of: dict[str, tuple[Hashable, ...]] = {}
-        memo: dict[int, tuple[Any, tuple[Hashable, ...]]] = {}
-        for name, states in variables:
-            if not isinstance(name, str) or not name or name in states_of:
-                raise ModelError(f"variable {name!r}: bad or repeated name")
-            hit = memo.get(id(states))
-            if hit is None or hit[0] is not states:
-                hit = (states, _check_states(name, states))  # once per states object
-                memo[id(states)] = hit
-            states_of[name] = hit[1]
-        factors: list[Factor] = []
-        cpd_of: dict[str, int] = {}
-        cards = {v: len(st) for v, st in states_of.items()}
-        position = {v: i for i, v in enumerate(states_of)}
-        tie_a: list[int] = []  # the variable pairs the potentials tie into one component
-        tie_b: list[int] = []
-        parents_all: list[str] = []
-        # each table object is validated once: (the object, its array, a flag) by id
-        seen_tables: dict[tuple[int, bool], tuple[Any, np.ndarray, bool]] = {}
-
-        def checked(table, cpd: bool) -> tuple[np.ndarray, bool]:
-            hit = seen_tables.get((id(table), cpd))
-            if hit is None or hit[0] is not table:
-                arr, rows_ok = self._table(table, "CPD" if cpd else "potential", cpd)
-                hit = (table, arr, rows_ok if cpd else bool(arr.any()))
-                seen_tables[(id(table), cpd)] = hit
-            return hit[1], hit[2]
-
-        for scope, table in potentials:
-            scope = tuple(scope)
-            if len(scope) == 2:  # the common case, checked without building sets
-                a, b = scope
-                shape = (cards.get(a), cards.get(b))
-                if a == b or None in shape:
-                    raise ModelError(f"potential {scope!r}: bad variables")
-            else:
-                if not scope or len(set(scope)) != len(scope) or not all(v in cards for v in scope):
-                    raise ModelError(f"potential {scope!r}: bad variables")
-                shape = tuple([cards[v] for v in scope])
-            arr, nonzero = checked(table, False)
-            if not nonzero or arr.shape != shape:
-                raise ModelError(f"potential {scope!r}: bad table")
-            factors.append(Factor("potential", scope, arr))
-            if len(scope) > 1:
-                first = position[scope[0]]
-                for v in scope[1:]:
-                    tie_a.append(first)
-                    tie_b.append(position[v])
-        for child, parents, table in cpds:
-            variables_ = (*parents, child)
-            if len(variables_) == 2:
-                shape = (cards.get(variables_[0]), cards.get(child))
-                if variables_[0] == child or None in shape or child in cpd_of:
-                    raise ModelError(f"CPD of {child!r}: bad variables")
-            else:
-                if (len(set(variables_)) != len(variables_) or not all(v in cards for v in variables_)
-                        or child in cpd_of):
-                    raise ModelError(f"CPD of {child!r}: bad variables")
-                shape = tuple([cards[v] for v in variables_])
-            arr, rows_ok = checked(table, True)
-            if not rows_ok or arr.shape != shape:
-                raise ModelError(f"CPD of {child!r}: bad table")
-            cpd_of[child] = len(factors)
-            factors.append(Factor("cpd", variables_, arr, child))
-            parents_all.extend(parents)
-        self._states = states_of
-        self._position = position
-        self._factors = factors
-        self._cpd_of = cpd_of
-        # chain components: the connected components of the potentials' ties, each rooted at
-        # its first variable
-        names = list(states_of)
-        comps = self._components
-        if tie_a:
-            from scipy.sparse import coo_matrix
-            from scipy.sparse.csgraph import connected_components
-
-            n = len(names)
-            ties = coo_matrix((np.ones(len(tie_a), dtype=np.int8), (tie_a, tie_b)), shape=(n, n))
-            labels = connected_components(ties, directed=False)[1].tolist()
-            root_of: dict[int, str] = {}
-            comps.parent, comps.members = {}, {}
-            for v, lab in zip(names, labels):
-                root = root_of.setdefault(lab, v)
-                comps.parent[v] = root
-                comps.members.setdefault(root, []).append(v)
-        else:
-            comps.parent = {v: v for v in names}
-            comps.members = {v: [v] for v in names}
-        comps.emits = {comps.parent[p] for p in parents_all}
-        self._nx, self._lazy = None, True  # type: ignore[assignment]
-        self._version += 1
-        # the structural checks, over the whole graph at once
-        comp_index = {v: i for i, c in enumerate(self.chain_components()) for v in c}
-        for f in factors[len(factors) - len(cpd_of):]:
-            for u in f.variables[:-1]:
-                if comp_index[u] == comp_index[f.child]:
-                    raise ModelError(f"directed edge {u} -> {f.child} lies inside a chain component")
 
     def _commit(self, factor: Factor) -> None:
         # Only reached once every check has passed: the model changes here and nowhere else.
@@ -443,31 +270,7 @@ class ChainGraph:
         return arr
 
     def _semi_directed_reach(self, start: Iterable[str], targets: set[str], need_directed: bool):
-        """Search from ``start`` along directed edges forward and undirected edges both ways.
-
-        Returns a path (list of names) to a target, or None. With ``need_directed`` the path must
-        contain at least one directed edge.
-        """
-        # state: (variable, used_directed)
-        start = list(start)
-        prev: dict[tuple[str, bool], tuple[str, bool] | None] = {(s, False): None for s in start}
-        stack = list(prev)
-        while stack:
-            node = stack.pop()
-            v, used = node
-            if v in targets and (used or not need_directed) and prev[node] is not None:
-                path = []
-                cur: tuple[str, bool] | None = node
-                while cur is not None:
-                    path.append(cur[0])
-                    cur = prev[cur]
-                return path[::-1]
-            for w, data in self._graph.succ[v].items():
-                nxt = (w, used or not data["undirected"])
-                if nxt not in prev:
-                    prev[nxt] = node
-                    stack.append(nxt)
-        return None
+        return semi_directed_path(self._graph, start, targets, need_directed=need_directed)
 
     def _check_no_cycle_through(self, parent: str, child: str) -> None:
         # Adding parent -> child closes a cycle iff child already reaches parent semi-directedly.
@@ -509,7 +312,7 @@ class ChainGraph:
             for v in f.variables:
                 if v not in self._states:
                     raise ModelError(f"{what}: unknown variable {v!r}")
-            self._check_shape(_as_table(f.table, what), f.variables, what)
+            self._check_shape(as_table(f.table, what), f.variables, what)
             if f.kind == "cpd":
                 sums = f.table.sum(axis=-1)
                 if np.abs(sums - 1.0).max(initial=0.0) > CPD_TOLERANCE:

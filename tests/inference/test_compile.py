@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import chainsearch as cs
-from chainsearch.inference.compile import _greedy_colouring, compile_model
+from chainsearch.inference.compile import compile_model
+from chainsearch.inference.layout import _greedy_colouring
 
 
 @settings(max_examples=60, deadline=None)
