@@ -320,7 +320,7 @@ def commonsense() -> "pd.DataFrame":
     >>> len(table), "toothbrush" in set(table["category"])
     (40, True)
     """
-    from chainsearch.world.house import object_table
+    from chainsearch.world.generate import object_table
 
     return object_table().copy()
 

@@ -5,13 +5,11 @@ from chainsearch.experiments.runner import (
     PHASES,
     load_checkpoint,
     plan_trials,
-    plot_times,
     rerun,
     run,
-    spl,
-    summary,
     trial_plan,
 )
+from chainsearch.experiments.tables import plot_times, spl, summary
 
 __all__ = ["run", "rerun", "summary", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
            "PHASES"]

@@ -3,7 +3,7 @@
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from chainsearch.maps.nodemap import build_node_map, node_id, safe_space
 from chainsearch.maps.plot import plot_grid, plot_node_map
-from chainsearch.maps.views import Viewpoints, viewpoints
+from chainsearch.maps.views import HEADINGS, Viewpoints, heading_index, viewpoint_id, viewpoints
 
 __all__ = [
     "OccupancyGrid",
@@ -17,4 +17,7 @@ __all__ = [
     "plot_node_map",
     "Viewpoints",
     "viewpoints",
+    "viewpoint_id",
+    "heading_index",
+    "HEADINGS",
 ]

@@ -10,6 +10,56 @@ import numpy as np
 
 from chainsearch.exceptions import MapError
 
+#: Viewpoints per node: the paper's one every 45 degrees.
+HEADINGS = 8
+
+
+def viewpoint_id(node: str, k: int) -> str:
+    """The id of the ``k``-th heading's viewpoint of ``node``: ``"<node>#<k>"``.
+
+    Parameters
+    ----------
+    node : str
+        A node map's node id (:func:`~chainsearch.maps.node_id`).
+    k : int
+        The heading's index, 0 facing along +x, counting anticlockwise.
+
+    Returns
+    -------
+    str
+        The one form every part of the package names viewpoints by.
+
+    Examples
+    --------
+    >>> viewpoint_id("1250:-300", 3)
+    '1250:-300#3'
+    """
+    return f"{node}#{int(k)}"
+
+
+def heading_index(yaw: float, n: int = HEADINGS) -> int:
+    """The index of the heading nearest to ``yaw`` (radians) among ``n`` evenly spaced ones.
+
+    Parameters
+    ----------
+    yaw : float
+        A heading in radians.
+    n : int
+        Headings per node.
+
+    Returns
+    -------
+    int
+        In ``0 .. n - 1``.
+
+    Examples
+    --------
+    >>> import math
+    >>> heading_index(math.radians(100)), heading_index(-0.1)
+    (2, 0)
+    """
+    return int(round(yaw / (2 * math.pi / n))) % n
+
 __all__ = ["Viewpoints", "viewpoints"]
 
 
@@ -148,7 +198,7 @@ class Viewpoints:
         return dist / linear_speed + turn[which[:, None], which[None, :]]
 
 
-def viewpoints(node_map: nx.Graph, n: int = 8) -> Viewpoints:
+def viewpoints(node_map: nx.Graph, *, n: int = HEADINGS) -> Viewpoints:
     """``n`` viewpoints on every node of ``node_map`` (headings ``2 pi k / n``), in node order.
 
     Parameters
@@ -187,7 +237,7 @@ def viewpoints(node_map: nx.Graph, n: int = 8) -> Viewpoints:
             raise MapError(f"viewpoints: node {node!r} has no 'xy' attribute")
         x, y = d["xy"]
         for k in range(n):
-            ids.append(f"{node}#{k}")
+            ids.append(viewpoint_id(node, k))
             nodes.append(node)
             poses.append((x, y, 2 * math.pi * k / n))
     return Viewpoints(tuple(ids), tuple(nodes), np.array(poses, dtype=np.float64).reshape(-1, 3), int(n), node_map)

@@ -26,7 +26,7 @@ from chainsearch.exceptions import MapError, OptionError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
-from chainsearch.maps.views import viewpoints
+from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
 from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_values
 from chainsearch.world.geometry import BACKENDS
@@ -43,6 +43,10 @@ _METHOD_OPTIONS: dict[str, tuple[str, ...]] = {}
 CONFIRM_FRAMES = 2
 #: ... of which at most this many may miss it (see :func:`confirmed`).
 CONFIRM_MISSES = 1
+
+
+#: The turn between neighbouring viewpoints of a node (45 degrees).
+HEADING_STEP = 2 * math.pi / HEADINGS
 
 
 def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses: int = CONFIRM_MISSES) -> bool:
@@ -420,8 +424,7 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
         i = int(np.argmin(d))
         if d[i] > 1.0:
             continue
-        k = int(round(pose[2] / (2 * math.pi / n_head))) % n_head
-        out[f"{nodes[i]}#{k}"] = cats
+        out[viewpoint_id(nodes[i], heading_index(pose[2], n_head))] = cats
     return out
 
 
@@ -512,7 +515,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
     while not sim.over:
         t0 = t = _time.perf_counter()
         nm, here = sim.node_map()
-        vp = viewpoints(nm, n=8)
+        vp = viewpoints(nm, n=HEADINGS)
         links = vp.links(opts.get("links", "aligned"))
         obs = _observed_viewpoints(sim, vp)
         t = sim.lap("map", t)
@@ -538,8 +541,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near,
                                          unknown=unknown, recount_below=RECOUNT_BELOW if recount else 0.0)
         times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
-        k = int(round(sim.robot.pose[2] / (math.pi / 4))) % 8
-        start = vp.index[f"{here}#{k}"]
+        start = vp.index[viewpoint_id(here, heading_index(sim.robot.pose[2], vp.per_node))]
         # from the robot's own viewpoint every move costs at least a little
         value[start] = 0.0
         t = sim.lap("value", t)
@@ -589,7 +591,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             # in one, else across free cells to another part, else to the part's place farthest
             # from every look (option ``wander``), else turn to the next heading
             if not sim.retrace(nm) and not (wander and (sim.cross(nm, here) or sim.wander(nm, here))):
-                sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
+                sim.robot.turn(sim.robot.pose[2] + HEADING_STEP)
         else:
             node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
             sim.go(nm, here, node, yaw)
@@ -601,11 +603,11 @@ def _coverage(sim: _Sim, opts: dict) -> None:
     """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos)."""
     visited: set[str] = set()
     while not sim.over:
-        for _ in range(8):
+        for _ in range(HEADINGS):
             sim.look()
             if sim.over:
                 return
-            sim.robot.turn(sim.robot.pose[2] + math.pi / 4)
+            sim.robot.turn(sim.robot.pose[2] + HEADING_STEP)
         t0 = _time.perf_counter()
         nm, here = sim.node_map()
         visited.add(here)
@@ -637,9 +639,9 @@ def _random(sim: _Sim, opts: dict) -> None:
             if is_free(sim.house, nx_, ny_, 0.2):
                 sim.robot.move([(nx_, ny_)], yaw)
             else:
-                sim.robot.turn(yaw + math.pi / 4)
+                sim.robot.turn(yaw + HEADING_STEP)
         else:
-            sim.robot.turn(yaw + (math.pi / 4 if a == 0 else -math.pi / 4))
+            sim.robot.turn(yaw + (HEADING_STEP if a == 0 else -HEADING_STEP))
         sim.look()
 
 

@@ -33,7 +33,7 @@ from chainsearch.exceptions import DataError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
-from chainsearch.maps.views import viewpoints
+from chainsearch.maps.views import HEADINGS, viewpoints
 from chainsearch.search.model import environment_model
 
 __all__ = ["link_strength_scores", "fit_link_strength"]
@@ -116,7 +116,7 @@ def link_strength_scores(
     for house in tqdm(houses, desc="houses", disable=not progress):
         world = house.world
         nm = build_node_map(true_grid(house), robot_radius=0.2, waypoint_spacing=1.5)
-        vp = viewpoints(nm, n=8)
+        vp = viewpoints(nm, n=HEADINGS)
         pairs = vp.links(links)
         vocab = sorted(house.categories)
         room_of = np.full(len(vp.ids), -1)

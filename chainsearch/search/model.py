@@ -66,7 +66,7 @@ ENVIRONMENT_TEMPLATE = {
 }
 
 
-def pairwise_table(params: SearchParameters, kind: str = "ratio", *, strength: float = 1.0) -> np.ndarray:
+def pairwise_table(params: SearchParameters, *, kind: str = "ratio", strength: float = 1.0) -> np.ndarray:
     """The potential between linked viewpoints' rooms.
 
     Parameters
@@ -94,7 +94,7 @@ def pairwise_table(params: SearchParameters, kind: str = "ratio", *, strength: f
     >>> import numpy as np
     >>> from chainsearch.search import default_parameters, pairwise_table
     >>> params = default_parameters()
-    >>> table = pairwise_table(params, "ratio", strength=0.1)
+    >>> table = pairwise_table(params, kind="ratio", strength=0.1)
     >>> table.shape, bool(np.allclose(table, table.T)), bool((np.diag(table) > 1).all())
     ((7, 7), True, True)
     """
@@ -206,7 +206,7 @@ def environment_inputs(
         looked = [v for v in ids if v in detections]
     observed_set = set(observed)
     seen = observed_set | set(looked)
-    tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, pairwise, strength=strength),
+    tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, kind=pairwise, strength=strength),
               "O|E": params.detection}
     p = params.object_given_room
     for c, cat in enumerate(params.categories):

@@ -1,7 +1,8 @@
 """A lightweight ray-cast world: houses, lidar, an occluding logical camera, robot motion."""
 
 from chainsearch.world.geometry import World
-from chainsearch.world.house import ROOMS, STRUCTURES, Door, House, Room, WorldObject, generate_house, object_table
+from chainsearch.world.generate import STRUCTURES, generate_house, object_table
+from chainsearch.world.house import ROOMS, Door, House, Room, WorldObject
 from chainsearch.world.robot import SPEEDS, Robot
 from chainsearch.world.sensors import Camera, Detection, Lidar, empty_grid, render_labels, seen_floor
 

@@ -12,7 +12,7 @@ from chainsearch._datasets import dataset_path
 from chainsearch.maps import OccupancyGrid
 from chainsearch.world import Camera, House, Lidar, Robot, Room, WorldObject, empty_grid, generate_house, render_labels
 from chainsearch.world.geometry import World
-from chainsearch.world.house import object_table
+from chainsearch.world.generate import object_table
 
 HOUSE_DIR = dataset_path("real", "aws-small-house")   # a copy of ../shared/data/real/aws_small_house
 

@@ -1,0 +1,150 @@
+"""The paper's tables and figure from a table of trials: SPL, Tables 1-2 per method, Fig. 4."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["spl", "summary", "plot_times"]
+
+
+def spl(df: pd.DataFrame) -> np.ndarray:
+    """Success weighted by path length, per row: found x oracle length / max(length, oracle length).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run` that include the ``"oracle"`` method's rows of the same trials.
+
+    Returns
+    -------
+    ndarray of float
+        One value per row in [0, 1]: 0 where the target was not found, NaN where the oracle did
+        not run the trial.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"house": ["h"] * 3, "trial": [0] * 3, "method": ["oracle", "a", "b"],
+    ...                    "found": [True, True, False], "path_length_m": [2.0, 8.0, 3.0]})
+    >>> spl(df).tolist()
+    [1.0, 0.25, 0.0]
+    """
+    best = df[df["method"] == "oracle"].set_index(["house", "trial"])["path_length_m"].to_dict()
+    shortest = np.array([best.get(k, np.nan) for k in zip(df["house"], df["trial"])], dtype=float)
+    taken = df["path_length_m"].to_numpy(dtype=float)
+    longest = np.maximum(taken, shortest)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(longest > 0, shortest / longest, 1.0)
+    return np.where(df["found"].to_numpy(dtype=bool), ratio, 0.0)
+
+
+def summary(df: pd.DataFrame) -> pd.DataFrame:
+    """The paper's Tables 1-2 per method: mean and SD of search time and area, success, SPL.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per method: ``time mean (s)``, ``time SD``, ``area mean (m2)``, ``area SD``,
+        ``success``, ``compute mean (s)``, ``trials``; ``SPL`` and ``x oracle`` (the mean time
+        over the oracle's) when the oracle ran.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s0-00")
+    >>> df = cs.experiments.run([house], methods=["oracle", "coverage"], n_trials=2, progress=False)
+    >>> table = summary(df)
+    >>> list(table.index), float(table.loc["oracle", "x oracle"]), int(table.loc["coverage", "trials"])
+    (['oracle', 'coverage'], 1.0, 2)
+    """
+    g = df.groupby("method", sort=False)
+    out = pd.DataFrame({
+        "time mean (s)": g["time_s"].mean(), "time SD": g["time_s"].std(),
+        "area mean (m2)": g["area_m2"].mean(), "area SD": g["area_m2"].std(),
+        "success": g["found"].mean(), "compute mean (s)": g["compute_s"].mean(), "trials": g.size(),
+    })
+    if "SPL" in df:
+        out["SPL"] = g["SPL"].mean()
+    if (df["method"] == "oracle").any():
+        out["x oracle"] = out["time mean (s)"] / out.loc["oracle", "time mean (s)"]
+    return out
+
+
+def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = None, time_limit: float | None = None):
+    """The paper's Fig. 4: frequency histograms of the search time, one panel per method.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run`.
+    path : path-like, optional
+        Where to save the figure (PNG, written atomically; checked before anything is drawn).
+    methods : sequence of str, optional
+        The panels, in order (default: the methods of ``df`` in their order).
+    time_limit : float, optional
+        The right end of the time axis (default: the longest time in ``df``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Trials found in blue, not found (stopped at the limit) in red; whole numbers of trials
+        on the vertical axis.
+
+    Raises
+    ------
+    OutputError
+        If ``path`` cannot be written.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s0-00")
+    >>> df = cs.experiments.run([house], methods=["oracle", "random"], n_trials=2, progress=False)
+    >>> fig = plot_times(df, time_limit=600)
+    >>> [ax.get_title().split(":")[0] for ax in fig.axes]
+    ['oracle', 'random']
+    """
+    if path is not None:
+        from chainsearch._utils import check_output_path
+
+        check_output_path(path, what="figure")  # before any drawing
+    import io
+
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from chainsearch._utils import atomic_write_bytes
+
+    methods = list(methods or dict.fromkeys(df["method"]))
+    top = float(time_limit if time_limit is not None else df["time_s"].max())
+    bins = np.linspace(0.0, max(top, 1.0), 31)
+    fig, axes = plt.subplots(1, len(methods), figsize=(3.6 * len(methods), 3.2), sharey=True, squeeze=False)
+    for ax, m in zip(axes[0], methods):
+        d = df[df["method"] == m]
+        ax.hist(d.loc[d["found"], "time_s"], bins=bins, color="tab:blue", label="found")
+        ax.hist(d.loc[~d["found"], "time_s"], bins=bins, color="tab:red", label="not found")
+        ax.set_title(f"{m}: mean {d['time_s'].mean():.1f} s")
+        ax.set_xlabel("search time (s)")
+    axes[0][0].set_ylabel("trials")
+    from matplotlib.ticker import MaxNLocator
+
+    axes[0][0].yaxis.set_major_locator(MaxNLocator(integer=True))   # counts of trials: whole numbers
+    axes[0][-1].legend()
+    fig.tight_layout()
+    if path is not None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        atomic_write_bytes(path, buf.getvalue())
+        plt.close(fig)
+    return fig
