@@ -125,7 +125,7 @@ def main() -> None:
             twin.sensor = "camera floor fan"
             camera.floor_polygon(twin, pose)
             twin.sensor = "label image"
-            render_labels(twin, pose, 32, 24, camera=camera)
+            render_labels(twin, pose, width=32, height=24, camera=camera)
             poses += 1
         for s, (n, d, m) in twin.stats.items():
             t = totals.setdefault(s, [0, 0, 0.0])

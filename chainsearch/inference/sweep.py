@@ -20,6 +20,10 @@ from chainsearch.exceptions import OptionError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel
 
+#: Below this total weight a full conditional has underflowed in linear space and is recomputed
+#: from the log tables.
+UNDERFLOW = 1e-280
+
 __all__ = ["SweepState", "SweepInfo", "SweepKernel", "sweep", "RULES"]
 
 #: Selection rules known to the compiled sweep, by kernel name.
@@ -120,7 +124,7 @@ def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pa
             total = 0.0
             for s in range(card):
                 total += row[s]
-            if not total > 1e-280:
+            if not total > UNDERFLOW:
                 _log_conditional(x, c, i, card, log_unary, pair_ptr, pair_var, pair_off, pair_log, inc_ptr,
                                  inc_off, oth_ptr, oth_var, oth_stride, log_tables, row)
                 total = 0.0

@@ -37,7 +37,7 @@ def viewpoint_id(node: str, k: int) -> str:
     return f"{node}#{int(k)}"
 
 
-def heading_index(yaw: float, n: int = HEADINGS) -> int:
+def heading_index(yaw: float, *, n: int = HEADINGS) -> int:
     """The index of the heading nearest to ``yaw`` (radians) among ``n`` evenly spaced ones.
 
     Parameters

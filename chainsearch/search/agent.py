@@ -424,18 +424,16 @@ def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
         i = int(np.argmin(d))
         if d[i] > 1.0:
             continue
-        out[viewpoint_id(nodes[i], heading_index(pose[2], n_head))] = cats
+        out[viewpoint_id(nodes[i], heading_index(pose[2], n=n_head))] = cats
     return out
 
 
 #: Hysteresis between plans (option ``commit``, see :func:`keep_to_plan`): off, as measured.
 DEFAULT_COMMIT = 0.0
 
-#: The link potential's exponent (option ``strength``). Held-out prediction on the training
-#: houses prefers 0.1 (:func:`chainsearch.search.calibrate.fit_link_strength`): at full strength
-#: the rooms of the whole map fall into one room together. But the 600-trial experiment searched
-#: slower at 0.1 (62.0 s against 52.7 s on the same trials, ``docs/results.md``), so the counted
-#: potential stays as it is.
+#: The link potential's exponent (option ``strength``): the counted potential as it is. Held-out
+#: prediction prefers a weaker one but the experiments searched slower with it; the figures are in
+#: docs/design-decisions.md ("Link strength by held-out prediction").
 DEFAULT_STRENGTH = 1.0
 
 #: The seconds a plan's left-off mass is charged beyond the plan's time (option ``leftover``).
@@ -446,8 +444,8 @@ DEFAULT_PERSIST = False
 
 #: Whether a robot with nothing worth a move and no pocket to leave crosses to another part of
 #: the node map along free cells, or else drives to its part's place farthest from every look,
-#: before it turns in place (option ``wander``; :meth:`_Sim.cross`, :meth:`_Sim.wander`). On the
-#: 600 experiment trials it changed one: the one trial the robot never left its start room.
+#: before it turns in place (option ``wander``; :meth:`_Sim.cross`, :meth:`_Sim.wander`); what it
+#: changed is in docs/design-decisions.md.
 DEFAULT_WANDER = True
 
 
@@ -541,7 +539,7 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
             value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near,
                                          unknown=unknown, recount_below=RECOUNT_BELOW if recount else 0.0)
         times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
-        start = vp.index[viewpoint_id(here, heading_index(sim.robot.pose[2], vp.per_node))]
+        start = vp.index[viewpoint_id(here, heading_index(sim.robot.pose[2], n=vp.per_node))]
         # from the robot's own viewpoint every move costs at least a little
         value[start] = 0.0
         t = sim.lap("value", t)
@@ -560,9 +558,8 @@ def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
                                         max_steps=min(opts.get("horizon", 12), len(value) - 1),
                                         seed=sim.rng, iterations=opts.get("aco_iterations", 40),
                                         objective=objective, warm_start=warm,
-                                        # the planner's beam seed and re-routing optimise the plan
-                                        # better but searched slower on the benchmark trials
-                                        # (docs/design-decisions.md): off unless asked for
+                                        # the planner's beam seed and re-routing: off unless asked
+                                        # for (why: docs/design-decisions.md, "Ant colony")
                                         beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
                                         polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
                                         relocate=opts.get("aco_relocate", False),

@@ -123,7 +123,7 @@ def link_strength_scores(
         present = np.zeros((len(vp.ids), len(cats)), dtype=bool)
         for i, pose in enumerate(vp.poses):
             pose = tuple(float(v) for v in pose)
-            r = scene_room(world, render_labels(world, pose, 64, 48), pose)
+            r = scene_room(world, render_labels(world, pose, width=64, height=48), pose)
             if r >= 0 and house.rooms[r].category in rooms:
                 room_of[i] = rooms.index(house.rooms[r].category)
             seen = truth.detect(world, pose, seed=rng).visible_categories

@@ -345,7 +345,7 @@ def seen_floor(world, pose, camera: Camera, grid_shape_like: OccupancyGrid, seen
     return seen
 
 
-def render_labels(world, pose, width: int = 64, height: int = 48, *, camera: Camera | None = None) -> np.ndarray:
+def render_labels(world, pose, *, width: int = 64, height: int = 48, camera: Camera | None = None) -> np.ndarray:
     """An instance-id image from ``pose`` (pinhole, the camera's horizontal field of view).
 
     Parameters
@@ -369,7 +369,7 @@ def render_labels(world, pose, width: int = 64, height: int = 48, *, camera: Cam
     >>> import numpy as np
     >>> import chainsearch as cs
     >>> house = cs.world.generate_house(0, seed=1)
-    >>> labels = cs.world.render_labels(house.world, (3.0, 2.5, 0.0), 64, 48)
+    >>> labels = cs.world.render_labels(house.world, (3.0, 2.5, 0.0), width=64, height=48)
     >>> labels.shape, sorted({house.world.instances[i].kind for i in np.unique(labels) if i >= 0})
     ((48, 64), ['floor', 'furniture', 'object', 'wall'])
     """

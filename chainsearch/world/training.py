@@ -70,7 +70,7 @@ def collect_pairs(
         first = sample_free_pose(house, rng, headings=headings)
         second = _adjacent(house, first, rng, step, headings)
         for view, pose in enumerate((first, second)):
-            labels = render_labels(world, pose, *image_size, camera=cam)
+            labels = render_labels(world, pose, width=image_size[0], height=image_size[1], camera=cam)
             room = scene_room(world, labels, pose)
             seen = truth.detect(world, pose, seed=rng)
             report = cam.detect(world, pose, seed=rng, categories=vocab)

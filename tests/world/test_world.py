@@ -122,7 +122,7 @@ def test_embree_and_numpy_backends_agree_on_the_sensors_rays(name):
         Lidar().scan(rec, pose)
         Camera().visible_objects(rec, pose)
         Camera().floor_polygon(rec, pose)
-        render_labels(rec, pose, 16, 12)
+        render_labels(rec, pose, width=16, height=12)
     origins = np.concatenate([o for o, _ in rec.rays])
     dirs = np.concatenate([d for _, d in rec.rays])
     a = World(house, backend="embree").first_hits(origins, dirs)
@@ -184,7 +184,7 @@ def test_same_seed_same_house_detections_and_images(tmp_path):
     assert c.to_dict() == a.to_dict()
     pose = (3.0, 6.0, 0.0)
     assert Camera().detect(a.world, pose, seed=1) == Camera().detect(c.world, pose, seed=1)
-    np.testing.assert_array_equal(render_labels(a.world, pose, 32, 24), render_labels(c.world, pose, 32, 24))
+    np.testing.assert_array_equal(render_labels(a.world, pose, width=32, height=24), render_labels(c.world, pose, width=32, height=24))
 
 
 def test_shipped_evaluation_houses_cover_every_category():
@@ -200,7 +200,7 @@ def test_shipped_evaluation_houses_cover_every_category():
 
 def test_label_images_show_rooms_and_objects():
     house = box_room([MUG])
-    labels = render_labels(house.world, (1.0, 2.0, 0.0), 64, 48)
+    labels = render_labels(house.world, (1.0, 2.0, 0.0), width=64, height=48)
     kinds = {house.world.instances[i].kind for i in np.unique(labels) if i >= 0}
     assert {"floor", "wall", "object"} <= kinds
 
