@@ -45,7 +45,8 @@ class Planner:
     def __init__(self, value: np.ndarray, t: np.ndarray, start: int, cand_ptr: np.ndarray, cand: np.ndarray,
                  seen0: np.ndarray, settings: PlanSettings, rng: np.random.Generator) -> None:
         self.value, self.t, self.start, self.cand_ptr, self.cand, self.seen0 = value, t, start, cand_ptr, cand, seen0
-        self.s, self.rng, self.code = settings, rng, settings.code
+        # a plain int for the compiled kernels (numba would type, and dispatch on, the enum member)
+        self.s, self.rng, self.code = settings, rng, int(settings.code)
         n = value.size
         self.n = n
         self.p_x = np.exp(np.log(settings.p_best) / max(2, settings.max_steps))
