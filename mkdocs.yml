@@ -55,6 +55,7 @@ nav:
       - chainsearch.model: api/model.md
       - chainsearch.inference: api/inference.md
       - chainsearch.learning: api/learning.md
+      - chainsearch.interop: api/interop.md
       - chainsearch.maps: api/maps.md
       - chainsearch.world: api/world.md
       - chainsearch.aco: api/aco.md

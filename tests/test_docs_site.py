@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SUBPACKAGES = ["model", "inference", "learning", "maps", "world", "aco", "search", "experiments", "datasets"]
+SUBPACKAGES = ["model", "inference", "learning", "interop", "maps", "world", "aco", "search", "experiments", "datasets"]
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from numpydoc.validate import validate
 
 import chainsearch as cs
 
-SUBPACKAGES = ["model", "inference", "learning", "maps", "world", "aco", "search", "experiments", "datasets"]
+SUBPACKAGES = ["model", "inference", "learning", "interop", "maps", "world", "aco", "search", "experiments", "datasets"]
 #: numpydoc's checks that apply: no docstring, no summary, parameters missing or unknown, no Returns
 #: section, no Examples section
 CHECKS = {"GL08", "SS01", "PR01", "PR02", "RT01", "EX01"}
