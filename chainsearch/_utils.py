@@ -218,3 +218,22 @@ def without_gc(fn: Callable) -> Callable:
             return fn(*args, **kwargs)
 
     return wrapper
+
+
+def check_registration(registry: dict, name, entry, *, what: str, overwrite: bool) -> None:
+    """Refuse to register ``entry`` under ``name`` in ``registry`` unless the name is a non-empty
+    string, the entry callable, and the name free (or ``overwrite``); ``what`` names the kind.
+
+    >>> check_registration({"a": print}, "a", print, what="sampler", overwrite=False)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: sampler 'a' is already registered; pass overwrite=True to replace it
+    """
+    from chainsearch.exceptions import OptionError
+
+    if not isinstance(name, str) or not name:
+        raise OptionError(f"{what} name: expected a non-empty string, got {name!r}")
+    if not callable(entry):
+        raise OptionError(f"{what} {name!r}: expected a callable, got {type(entry).__name__}")
+    if name in registry and not overwrite:
+        raise OptionError(f"{what} {name!r} is already registered; pass overwrite=True to replace it")

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from chainsearch._utils import check_random_state, name_list
+from chainsearch._utils import check_random_state, check_registration, name_list
 from chainsearch.exceptions import EvidenceError, OptionError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel, compile_model
@@ -60,12 +60,7 @@ def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, over
     ...
     chainsearch.exceptions.OptionError: sampler 'gibbs' is already registered; pass overwrite=True to replace it
     """
-    if not isinstance(name, str) or not name:
-        raise OptionError(f"sampler name: expected a non-empty string, got {name!r}")
-    if not callable(factory):
-        raise OptionError(f"sampler {name!r}: expected a callable factory, got {type(factory).__name__}")
-    if name in _REGISTRY and not overwrite:
-        raise OptionError(f"sampler {name!r} is already registered; pass overwrite=True to replace it")
+    check_registration(_REGISTRY, name, factory, what="sampler", overwrite=overwrite)
     _REGISTRY[name] = factory
 
 

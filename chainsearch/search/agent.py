@@ -21,7 +21,7 @@ import networkx as nx
 import numpy as np
 
 from chainsearch import aco
-from chainsearch._utils import check_number, check_random_state
+from chainsearch._utils import check_number, check_random_state, check_registration
 from chainsearch.exceptions import MapError, OptionError, WorldError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.search_parameters import SearchParameters
@@ -108,12 +108,7 @@ def register_method(name: str, fn: Callable, *, options: Sequence[str] = (), ove
     ...
     chainsearch.exceptions.OptionError: method 'coverage' is already registered; pass overwrite=True to replace it
     """
-    if not isinstance(name, str) or not name:
-        raise OptionError(f"method name: expected a non-empty string, got {name!r}")
-    if not callable(fn):
-        raise OptionError(f"method {name!r}: expected a callable, got {type(fn).__name__}")
-    if name in _METHODS and not overwrite:
-        raise OptionError(f"method {name!r} is already registered; pass overwrite=True to replace it")
+    check_registration(_METHODS, name, fn, what="method", overwrite=overwrite)
     _METHODS[name] = fn
     _METHOD_OPTIONS[name] = tuple(options)
 
