@@ -144,7 +144,7 @@ def test_a_search_in_a_house_made_from_a_real_ros_map():
 
 
 def test_keep_to_plan_switches_only_for_a_clearly_better_plan():
-    from chainsearch.search.agent import keep_to_plan
+    from chainsearch.search.model_based import keep_to_plan
 
     times = np.array([[0, 1, 2, 1], [1, 0, 1, 2], [2, 1, 0, 1], [1, 2, 1, 0]], float)
     values = np.array([0.0, 0.3, 0.3, 0.36])
@@ -164,7 +164,7 @@ def test_the_robots_part_of_the_node_map_keeps_the_node_order():
     # order the small part by its set of names, which changes with the hash seed
     import networkx as nx
 
-    from chainsearch.search.agent import robot_component
+    from chainsearch.search.simulation import robot_component
 
     nm = nx.Graph()
     names = [f"{i * 37 % 101}:{i}" for i in range(120)]
@@ -179,7 +179,7 @@ def test_the_robots_part_of_the_node_map_keeps_the_node_order():
 
 def pocket_sim(house, track):
     """A noiseless simulated robot that drove along ``track`` ((x, y) points) and stands at its end."""
-    from chainsearch.search.agent import _Sim
+    from chainsearch.search.simulation import _Sim
 
     sim = _Sim(house, "bed", (*track[0], 0.0), 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
     sim.robot.move(np.array(track[1:]), 0.0)
@@ -190,7 +190,7 @@ def pocket_sim(house, track):
 def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     import networkx as nx
 
-    from chainsearch.search.agent import robot_component
+    from chainsearch.search.simulation import robot_component
     from chainsearch.world.poses import sample_free_pose
 
     rng = np.random.default_rng(3)
@@ -272,7 +272,7 @@ def test_a_robot_with_nothing_left_looks_from_the_place_farthest_from_its_looks(
     ([True, True], True, 2), ([False, True, True], True, 3), ([True, False, True], True, 3),
     ([False, False], False, 2), ([True, False, False], False, 3), ([False, True, False], False, 3)])
 def test_a_sighting_is_confirmed_by_two_more_frames_with_one_miss_allowed(frames, ok, taken):
-    from chainsearch.search.agent import confirmed
+    from chainsearch.search.simulation import confirmed
 
     seq = iter(frames)
     calls = []
@@ -284,7 +284,7 @@ def test_a_false_report_needs_three_false_sightings_within_four_frames(house):
     # the target is nowhere in the house, and the camera names each category in 30% of frames:
     # a look reports it at a rate of 0.3 * (0.3 ** 2 + 2 * 0.3 ** 2 * 0.7) = 0.065 (0.09 if one
     # confirming frame were enough)
-    from chainsearch.search.agent import _Sim
+    from chainsearch.search.simulation import _Sim
     from chainsearch.world.poses import sample_free_pose
 
     absent = "no such thing"
@@ -326,18 +326,18 @@ def test_bad_novelty_and_motion_options_are_named(option, value, message):
 def test_the_recount_option_reaches_the_novelty(house, monkeypatch, recount):
     # a spy around the real view_novelty: the trial runs as it would, and each call's
     # recount_below is recorded
-    from chainsearch.search import agent
+    from chainsearch.search import model_based
 
     shares = []
-    real = agent.view_novelty
+    real = model_based.view_novelty
 
     def spy(*args, **kwargs):
         shares.append(kwargs.get("recount_below", 0.0))
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(agent, "view_novelty", spy)
+    monkeypatch.setattr(model_based, "view_novelty", spy)
     run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=15, recount=recount)
-    assert shares and set(shares) == {agent.RECOUNT_BELOW if recount else 0.0}
+    assert shares and set(shares) == {model_based.RECOUNT_BELOW if recount else 0.0}
 
 
 def test_a_registered_method_may_declare_its_own_options(house):
