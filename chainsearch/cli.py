@@ -284,8 +284,11 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
 
+    from chainsearch.search.agent import check_trial
+
     if plot:
         check_output_path(plot, what="figure")
+    check_trial(house, target=target, method=method, start=start, params=params)   # before any output
     if intro:
         print(intro)
     print(f"{house!r}")
@@ -516,8 +519,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except ChainsearchError as exc:
-        print(f"\nchainsearch: error: {exc}" if getattr(args, "command", "") in ("search", "demo", "rerun")
-              else f"chainsearch: error: {exc}", file=sys.stderr)
+        # after a live progress line (a terminal only), start on a new line
+        live = getattr(args, "command", "") in ("search", "demo", "rerun") and sys.stdout.isatty()
+        print(f"\nchainsearch: error: {exc}" if live else f"chainsearch: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         kept = " (the finished trials are kept in the checkpoint)" if getattr(args, "checkpoint", None) else ""

@@ -166,6 +166,12 @@ def test_bad_arguments_fail_before_any_output(capsys, tmp_path):
         captured = capsys.readouterr()
         assert exc.value.code == 2 and captured.out == "", argv
         assert "error:" in captured.err
+    # a target the model does not know, a start outside the house: refused before the header
+    for argv in (["search", "--house", "eval-s1-00", "--target", "unicorn"],
+                 ["search", "--house", "eval-s1-00", "--target", "bed", "--start", "50,50,0"]):
+        assert main(argv) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and captured.err.startswith("chainsearch: error:"), argv
     model = dataset_path("models", "two-viewpoints.yaml")
     assert main(["compare-samplers", str(model), "-s", "gibbs", "hmc"]) == 2
     captured = capsys.readouterr()

@@ -128,6 +128,68 @@ def check_options(method: str, names) -> None:
         raise OptionError(f"option {unknown_names[0]}: not an option of run_trial; expected one of {known}")
 
 
+#: The methods that model the house with the parameters: their target must be one of its categories.
+MODEL_BASED = ("chain-graph", "probability-only", "greedy")
+
+
+def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
+                clearance: float = 0.15) -> SearchParameters:
+    """Check a trial's method, target, parameters and (when given) start, before anything runs.
+
+    :func:`run_trial` calls it first; the command line calls it before it prints anything.
+
+    Parameters
+    ----------
+    house : House
+        The house to search.
+    target : str
+        The object category to find.
+    method : str
+        One of :func:`methods`.
+    start : (x, y, yaw), optional
+        A start pose to check (free, inside a room).
+    params : SearchParameters, optional
+        The model's parameters (default: the shipped ones).
+    clearance : float
+        Metres a start must keep from walls and furniture.
+
+    Returns
+    -------
+    SearchParameters
+        ``params``, or the shipped ones.
+
+    Raises
+    ------
+    OptionError
+        For an unknown method, or a target that is not a category of the parameters (for the
+        methods that model the house, :data:`MODEL_BASED`).
+    WorldError
+        For a target that is not a non-empty string, or a start that is not free.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> from chainsearch.search.agent import check_trial
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> check_trial(house, target="unicorn", method="chain-graph")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: target 'unicorn' is not a category of the parameters (40 categories, e.g. 'alarm clock', 'bathtub', 'bed')
+    """
+    if method not in _METHODS:
+        raise OptionError(f"method: expected one of {methods()}, got {method!r}")
+    if not isinstance(target, str) or not target:
+        raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
+    params = params if params is not None else default_parameters()
+    if method in MODEL_BASED and target not in params.categories:
+        shown = ", ".join(repr(c) for c in params.categories[:3])
+        raise OptionError(f"target {target!r} is not a category of the parameters "
+                          f"({len(params.categories)} categories, e.g. {shown})")
+    if start is not None:
+        check_start(house, start, clearance=clearance)
+    return params
+
+
 def run_trial(
     house,
     *,
@@ -222,11 +284,8 @@ def run_trial(
     ...
     chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial; expected one of (...)
     """
-    if method not in _METHODS:
-        raise OptionError(f"method: expected one of {methods()}, got {method!r}")
+    params = check_trial(house, target=target, method=method, params=params)
     check_options(method, options)
-    if not isinstance(target, str) or not target:
-        raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
     time_limit = check_time_limit(time_limit)
     robot_radius = _number(robot_radius, "robot_radius")
     linear_speed = _number(linear_speed, "linear_speed")
@@ -242,7 +301,7 @@ def run_trial(
                angular_speed, odometry_noise, backend)
     sim.on_look = on_look
     opts = dict(options)
-    opts["params"] = params if params is not None else default_parameters()
+    opts["params"] = params
     t0 = _time.perf_counter()
     try:
         _METHODS[method](sim, opts)
