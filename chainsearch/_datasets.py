@@ -24,5 +24,5 @@ def dataset_path(*parts: str) -> Path:
     """
     path = datasets_dir().joinpath(*parts)
     if not path.exists():
-        raise DataError(f"shipped data file {'/'.join(parts)!r} not found under {datasets_dir()}")
+        raise DataError(f"shipped data {'/'.join(parts)!r}: no such file under {datasets_dir()}")
     return path

@@ -102,22 +102,10 @@ def _method(text: str) -> str:
 
 def _house(text: str):
     """A house spec by path, or by the name of a shipped evaluation or training house."""
-    from pathlib import Path
-
-    from chainsearch._datasets import dataset_path
+    from chainsearch import datasets
     from chainsearch.world import House
 
-    path = Path(text)
-    if not path.exists():
-        for kind in ("eval", "train"):
-            shipped = dataset_path("houses", kind, f"{text}.json")
-            if shipped.exists():
-                path = shipped
-                break
-        else:
-            raise FormatError(f"house {text}: no such file, and not the name of a shipped house "
-                              "(e.g. eval-s0-00)")
-    return House.load(path)
+    return House.load(text) if Path(text).exists() else datasets.house(text)
 
 
 def _backend_line(backend: str | None = None) -> str:
@@ -169,13 +157,9 @@ def _cmd_compare_samplers(args: argparse.Namespace) -> int:
     from chainsearch.model.document import load_model
 
     from chainsearch._utils import check_output_path
-    from chainsearch.inference.sampling import samplers
 
     if args.plot:
         check_output_path(args.plot, what="figure")
-    unknown = [s for s in args.samplers or () if s not in samplers()]
-    if unknown:
-        raise EvidenceError(f"samplers {unknown}: not registered; expected names from {samplers()}")
     g = load_model(args.model)
     evidence = _coerce_evidence(g, _parse_evidence(args.evidence))
     if args.variable is not None and args.variable not in g.variables:
@@ -325,10 +309,9 @@ def _cmd_rerun(args: argparse.Namespace) -> int:
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from chainsearch._datasets import dataset_path
-    from chainsearch.world import House
+    from chainsearch import datasets
 
-    house = House.load(dataset_path("houses", "eval", "eval-s0-00.json"))
+    house = datasets.house("eval-s0-00")
     intro = ("chainsearch demo: a robot in a house it has never seen looks for a toothbrush,\n"
              "with the paper's method (chain-graph model, Suwa-Todo sampling, ant-colony planning)\n")
     return _run_search(house, "toothbrush", "chain-graph", 3, 300.0, args.plot, intro=intro, params=args.params)
@@ -338,7 +321,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     import glob
     import time
 
-    from chainsearch._datasets import dataset_path
+    from chainsearch import datasets
     from chainsearch._utils import atomic_write_bytes, check_output_path
     from chainsearch.experiments import plot_times, run, summary
 
@@ -347,7 +330,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     for path, what in ((args.output, "table"), (args.figure, "figure")):
         if path:
             check_output_path(path, what=what)
-    patterns = args.houses or [str(dataset_path("houses", "eval") / "*.json")]
+    patterns = args.houses or [str(datasets.path("houses", "eval") / "*.json")]
     files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
     houses = [_house(f) for f in files]
     methods = args.methods

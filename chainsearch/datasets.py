@@ -22,7 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from chainsearch._datasets import datasets_dir
+from chainsearch._datasets import dataset_path, datasets_dir
 from chainsearch.exceptions import DataError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -117,10 +117,8 @@ def path(*parts: str) -> Path:
     >>> cs.datasets.path("models", "two-viewpoints.yaml").suffix
     '.yaml'
     """
-    target = root().joinpath(*parts)
-    if not target.exists():
-        raise DataError(f"shipped data {'/'.join(parts)!r}: no such file under {root()}")
-    return target
+    root()   # the folder itself first: its absence has its own message
+    return dataset_path(*parts)
 
 
 def _kind(kind: str) -> str:

@@ -192,3 +192,9 @@ def test_bad_arguments_fail_before_any_output(capsys, tmp_path):
 def test_nodemap_knows_the_shipped_real_map(capsys):
     assert main(["nodemap", "aws-small-house"]) == 0
     assert "node map: 102 nodes (34 branch, 16 end, 52 waypoint), 112 edges" in capsys.readouterr().out
+
+
+def test_a_training_house_is_found_by_name(capsys):
+    # (the name lookup used to try the evaluation folder only, and failed there)
+    assert main(["search", "--house", "train-s1-03", "--target", "bed", "--method", "oracle", "--time-limit", "30"]) == 0
+    assert "<House 'train-s1-03'" in capsys.readouterr().out

@@ -100,9 +100,7 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
 
 
 def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
-    params: SearchParameters = opts["params"]
-    if sim.target not in params.categories:
-        raise OptionError(f"target {sim.target!r} is not a category of the parameters")
+    params: SearchParameters = opts["params"]   # its categories hold the target (run_trial's check_trial)
     # each look enters as the likelihood of what it saw (the same posterior as E/O variables
     # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
     # builds the E/O form instead
