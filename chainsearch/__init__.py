@@ -18,6 +18,7 @@ from chainsearch.exceptions import (
     ModelError,
     OptionError,
     OutputError,
+    SearchError,
     WorldError,
 )
 
@@ -106,6 +107,7 @@ __all__ = [
     "MapError",
     "WorldError",
     "OutputError",
+    "SearchError",
     "OptionError",
     "aco",
     "world",

@@ -55,7 +55,7 @@ _positive_float = _number_arg(float, low=0.0, strict=True, what="a finite positi
 
 
 def _methods(text: str) -> list[str]:
-    from chainsearch.search.agent import methods as known
+    from chainsearch.search.searcher import methods as known
 
     names = [m.strip() for m in text.split(",")]
     if not text.strip() or any(not m for m in names):
@@ -255,10 +255,10 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
     return 0
 
 
-def _progress(sim, det) -> None:
-    x, y, yaw = sim.robot.pose
+def _progress(robot, searcher, det) -> None:
+    x, y, yaw = robot.pose
     cats = ", ".join(sorted(det.categories)) or "-"
-    print(f"\r  t={sim.robot.time_s:6.1f} s  at ({x:5.2f}, {y:5.2f})  replans {sim.replans:3d}  sees: {cats[:60]:<60}",
+    print(f"\r  t={robot.time_s:6.1f} s  at ({x:5.2f}, {y:5.2f})  replans {searcher.replans:3d}  sees: {cats[:60]:<60}",
           end="", flush=True)
 
 
@@ -268,7 +268,7 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
 
-    from chainsearch.search.agent import check_trial
+    from chainsearch.search.simulation import check_trial
 
     if plot:
         check_output_path(plot, what="figure")
@@ -388,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The command's argument parser: one sub-command per job, each with its own ``--help``."""
     from chainsearch import __version__
     from chainsearch.inference.sampling import samplers
-    from chainsearch.search.agent import methods
+    from chainsearch.search.searcher import methods
 
     method_names = ", ".join(methods())
     backends = ("embree", "numpy")

@@ -18,6 +18,7 @@ __all__ = [
     "WorldError",
     "OutputError",
     "OptionError",
+    "SearchError",
 ]
 
 
@@ -73,4 +74,12 @@ class OptionError(ChainsearchError, ValueError):
     bad option value, or a name registered twice.
 
     The message names the option, what was expected (the known names) and what was given.
+    """
+
+
+class SearchError(ChainsearchError, ValueError):
+    """A frame given to a searcher is invalid: a pose outside the map, an unknown category, a
+    clock going backwards.
+
+    The searcher is unchanged by the refused frame and can go on.
     """

@@ -153,7 +153,7 @@ def _settings(time_limit: float, options: dict, params, trial_settings: dict) ->
 
 def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: dict, params, backend,
          settings: str) -> dict:
-    from chainsearch.search.agent import run_trial
+    from chainsearch.search.simulation import run_trial
     from chainsearch.world.geometry import provenance
     from chainsearch.world.house import House
 
@@ -206,7 +206,7 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
     >>> r.time_s == df.loc[df["trial"] == 1, "time_s"].item()
     True
     """
-    from chainsearch.search.agent import run_trial
+    from chainsearch.search.simulation import run_trial
 
     plan = trial_plan(house, trial, seed=seed)
     return run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
@@ -365,8 +365,10 @@ def run(
     from joblib import Parallel, delayed
     from tqdm.auto import tqdm
 
-    from chainsearch.search.agent import check_options, check_time_limit, default_parameters, run_trial
-    from chainsearch.search.agent import methods as known
+    from chainsearch.search.options import options_from
+    from chainsearch.search.searcher import method_class
+    from chainsearch.search.searcher import methods as known
+    from chainsearch.search.simulation import check_time_limit, default_parameters, run_trial
 
     methods = list(methods) if not isinstance(methods, str) else methods
     if isinstance(methods, str) or not methods:
@@ -378,7 +380,7 @@ def run(
     if repeated:
         raise OptionError(f"methods: each method once, got {repeated} more than once")
     for m in methods:  # a misspelt option fails here, before any trial runs
-        check_options(m, options)
+        options_from(method_class(m).Options, options, method=m)
     if isinstance(n_trials, (bool, np.bool_)) or not isinstance(n_trials, (int, np.integer)) or n_trials < 1:
         raise DataError(f"n_trials: expected an int of at least 1, got {n_trials!r}")
     if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0 or n_jobs < -1:

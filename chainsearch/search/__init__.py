@@ -1,15 +1,41 @@
-"""Active object search: the environment model, viewpoint values, the agent and its baselines."""
+"""Active object search: the online searcher and its methods, the environment model, viewpoint
+values, and the simulated trial."""
 
-from chainsearch.search.agent import TrialResult, default_parameters, methods, register_method, run_trial
+from chainsearch.search.baselines import CoverageSearcher, OracleSearcher, RandomSearcher
 from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, environment_model, pairwise_table
+from chainsearch.search.model_based import ChainGraphSearcher, GreedySearcher, ProbabilityOnlySearcher
+from chainsearch.search.options import RobotModel, SearchOptions
+from chainsearch.search.searcher import (
+    Decision,
+    Leg,
+    Searcher,
+    SearcherState,
+    camera_floor,
+    methods,
+    register_method,
+)
+from chainsearch.search.simulation import TrialResult, default_parameters, run_trial
 from chainsearch.search.value import mutual_information_2x2, viewpoint_values
 
 __all__ = [
+    "Searcher",
+    "Decision",
+    "Leg",
+    "SearcherState",
+    "SearchOptions",
+    "RobotModel",
+    "camera_floor",
     "run_trial",
     "methods",
     "register_method",
     "TrialResult",
     "default_parameters",
+    "ChainGraphSearcher",
+    "ProbabilityOnlySearcher",
+    "GreedySearcher",
+    "CoverageSearcher",
+    "RandomSearcher",
+    "OracleSearcher",
     "environment_model",
     "detection_evidence",
     "pairwise_table",

@@ -1,4 +1,4 @@
-"""The baselines: frontier coverage with 360-degree looks, a random walk, and the oracle."""
+"""The baselines as searchers: frontier coverage with 360-degree looks, a random walk, and the oracle."""
 
 from __future__ import annotations
 
@@ -8,147 +8,236 @@ import time as _time
 import networkx as nx
 import numpy as np
 
+from chainsearch.exceptions import MapError
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS
-from chainsearch.search.simulation import HEADING_STEP, _Sim
-from chainsearch.world.poses import is_free
+from chainsearch.search.model_based import HEADING_STEP
+from chainsearch.search.moves import robot_component, route
+from chainsearch.search.searcher import Decision, Searcher, _leg, register_method
 from chainsearch.world.sensors import Camera, true_grid
 
-__all__: list[str] = []   # the methods are known by their registered names (search.agent)
+__all__ = ["CoverageSearcher", "RandomSearcher", "OracleSearcher", "free_at"]
 
 
-def _coverage(sim: _Sim, opts: dict) -> None:
-    """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos)."""
-    visited: set[str] = set()
-    while not sim.over:
-        for _ in range(HEADINGS):
-            sim.look()
-            if sim.over:
-                return
-            sim.robot.turn(sim.robot.pose[2] + HEADING_STEP)
+def free_at(grid, xy, radius: float) -> bool:
+    """Whether a robot of ``radius`` metres fits at ``xy`` on ``grid``: every cell within the
+    radius known and free.
+
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.zeros((20, 20), dtype=np.int8)
+    >>> d[:, 15:] = 100
+    >>> grid = cs.OccupancyGrid(d, 0.05)
+    >>> free_at(grid, (0.3, 0.5), 0.2), free_at(grid, (0.6, 0.5), 0.2)
+    (True, False)
+    """
+    r = int(math.ceil(radius / grid.resolution))
+    c = grid.world_to_cell([xy])[0]
+    rr, cc = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = (rr ** 2 + cc ** 2) * grid.resolution ** 2 <= radius ** 2
+    cells = np.stack([rr[disc] + c[0], cc[disc] + c[1]], axis=1)
+    if not grid.contains(cells).all():
+        return False
+    return bool(grid.free()[cells[:, 0], cells[:, 1]].all())
+
+
+class CoverageSearcher(Searcher):
+    """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos):
+    ``"coverage"``.
+
+    Eight looks a node, a turn of 45 degrees after each; then to the nearest frontier node not
+    visited yet (or any node not visited); once every node has been visited, it starts over.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> grid = cs.OccupancyGrid(np.zeros((60, 60), dtype=np.int8), 0.05)
+    >>> s = cs.search.Searcher(target="bed", method="coverage", seed=0)
+    >>> d = s.update(grid, (1.5, 1.5, 0.0), set(), time_s=0.0)
+    >>> d.reason, round(d.goal[2], 4)
+    ('turn', 0.7854)
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._visited: set = set()
+        self._looks_here = 0
+
+    def decide(self, grid, pose) -> Decision:
+        self._looks_here += 1
+        spin = _leg((), pose[2] + HEADING_STEP)
+        if self._looks_here < HEADINGS:
+            return Decision("searching", spin.end(pose), (spin,), "turn")
+        self._looks_here = 0
         t0 = _time.perf_counter()
-        nm, here = sim.node_map()
-        visited.add(here)
+        try:
+            nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5)
+        except MapError as exc:
+            return Decision("exhausted", None, (), f"boxed in: {exc}")
+        nm, here = robot_component(nm, pose[:2])
+        self._visited.add(here)
         dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
-        frontier = [n for n, f in nm.nodes(data="frontier") if f and n not in visited]
-        pool = frontier or [n for n in nm.nodes if n not in visited]
-        sim.compute += _time.perf_counter() - t0
-        sim.replans += 1
-        if not pool:
-            visited.clear()
-            continue
+        frontier = [n for n, f in nm.nodes(data="frontier") if f and n not in self._visited]
+        pool = frontier or [n for n in nm.nodes if n not in self._visited]
+        self.lap({}, "plan", t0)
+        self.replans += 1
+        self.node_map = nm
+        if not pool:  # all covered: once more from here
+            self._visited.clear()
+            return Decision("searching", spin.end(pose), (spin,), "turn")
         goal = min(pool, key=lambda n: (dist.get(n, np.inf), n))
         x0, y0 = nm.nodes[here]["xy"]
         x1, y1 = nm.nodes[goal]["xy"]
-        sim.go(nm, here, goal, math.atan2(y1 - y0, x1 - x0))
-        sim.last_node_map = nm
-        visited.add(goal)
+        go = route(nm, here, goal, math.atan2(y1 - y0, x1 - x0))
+        self._visited.add(goal)
+        return Decision("searching", go.end(pose), (spin, go), "cover")
 
 
-def _random(sim: _Sim, opts: dict) -> None:
-    """Random turn-left / turn-right / forward actions, looking after each (the paper's baseline)."""
-    step = opts.get("step", 0.5)
-    sim.look()
-    while not sim.over:
-        a = int(sim.rng.integers(3))
-        x, y, yaw = sim.robot.pose
+class RandomSearcher(Searcher):
+    """Random turn-left / turn-right / forward actions, a look after each (the paper's baseline):
+    ``"random"``. A forward move of ``step`` metres (option) needs free cells for the robot on the
+    map; else it turns.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> grid = cs.OccupancyGrid(np.zeros((60, 60), dtype=np.int8), 0.05)
+    >>> s = cs.search.Searcher(target="bed", method="random", seed=0)
+    >>> s.update(grid, (1.5, 1.5, 0.0), set(), time_s=0.0).reason
+    'random'
+    """
+
+    def decide(self, grid, pose) -> Decision:
+        step = self.options.step
+        a = int(self.rng.integers(3))
+        x, y, yaw = pose
         if a == 2:
-            nx_, ny_ = x + step * math.cos(yaw), y + step * math.sin(yaw)
-            if is_free(sim.house, nx_, ny_, 0.2):
-                sim.robot.move([(nx_, ny_)], yaw)
-            else:
-                sim.robot.turn(yaw + HEADING_STEP)
+            ahead = (x + step * math.cos(yaw), y + step * math.sin(yaw))
+            leg = _leg([ahead], yaw) if free_at(grid, ahead, self.robot.radius) else _leg((), yaw + HEADING_STEP)
         else:
-            sim.robot.turn(yaw + (HEADING_STEP if a == 0 else -HEADING_STEP))
-        sim.look()
+            leg = _leg((), yaw + (HEADING_STEP if a == 0 else -HEADING_STEP))
+        return Decision("searching", leg.end(pose), (leg,), "random")
 
 
-def _oracle(sim: _Sim, opts: dict) -> None:
-    """Knows the house: the quickest way to a pose that sees the target (a lower bound).
+class OracleSearcher(Searcher):
+    """Knows the house (``truth=``): the quickest way to a pose that sees the target (a lower
+    bound): ``"oracle"``.
 
     Candidate places are the nodes of the true map's node map and the free points of a 0.25 m
     lattice within 3 m that the robot reaches in a straight line (the place it stands on
     included); at each, the headings that see a target object (facing it, turned just enough to
     bring it to either edge of the view, or not turned at all). The quickest candidate under the
     robot's time model wins. If the noisy move lost the object, the robot faces it from where it
-    really is; if it is hidden from there too, the next quickest candidate is tried.
+    really is; while it is in view, the robot looks again (up to 20 frames); then the next
+    quickest candidate is tried.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> s = cs.search.Searcher(target="bed", method="oracle", truth=house, seed=0)
+    >>> d = s.update(cs.world.empty_grid(house), (2.0, 2.0, 0.0), set(), time_s=0.0)
+    >>> d.status, d.reason
+    ('searching', 'oracle')
     """
-    truth = Camera(false_negative=0.0, false_positive=0.0)
-    sim.look()
-    if sim.over:
-        return
-    targets = sim.house.objects_of(sim.target)
-    if not targets:
-        sim.robot.time_s = sim.time_limit
-        return
-    grid = true_grid(sim.house, sim.grid)
-    nm = build_node_map(grid, robot_radius=sim.robot_radius, waypoint_spacing=0.75)
-    nodes = list(nm.nodes)
-    xy = np.array([nm.nodes[n]["xy"] for n in nodes])
-    from skimage.morphology import isotropic_dilation
 
-    blocked = isotropic_dilation(grid.data != 0, radius=sim.robot_radius / grid.resolution)
+    takes_truth = True
 
-    def facing(p, o):
-        return math.atan2(o.y - p[1], o.x - p[0])
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._eye = Camera(fov=self.camera.fov, range_m=self.camera.range_m, height=self.camera.height,
+                           vertical=self.camera.vertical, false_negative=0.0, false_positive=0.0)
+        self._ready = False
+        self._tried: set = set()
+        self._arrived = self._turned = False
+        self._again = 0
 
-    def sees(pose):
-        return sim.target in truth.detect(sim.world, pose, seed=0).visible_categories
+    def _sees(self, pose) -> bool:
+        return bool(set(self.targets) & self._eye.detect(self.truth.world, pose, seed=0).visible_categories)
 
-    def reachable(a, b) -> bool:
+    def _setup(self, grid) -> None:
+        self._ready = True
+        house = self.truth
+        self._objects = [o for t in self.targets for o in house.objects_of(t)]
+        self._grid = true_grid(house, grid)
+        self._nm = build_node_map(self._grid, robot_radius=self.robot.radius, waypoint_spacing=0.75)
+        self._nodes = list(self._nm.nodes)
+        self._xy = np.array([self._nm.nodes[n]["xy"] for n in self._nodes])
+        from skimage.morphology import isotropic_dilation
+
+        self._blocked = isotropic_dilation(self._grid.data != 0, radius=self.robot.radius / self._grid.resolution)
+        self._node_cand = [(n, yaw) for n, p in zip(self._nodes, self._xy) for (_, yaw) in self._seeing([p], None)]
+
+    def _reachable(self, a, b) -> bool:
+        grid = self._grid
         n = max(2, int(math.hypot(b[0] - a[0], b[1] - a[1]) / (grid.resolution / 2)) + 1)
-        pts = np.linspace(a, b, n)
-        rc = grid.world_to_cell(pts)
+        rc = grid.world_to_cell(np.linspace(a, b, n))
         ok = grid.contains(rc)
-        return bool(ok.all() and not blocked[rc[:, 0], rc[:, 1]].any())
+        return bool(ok.all() and not self._blocked[rc[:, 0], rc[:, 1]].any())
 
-    def seeing(places):
+    def _seeing(self, places, own_yaw):
         # per place, the headings that see a target: facing it, turned to either edge of the
         # field of view (the least turn that brings it in), and the robot's own heading
         out = []
-        edge = 0.45 * truth.fov
+        edge = 0.45 * self._eye.fov
         for p in places:
-            for o in targets:
-                if math.hypot(o.x - p[0], o.y - p[1]) > truth.range_m + 0.5:
+            for o in self._objects:
+                if math.hypot(o.x - p[0], o.y - p[1]) > self._eye.range_m + 0.5:
                     continue
-                f = facing(p, o)
-                for yaw in (f, f - edge, f + edge, sim.robot.pose[2]):
-                    if sees((*p, yaw)):
+                f = math.atan2(o.y - p[1], o.x - p[0])
+                for yaw in (f, f - edge, f + edge, self._start_yaw if own_yaw is None else own_yaw):
+                    if self._sees((*p, yaw)):
                         out.append((tuple(p), yaw))
         return out
 
-    node_cand = [(n, yaw) for n, p in zip(nodes, xy) for (_, yaw) in seeing([p])]
-    tried: set = set()
-    while not sim.over:
-        here_xy = np.array(sim.robot.pose[:2])
-        here = nodes[int(np.argmin(((xy - here_xy) ** 2).sum(1)))]
-        _, routes = nx.single_source_dijkstra(nm, here, weight="length")
+    def _move_time(self, pose, pts, yaw) -> float:
+        p = np.vstack([np.asarray(pose[:2])[None], np.asarray(pts, dtype=float).reshape(-1, 2)])
+        length = float(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)).sum())
+        dyaw = abs((yaw - pose[2] + math.pi) % (2 * math.pi) - math.pi)
+        return length / self.robot.linear_speed + dyaw / self.robot.angular_speed
+
+    def decide(self, grid, pose) -> Decision:
+        if not self._ready:
+            self._start_yaw = pose[2]
+            self._setup(grid)
+        if not self._objects:
+            return Decision("exhausted", None, (), "the target is not in the house")
+        if self._arrived:
+            if not self._turned and not self._sees(pose):  # the noisy move lost it: face the nearest target
+                self._turned = True
+                aim = min(self._objects, key=lambda o: math.hypot(o.x - pose[0], o.y - pose[1]))
+                leg = _leg((), math.atan2(aim.y - pose[1], aim.x - pose[0]))
+                return Decision("searching", leg.end(pose), (leg,), "oracle")
+            if self._again < 20 and self._sees(pose):  # a miss by the noisy camera: look again
+                self._again += 1
+                return Decision("searching", pose, (), "oracle")
+        here_xy = np.array(pose[:2])
+        here = self._nodes[int(np.argmin(((self._xy - here_xy) ** 2).sum(1)))]
+        _, routes = nx.single_source_dijkstra(self._nm, here, weight="length")
         options = []  # (seconds, waypoints, yaw, key)
-        for n, yaw in node_cand:
-            if (n, yaw) in tried or n not in routes:
+        for n, yaw in self._node_cand:
+            if (n, yaw) in self._tried or n not in routes:
                 continue
-            pts = [nm.nodes[m]["xy"] for m in routes[n][1:]] or [nm.nodes[n]["xy"]]  # as sim.go drives
-            options.append((sim.robot.move_time(pts, yaw)[0], pts, yaw, (n, yaw)))
+            pts = [self._nm.nodes[m]["xy"] for m in routes[n][1:]] or [self._nm.nodes[n]["xy"]]
+            options.append((self._move_time(pose, pts, yaw), pts, yaw, (n, yaw)))
         g = np.arange(-3.0, 3.0 + 1e-9, 0.25)
         lattice = [here_xy + (dx, dy) for dx in g for dy in g if dx * dx + dy * dy <= 9.0]
-        lattice = [p for p in [here_xy, *lattice] if reachable(here_xy, p)]
-        for p, yaw in seeing(lattice):
+        lattice = [p for p in [here_xy, *lattice] if self._reachable(here_xy, p)]
+        for p, yaw in self._seeing(lattice, pose[2]):
             key = ("direct", round(p[0], 3), round(p[1], 3), round(yaw, 3))
-            if key not in tried:
-                options.append((sim.robot.move_time([p], yaw)[0], [p], yaw, key))
+            if key not in self._tried:
+                options.append((self._move_time(pose, [p], yaw), [p], yaw, key))
         if not options:
-            sim.robot.time_s = sim.time_limit
-            return
+            return Decision("exhausted", None, (), "no pose left that sees the target")
         _, pts, yaw, key = min(options, key=lambda o: o[0])
-        tried.add(key)
-        sim.drive(pts, yaw)
-        if not sees(sim.robot.pose):  # the noisy move lost it: face the nearest target
-            aim = min(targets, key=lambda o: math.hypot(o.x - sim.robot.pose[0], o.y - sim.robot.pose[1]))
-            sim.robot.turn(facing(sim.robot.pose, aim))
-        for _ in range(20):  # a miss by the noisy camera: look again
-            if not sees(sim.robot.pose):
-                break
-            sim.look()
-            if sim.over:
-                return
-            sim.robot.time_s += 0.5
+        self._tried.add(key)
+        self._arrived, self._turned, self._again = True, False, 0
+        leg = _leg(pts, yaw)
+        return Decision("searching", leg.end(pose), (leg,), "oracle")
+
+
+register_method("coverage", CoverageSearcher)
+register_method("random", RandomSearcher)
+register_method("oracle", OracleSearcher)

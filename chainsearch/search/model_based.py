@@ -1,4 +1,10 @@
-"""The paper's method and its two ablations: sense, map, model, sample, value, plan, move."""
+"""The paper's method and its two ablations as searchers: map, model, sample, value, plan.
+
+After each look, :class:`ChainGraphSearcher` builds the node map of the robot's map and its
+viewpoints, the chain graph over them with every look as evidence, samples its rooms, values each
+viewpoint (the target's probability plus the mean mutual information, weighed by the share of its
+view no look has seen) and plans a path of looks with the ant colony; it drives to the first.
+"""
 
 from __future__ import annotations
 
@@ -8,70 +14,57 @@ import time as _time
 import numpy as np
 
 from chainsearch import aco
-from chainsearch.exceptions import OptionError
+from chainsearch.exceptions import MapError
 from chainsearch.inference.sampling import sample
-from chainsearch.learning.search_parameters import SearchParameters
+from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
 from chainsearch.search.model import detection_evidence, environment_model
-from chainsearch.search.simulation import HEADING_STEP, _Sim
-from chainsearch.search.value import NOVELTY_UNKNOWN, view_novelty, viewpoint_values
+from chainsearch.search.moves import cross, retrace, robot_component, route, wander
+from chainsearch.search.options import SearchOptions
+from chainsearch.search.searcher import Decision, Searcher, _leg, register_method
+from chainsearch.search.value import view_novelty, viewpoint_values
 
-__all__ = ["keep_to_plan", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",
+__all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "keep_to_plan", "HEADING_STEP", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",
            "DEFAULT_UNKNOWN", "DEFAULT_RECOUNT", "RECOUNT_BELOW"]
 
 
-def _observed_viewpoints(sim: _Sim, vp) -> dict[str, frozenset]:
-    """Each past look, attached to the viewpoint of the nearest node with the nearest heading."""
-    nodes = list(dict.fromkeys(vp.nodes))
-    xy = np.array([vp.node_map.nodes[n]["xy"] for n in nodes])
-    out: dict[str, frozenset] = {}
-    n_head = vp.per_node
-    for pose, cats in sim.observations:
-        d = ((xy - np.array(pose[:2])) ** 2).sum(1)
-        i = int(np.argmin(d))
-        if d[i] > 1.0:
-            continue
-        out[viewpoint_id(nodes[i], heading_index(pose[2], n=n_head))] = cats
-    return out
-
-
 #: Hysteresis between plans (option ``commit``, see :func:`keep_to_plan`): off, as measured.
-DEFAULT_COMMIT = 0.0
+DEFAULT_COMMIT = SearchOptions.commit
 
 
 #: The link potential's exponent (option ``strength``): the counted potential as it is. Held-out
 #: prediction prefers a weaker one but the experiments searched slower with it; the figures are in
 #: docs/design-decisions.md ("Link strength by held-out prediction").
-DEFAULT_STRENGTH = 1.0
+DEFAULT_STRENGTH = SearchOptions.strength
 
 
 #: The seconds a plan's left-off mass is charged beyond the plan's time (option ``leftover``).
-DEFAULT_LEFTOVER = 0.0
+DEFAULT_LEFTOVER = SearchOptions.leftover
 
 
 #: Whether each replan's chains start from the last replan's final states (option ``persist``).
-DEFAULT_PERSIST = False
+DEFAULT_PERSIST = SearchOptions.persist
 
 
 #: Whether a robot with nothing worth a move and no pocket to leave crosses to another part of
 #: the node map along free cells, or else drives to its part's place farthest from every look,
-#: before it turns in place (option ``wander``; :meth:`_Sim.cross`, :meth:`_Sim.wander`); what it
+#: before it turns in place (option ``wander``; :func:`~chainsearch.search.moves.cross`, :func:`~chainsearch.search.moves.wander`); what it
 #: changed is in docs/design-decisions.md.
-DEFAULT_WANDER = True
+DEFAULT_WANDER = SearchOptions.wander
 
 
 #: What the novelty's rays make of cells the robot's map does not know (option ``unknown``, see
 #: :func:`~chainsearch.search.value.view_novelty`): an obstacle. Counted as unseen floor, the
 #: unknown inside furniture and past gaps in the lidar's walls kept looks toward them valuable
 #: however often they were taken (docs/design-decisions.md).
-DEFAULT_UNKNOWN = "block"
+DEFAULT_UNKNOWN = SearchOptions.unknown
 
 
 #: Whether, once no look would add :data:`RECOUNT_BELOW` of its view under the ``unknown`` rule,
 #: the novelty counts unknown cells as unseen floor (option ``recount``; ``recount_below`` of
 #: :func:`~chainsearch.search.value.view_novelty`): the camera, above the lidar, may see floor
 #: the lidar never mapped (behind a bed). It changes only searches that have seen all they can.
-DEFAULT_RECOUNT = True
+DEFAULT_RECOUNT = SearchOptions.recount
 
 
 RECOUNT_BELOW = 0.01
@@ -99,110 +92,203 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
     return np.asarray(rest, dtype=new.dtype) if q_rest * (1 + commit) >= q_new else new
 
 
-def _model_based(sim: _Sim, opts: dict, *, use_mi: bool, use_aco: bool) -> None:
-    params: SearchParameters = opts["params"]   # its categories hold the target (run_trial's check_trial)
-    # each look enters as the likelihood of what it saw (the same posterior as E/O variables
-    # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
-    # builds the E/O form instead
-    evidence = opts.get("evidence", "likelihood")
-    if evidence not in ("likelihood", "variables"):
-        raise OptionError(f'option evidence: expected "likelihood" or "variables", got {evidence!r}')
-    as_variables = evidence == "variables"
-    unknown = opts.get("unknown", DEFAULT_UNKNOWN)
-    if unknown not in NOVELTY_UNKNOWN:
-        raise OptionError(f"option unknown: expected one of {NOVELTY_UNKNOWN}, got {unknown!r}")
-    persist = opts.get("persist", DEFAULT_PERSIST)
-    wander = opts.get("wander", DEFAULT_WANDER)
-    recount = opts.get("recount", DEFAULT_RECOUNT)
-    for name, setting in (("persist", persist), ("wander", wander), ("recount", recount)):
-        if not isinstance(setting, (bool, np.bool_)):
-            raise OptionError(f"option {name}: expected True or False, got {setting!r}")
-    cam = sim.camera
-    near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
-    sim.look()
-    plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
-    last = None  # with ``persist``, the last replan's sample
-    while not sim.over:
-        t0 = t = _time.perf_counter()
-        nm, here = sim.node_map()
+
+
+#: The turn between neighbouring viewpoints of a node (45 degrees).
+HEADING_STEP = 2 * math.pi / HEADINGS
+
+
+class ChainGraphSearcher(Searcher):
+    """The paper's method (``"chain-graph"``): value each viewpoint with the chain graph's
+    posterior and plan the looks with the ant colony.
+
+    Made by ``Searcher(method="chain-graph", ...)``; the parameters are :class:`Searcher`'s. With
+    nothing worth a move it backs out of a pocket along its track, crosses to another part of
+    the node map, looks from its part's place farthest from every look (option ``wander``), or
+    turns to the next heading; after a full turn in place with nothing worth a move the search
+    is ``"exhausted"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.zeros((80, 120), dtype=np.int8)
+    >>> d[[0, -1], :] = d[:, [0, -1]] = 100
+    >>> s = cs.search.Searcher(target="mug", method="chain-graph", seed=0)
+    >>> type(s).__name__, s.update(cs.OccupancyGrid(d, 0.05), (1.0, 2.0, 0.0), set(), time_s=0.0).reason
+    ('ChainGraphSearcher', 'plan')
+    """
+
+    model_based = True
+    use_mi = True
+    use_aco = True
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        cam = self.camera
+        self._near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
+        self._plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
+        self._last_sample = None  # with ``persist``, the last replan's sample
+        self._turns = 0  # turns in place in a row with nothing worth a move
+
+    def _observed(self, vp) -> dict[str, frozenset]:
+        """Each look, attached to the viewpoint of the nearest node with the nearest heading."""
+        nodes = list(dict.fromkeys(vp.nodes))
+        xy = np.array([vp.node_map.nodes[n]["xy"] for n in nodes])
+        out: dict[str, frozenset] = {}
+        for pose, cats in self.looks:
+            d = ((xy - np.array(pose[:2])) ** 2).sum(1)
+            i = int(np.argmin(d))
+            if d[i] > 1.0:
+                continue
+            out[viewpoint_id(nodes[i], heading_index(pose[2], n=vp.per_node))] = cats
+        return out
+
+    def decide(self, grid, pose) -> Decision:
+        o = self.options
+        timings: dict[str, float] = {}
+        t = _time.perf_counter()
+        try:
+            nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5)
+        except MapError as exc:
+            # the robot's own map leaves it no node map (boxed in by odometry noise)
+            return Decision("exhausted", None, (), f"boxed in: {exc}", timings=timings)
+        nm, here = robot_component(nm, pose[:2])
         vp = viewpoints(nm, n=HEADINGS)
-        links = vp.links(opts.get("links", "aligned"))
-        obs = _observed_viewpoints(sim, vp)
-        t = sim.lap("map", t)
-        g = environment_model(vp.ids, links, params, target=sim.target,
+        links = vp.links(o.links)
+        obs = self._observed(vp)
+        t = self.lap(timings, "map", t)
+        # each look enters as the likelihood of what it saw (the same posterior as E/O variables
+        # with evidence on O, some 80 fewer variables per look); option ``evidence="variables"``
+        # builds the E/O form instead
+        as_variables = o.evidence == "variables"
+        target = self.targets[0] if len(self.targets) == 1 else self.targets
+        g = environment_model(vp.ids, links, self.params, target=self.targets[0],
                               observed=list(obs) if as_variables else (),
                               detections=None if as_variables else obs,
-                              pairwise=opts.get("pairwise", "ratio"),
-                              strength=opts.get("strength", DEFAULT_STRENGTH))
-        ev = detection_evidence(obs, params.categories) if as_variables else {}
-        t = sim.lap("model", t)
+                              pairwise=o.pairwise, strength=o.strength)
+        ev = detection_evidence(obs, self.params.categories) if as_variables else {}
+        t = self.lap(timings, "model", t)
         # with ``persist``, the chains go on from the last replan's final states (by variable
         # name: the viewpoints that are still there keep their rooms)
-        r = sample(g, ev, sampler=opts.get("sampler", "suwa-todo"), n_samples=opts.get("n_samples", 60),
-                   n_chains=opts.get("chains", 2), burn_in=opts.get("burn_in", 20), seed=sim.rng,
-                   initial=last.last_states() if last is not None else None)
-        last = r if persist else None
-        t = sim.lap("inference", t)
-        value, _, _ = viewpoint_values(r, vp.ids, links, params, sim.target, observed=list(obs), mutual_information=use_mi)
-        if opts.get("novelty", True):
+        last = self._last_sample
+        r = sample(g, ev, sampler=o.sampler, n_samples=o.n_samples, n_chains=o.chains, burn_in=o.burn_in,
+                   seed=self.rng, initial=last.last_states() if last is not None else None)
+        self._last_sample = r if o.persist else None
+        t = self.lap(timings, "inference", t)
+        value, p_target, _ = viewpoint_values(r, vp.ids, links, self.params, target, observed=list(obs),
+                                              mutual_information=self.use_mi)
+        if o.novelty:
             # what a look would add: the share of its view no look has covered yet
             # (with ``recount``, once every known cell in reach has been seen, the unknown counts
             # as floor: the camera may see what the lidar did not, behind a bed)
-            value = value * view_novelty(vp.poses, sim.grid, sim.seen, fov=cam.fov, range_m=cam.range_m, near=near,
-                                         unknown=unknown, recount_below=RECOUNT_BELOW if recount else 0.0)
-        times = vp.travel_times(linear_speed=sim.robot.linear_speed, angular_speed=sim.robot.angular_speed)
-        start = vp.index[viewpoint_id(here, heading_index(sim.robot.pose[2], n=vp.per_node))]
+            cam = self.camera
+            value = value * view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
+                                         unknown=o.unknown, recount_below=RECOUNT_BELOW if o.recount else 0.0)
+        times = vp.travel_times(linear_speed=self.robot.linear_speed, angular_speed=self.robot.angular_speed)
+        start = vp.index[viewpoint_id(here, heading_index(pose[2], n=vp.per_node))]
         # from the robot's own viewpoint every move costs at least a little
         value[start] = 0.0
-        t = sim.lap("value", t)
-        if use_aco:
-            k_nb = min(opts.get("candidates", 16), len(value) - 1)
+        t = self.lap(timings, "value", t)
+        path = None
+        if self.use_aco:
+            k_nb = min(o.candidates, len(value) - 1)
             # the planner's moves: the quickest viewpoints, and every valuable one from the start
             nb = list(aco.nearest_neighbours(times, k_nb))
             nb[start] = np.flatnonzero((value > 0) & (np.arange(len(value)) != start))
             # the last plan's rest competes with the new plans, so the robot keeps to its course
             # unless the new posterior offers a better one
             warm = None
-            if opts.get("warm_start", False) and plan_ids and plan_ids[0] == vp.ids[start]:
+            plan_ids = self._plan_ids
+            if o.warm_start and plan_ids and plan_ids[0] == vp.ids[start]:
                 warm = [vp.index[v] for v in plan_ids if v in vp.index]
-            objective = opts.get("objective", "expected-time")
             plan = aco.plan_search_path(value, times, start=start, neighbours=nb,
-                                        max_steps=min(opts.get("horizon", 12), len(value) - 1),
-                                        seed=sim.rng, iterations=opts.get("aco_iterations", 40),
-                                        objective=objective, warm_start=warm,
+                                        max_steps=min(o.horizon, len(value) - 1),
+                                        seed=self.rng, iterations=o.aco_iterations,
+                                        objective=o.objective, warm_start=warm,
                                         # the planner's beam seed and re-routing: off unless asked
                                         # for (why: docs/design-decisions.md, "Ant colony")
-                                        beam=opts.get("aco_beam", 0), reroute=opts.get("aco_reroute", 0),
-                                        polish=opts.get("aco_polish", 0), regrow=opts.get("aco_regrow", 0),
-                                        relocate=opts.get("aco_relocate", False),
-                                        leftover_time=opts.get("leftover", DEFAULT_LEFTOVER))
+                                        beam=o.aco_beam, reroute=o.aco_reroute,
+                                        polish=o.aco_polish, regrow=o.aco_regrow,
+                                        relocate=o.aco_relocate, leftover_time=o.leftover)
             path = plan.path
-            commit = opts.get("commit", DEFAULT_COMMIT)
-            if commit > 0 and plan_ids and plan_ids[0] == vp.ids[start]:
+            if o.commit > 0 and plan_ids and plan_ids[0] == vp.ids[start]:
                 rest = []  # the last plan's rest, as far as its viewpoints still exist
                 for v in plan_ids:
                     if v not in vp.index:
                         break
                     rest.append(vp.index[v])
-                path = keep_to_plan(rest, path, value, times, commit=commit, objective=objective)
+                path = keep_to_plan(rest, path, value, times, commit=o.commit, objective=o.objective)
             nxt = int(path[1]) if len(path) > 1 else start
-            plan_ids = [vp.ids[i] for i in path[1:]]
+            self._plan_ids = [vp.ids[i] for i in path[1:]]
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
                 score = np.where(times[start] > 0, value / times[start], 0.0)
             score[start] = -1
             nxt = int(np.argmax(score))
-        sim.lap("plan", t)
-        sim.compute += _time.perf_counter() - t0
-        sim.replans += 1
+        self.lap(timings, "plan", t)
+        self.replans += 1
+        self.node_map = nm
+        shown = dict(viewpoint_ids=tuple(vp.ids), viewpoint_poses=vp.poses, probability=p_target, value=value,
+                     timings=timings,
+                     plan=tuple(tuple(float(v) for v in vp.poses[i]) for i in (path[1:] if path is not None else [nxt])
+                                if i != start))
         if nxt == start or value.max() <= 0:
             # nothing worth a move here: out of a pocket by the way the robot came, if it is
             # in one, else across free cells to another part, else to the part's place farthest
             # from every look (option ``wander``), else turn to the next heading
-            if not sim.retrace(nm) and not (wander and (sim.cross(nm, here) or sim.wander(nm, here))):
-                sim.robot.turn(sim.robot.pose[2] + HEADING_STEP)
-        else:
-            node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
-            sim.go(nm, here, node, yaw)
-        sim.last_node_map = nm
-        sim.look()
+            back = retrace(self.track, nm)
+            if back is not None:
+                return self._move((back,), "retrace", pose, shown)
+            if o.wander:
+                over = cross(nm, here, grid)
+                if over is not None:
+                    return self._move(over, "cross", pose, shown)
+                far = wander(nm, here, [p for p, _ in self.looks])
+                if far is not None:
+                    return self._move((far,), "wander", pose, shown)
+            self._turns += 1
+            if self._turns > HEADINGS:
+                return Decision("exhausted", None, (), "nothing left to look at", **shown)
+            return self._move((_leg((), pose[2] + HEADING_STEP),), "turn", pose, shown, turning=True)
+        node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
+        return self._move((route(nm, here, node, yaw),), "plan", pose, shown)
+
+    def _move(self, legs, reason, pose, shown, *, turning: bool = False) -> Decision:
+        if not turning:
+            self._turns = 0
+        goal = pose
+        for leg in legs:
+            goal = leg.end(goal)
+        return Decision("searching", goal, tuple(legs), reason, **shown)
+
+
+class ProbabilityOnlySearcher(ChainGraphSearcher):
+    """The ablation without the mutual-information term (``"probability-only"``).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> type(cs.search.Searcher(target="mug", method="probability-only")).__name__
+    'ProbabilityOnlySearcher'
+    """
+
+    use_mi = False
+
+
+class GreedySearcher(ChainGraphSearcher):
+    """The ablation without the ant colony (``"greedy"``): the best value per second of travel.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> type(cs.search.Searcher(target="mug", method="greedy")).__name__
+    'GreedySearcher'
+    """
+
+    use_aco = False
+
+
+register_method("chain-graph", ChainGraphSearcher)
+register_method("probability-only", ProbabilityOnlySearcher)
+register_method("greedy", GreedySearcher)

@@ -1,11 +1,11 @@
-"""The simulated robot in a house (sensing, moving, reporting, the clock) and what a trial did.
+"""The simulated search: :func:`run_trial` drives a :class:`~chainsearch.search.Searcher` with the
+world's sensors, frame by frame, and says what the trial did (:class:`TrialResult`).
 
-A sighting of the target is reported once two more frames from the same pose name it, with one
-miss among them allowed (:func:`confirmed`): a false report takes three of the camera's 1% false
-positives within four frames (three in a million per look, against one in ten thousand with a
-single confirming frame, which misreported 3 of 600 experiment trials), and a target in view is
-confirmed 99.3% of the time; a trial succeeds only if the target is truly in view when it is
-reported, and ends unsuccessfully at the time limit.
+Each frame: the lidar scans and maps, the camera's floor in view is ray cast, the camera reports
+(with its misses and false reports), the searcher updates, and the robot drives the legs of its
+decision (the paper's motion time, odometry noise kept off obstacles). A trial succeeds only if a
+target is truly in view in a frame of the confirmed sighting, and ends unsuccessfully at the time
+limit; a trial that ends without finding the target counts at the time limit.
 """
 
 from __future__ import annotations
@@ -15,55 +15,20 @@ import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import networkx as nx
 import numpy as np
 
 from chainsearch._utils import check_number, check_random_state
-from chainsearch.exceptions import MapError, WorldError
-from chainsearch.maps.nodemap import build_node_map
-from chainsearch.maps.views import HEADINGS
-from chainsearch.world.poses import clear_of_floor_objects, is_free
+from chainsearch.exceptions import OptionError, WorldError
+from chainsearch.learning.search_parameters import SearchParameters
+from chainsearch.search.options import RobotModel, options_from
+from chainsearch.search.searcher import Searcher, method_class, methods
+from chainsearch.world.geometry import BACKENDS
+from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free_pose
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
 
-__all__ = ["TrialResult", "confirmed", "robot_component", "check_time_limit", "check_start", "CONFIRM_FRAMES",
-           "CONFIRM_MISSES", "HEADING_STEP"]
-
-
-#: Frames after a sighting of the target that must name it too before the robot reports it ...
-CONFIRM_FRAMES = 2
-
-
-#: ... of which at most this many may miss it (see :func:`confirmed`).
-CONFIRM_MISSES = 1
-
-
-#: The turn between neighbouring viewpoints of a node (45 degrees).
-HEADING_STEP = 2 * math.pi / HEADINGS
-
-
-def confirmed(named: Callable[[], bool], *, frames: int = CONFIRM_FRAMES, misses: int = CONFIRM_MISSES) -> bool:
-    """Whether a sighting of the target is confirmed: ``named()`` takes one more frame from the
-    same pose and says whether it names the target; frames are taken until ``frames`` of them do
-    (confirmed) or more than ``misses`` do not (not confirmed).
-
-    With the camera's 5% misses a target in view is confirmed 99.3% of the time (two frames in a
-    row: 90%), and with its 1% false positives a false sighting 0.03% of the time.
-
-    >>> frames = iter([True, False, True])
-    >>> confirmed(lambda: next(frames))
-    True
-    >>> frames = iter([False, True, False])
-    >>> confirmed(lambda: next(frames))
-    False
-    """
-    hit = miss = 0
-    while hit < frames and miss <= misses:
-        if named():
-            hit += 1
-        else:
-            miss += 1
-    return hit >= frames
+__all__ = ["TrialResult", "run_trial", "check_trial", "check_time_limit", "check_start", "default_parameters",
+           "MODEL_BASED"]
 
 
 @dataclass
@@ -134,195 +99,271 @@ class TrialResult:
     stopped: str = ""  # "reported", "time limit", "exhausted" (the method gave up) or "boxed in: ..."
 
 
-class _BoxedIn(Exception):
-    """The robot's own map yields no node map around it: the trial cannot go on."""
+def default_parameters() -> SearchParameters:
+    """The shipped default parameters (fitted on the training houses).
 
+    Returns
+    -------
+    SearchParameters
+        The same as ``cs.datasets.default_parameters()``.
 
-class _Sim:
-    """The simulated robot in a house: sensing, moving, reporting, the clock."""
-
-    def __init__(self, house, target, start, seed, time_limit, robot_radius, linear_speed, angular_speed, odometry_noise,
-                 backend=None):
-        self.house, self.target, self.time_limit = house, target, time_limit
-        self.rng = check_random_state(seed)
-        self.world = house.world_for(backend)
-        self.lidar, self.camera = Lidar(), Camera()
-        self.grid = empty_grid(house)
-        self.seen = np.zeros(self.grid.shape, dtype=bool)
-        self.robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed,
-                           odometry_noise=odometry_noise, seed=self.rng)
-        self.robot_radius = robot_radius
-        self.vocab = sorted(house.categories)
-        self.observations: list[tuple[tuple[float, float, float], frozenset]] = []
-        self.done = False
-        self.found = False
-        self.reported = False
-        self.replans = 0
-        self.compute = 0.0  # seconds spent modelling and planning
-        self.timings: dict[str, float] = {}  # the same, by phase of the replan
-        self.last_node_map = None
-        self.on_look = None
-        self.stopped = ""  # why the trial ended early, if it did
-
-    def lap(self, phase: str, since: float) -> float:
-        """Charge the time since ``since`` to ``phase``; returns now."""
-        now = _time.perf_counter()
-        self.timings[phase] = self.timings.get(phase, 0.0) + now - since
-        return now
-
-    @property
-    def over(self) -> bool:
-        return self.done or self.robot.time_s >= self.time_limit
-
-    def look(self) -> frozenset:
-        """Scan, look, and report the target if a frame names it and more frames confirm it
-        (:func:`confirmed`)."""
-        pose = self.robot.pose
-        self.lidar.update(self.grid, pose, self.lidar.scan(self.world, pose))
-        seen_floor(self.world, pose, self.camera, self.grid, self.seen)
-        det = self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab)
-        self.observations.append((pose, det.categories))
-        if self.on_look is not None:
-            self.on_look(self, det)
-        if self.target in det.categories and not self.done:
-            frames = [det]
-
-            def named() -> bool:
-                frames.append(self.camera.detect(self.world, pose, seed=self.rng, categories=self.vocab))
-                return self.target in frames[-1].categories
-
-            if confirmed(named):
-                self.done = self.reported = True
-                self.found = any(self.target in f.visible_categories for f in frames)
-        return det.categories
-
-    def node_map(self):
-        """The node map of the robot's map, cut to the robot's part, and the node nearest it."""
-        try:
-            nm = build_node_map(self.grid, robot_radius=self.robot_radius, waypoint_spacing=1.5)
-            return robot_component(nm, self.robot.pose[:2])
-        except MapError as exc:
-            raise _BoxedIn(str(exc)) from exc
-
-    def drive(self, waypoints, yaw: float) -> None:
-        """Drive through ``waypoints`` to face ``yaw``, with the odometry noise kept off obstacles."""
-        self.robot.move(np.asarray(waypoints), yaw, is_free=lambda x, y: is_free(self.house, x, y, 0.15))
-
-    def retrace(self, nm) -> bool:
-        """Drive back along the robot's own track to the nearest place of it that lies nearer
-        another part of the node map than the robot's part ``nm`` (their places are
-        ``nm.graph["elsewhere"]``, see :func:`robot_component`); whether there was one.
-
-        The way out of a pocket: the robot can end up in a small part of the node map (a gap it
-        drove through closes as the map fills in, or odometry noise puts it behind furniture),
-        and once the pocket has nothing left to see, no plan leads out. The track it came by is
-        free, so it drives back along it.
-        """
-        elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
-        if not len(elsewhere):
-            return False
-        mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
-        here = self.robot.pose[:2]
-        back: list[tuple[float, float]] = []
-        for x, y, _ in reversed(self.robot.trajectory[:-1]):
-            if (x, y) == (back[-1] if back else here):
-                continue
-            back.append((x, y))
-            p = np.array([x, y])
-            if ((elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
-                break
-        else:
-            return False
-        (x0, y0), (x1, y1) = (back[-2] if len(back) > 1 else here), back[-1]
-        self.drive(back, math.atan2(y1 - y0, x1 - x0))
-        return True
-
-    def cross(self, nm, here, reach: float = 3.0) -> bool:
-        """Drive from the robot's part ``nm`` to the nearest place of another part (see
-        :func:`robot_component`) that a node of it sees within ``reach`` metres along a straight
-        line of free cells of the robot's map; whether there was one.
-
-        A doorway the lidar saw through only from one side can leave the space beyond it a part
-        of its own, joined to the robot's part by free cells too narrow for the node map's
-        inflated obstacles. The straight line is the way through.
-        """
-        elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
-        if not len(elsewhere):
-            return False
-        names = list(nm.nodes)
-        mine = np.array([nm.nodes[n]["xy"] for n in names], dtype=float).reshape(-1, 2)
-        d = np.sqrt(((mine[:, None, :] - elsewhere[None]) ** 2).sum(-1))  # (mine, elsewhere)
-        free = self.grid.free()
-        for k in np.argsort(d, axis=None, kind="stable"):
-            i, j = np.unravel_index(k, d.shape)
-            if d[i, j] > reach:
-                break
-            steps = max(2, int(math.ceil(d[i, j] / self.grid.resolution)) + 1)
-            if not self.grid.segment_in(free, mine[i], elsewhere[j], steps):
-                continue
-            x0, y0 = mine[i]
-            x1, y1 = elsewhere[j]
-            yaw = math.atan2(y1 - y0, x1 - x0)
-            self.go(nm, here, names[i], yaw)
-            self.drive([(float(x1), float(y1))], yaw)
-            return True
-        return False
-
-    def wander(self, nm, here, min_gap: float = 0.5) -> bool:
-        """Drive to the node of the robot's part ``nm`` farthest from every place a look was taken
-        from, if one lies more than ``min_gap`` metres from all of them; whether there was one.
-
-        The way on when nothing is worth a move and there is no pocket to leave: a doorway the
-        lidar has mapped only as a thin wedge from one place leaves no node beyond it, and turning
-        in place scans it from that place again. Looks from the other places of the part can open
-        it.
-        """
-        nodes = [n for n in nm.nodes if n != here]
-        if not nodes or not self.observations:
-            return False
-        looks = np.array([pose[:2] for pose, _ in self.observations], dtype=float)
-        xy = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float)
-        gap = np.sqrt(((xy[:, None, :] - looks[None]) ** 2).sum(-1).min(1))
-        far = int(np.argmax(gap))
-        if gap[far] <= min_gap:
-            return False
-        x0, y0 = nm.nodes[here]["xy"]
-        self.go(nm, here, nodes[far], math.atan2(xy[far, 1] - y0, xy[far, 0] - x0))
-        return True
-
-    def go(self, nm, start_node, node, yaw) -> None:
-        """Drive along the node map from ``start_node`` to ``node`` and turn to ``yaw``."""
-        path = nx.shortest_path(nm, start_node, node, weight="length")
-        pts = [nm.nodes[n]["xy"] for n in path[1:]] if len(path) > 1 else [nm.nodes[node]["xy"]]
-        self.drive(pts, yaw)
-
-    def area(self) -> float:
-        return float(self.seen.sum()) * self.grid.resolution**2
-
-
-def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
-    """The part of node map ``nm`` the robot at ``xy`` is in (in place), and the node nearest it.
-
-    The places of the nodes cut off are kept as ``nm.graph["elsewhere"]`` ((k, 2) metres), the
-    way out of a pocket (:meth:`_Sim.retrace`). The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
-    component is under half the graph, networkx copies it in the order of the component's set,
-    which for string nodes changes with Python's hash seed, and so would a search's course.)
-
-    >>> nm = nx.Graph([("c", "b"), ("x", "y"), ("y", "z"), ("z", "w"), ("w", "v")])
-    >>> nx.set_node_attributes(nm, {n: (float(i), 0.0) for i, n in enumerate(nm)}, "xy")
-    >>> part, near = robot_component(nm, (0.2, 0.0))
-    >>> list(part), near, part.graph["elsewhere"][:, 0].tolist()
-    (['c', 'b'], 'c', [2.0, 3.0, 4.0, 5.0, 6.0])
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.search.default_parameters()
+    <SearchParameters: 7 rooms, 40 categories, 6000 pairs, pseudocount 1>
     """
-    nodes = list(nm.nodes)
-    pts = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float).reshape(-1, 2)
-    near = nodes[int(np.argmin(((pts - np.asarray(xy, dtype=float)) ** 2).sum(1)))]
-    keep = nx.node_connected_component(nm, near)
-    cut = np.array([n not in keep for n in nodes], dtype=bool)
-    nm.graph["elsewhere"] = pts[cut]
-    if cut.any():
-        nm.remove_nodes_from([n for n, c in zip(nodes, cut) if c])
-    return nm, near
+    from chainsearch._datasets import dataset_path
+
+    return SearchParameters.load(dataset_path("params", "default.json"))
+
+
+#: The built-in methods that model the house with the parameters: their target must be one of its
+#: categories (a registered searcher says so with its ``model_based``).
+MODEL_BASED = ("chain-graph", "probability-only", "greedy")
+
+
+def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
+                clearance: float = 0.15) -> SearchParameters:
+    """Check a trial's method, target, parameters and (when given) start, before anything runs.
+
+    :func:`run_trial` calls it first; the command line calls it before it prints anything.
+
+    Parameters
+    ----------
+    house : House
+        The house to search.
+    target : str
+        The object category to find.
+    method : str
+        One of :func:`methods`.
+    start : (x, y, yaw), optional
+        A start pose to check (free, inside a room).
+    params : SearchParameters, optional
+        The model's parameters (default: the shipped ones).
+    clearance : float
+        Metres a start must keep from walls and furniture.
+
+    Returns
+    -------
+    SearchParameters
+        ``params``, or the shipped ones.
+
+    Raises
+    ------
+    OptionError
+        For an unknown method, or a target that is not a category of the parameters (for the
+        methods that model the house: :data:`MODEL_BASED` and any searcher with ``model_based``).
+    WorldError
+        For a target that is not a non-empty string, or a start that is not free.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> from chainsearch.search.simulation import check_trial
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> check_trial(house, target="unicorn", method="chain-graph")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: target 'unicorn' is not a category of the parameters (40 categories, e.g. 'alarm clock', 'bathtub', 'bed')
+    """
+    cls = method_class(method)
+    if not isinstance(target, str) or not target:
+        raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
+    params = params if params is not None else default_parameters()
+    if cls.model_based and target not in params.categories:
+        shown = ", ".join(repr(c) for c in params.categories[:3])
+        raise OptionError(f"target {target!r} is not a category of the parameters "
+                          f"({len(params.categories)} categories, e.g. {shown})")
+    if start is not None:
+        check_start(house, start, clearance=clearance)
+    return params
+
+
+def run_trial(
+    house,
+    *,
+    target: str,
+    start=None,
+    method: str = "chain-graph",
+    params: SearchParameters | None = None,
+    seed=0,
+    time_limit: float = 600.0,
+    robot_radius: float = 0.2,
+    linear_speed: float = 1.0,
+    angular_speed: float = math.radians(45),
+    odometry_noise: float = 0.05,
+    backend: str | None = None,
+    on_look: Callable | None = None,
+    options=None,
+    **more_options,
+) -> TrialResult:
+    """Search ``house`` for ``target`` with ``method``; see :func:`methods` for the names.
+
+    Parameters
+    ----------
+    house : House
+        The house to search (``cs.datasets.house(name)``, ``cs.world.generate_house``,
+        ``House.from_ros_map``).
+    target : str
+        An object category (absent from the house: the trial ends, not found, at the time limit).
+    start : (x, y, yaw), optional
+        A random free pose by default.
+    method : str
+        One of :func:`methods`.
+    params : SearchParameters, optional
+        The model's parameters (default: the shipped ones).
+    seed : int, Generator or None
+        The same seed reproduces the trial exactly.
+    time_limit : float
+        Simulated seconds.
+    robot_radius : float
+        Metres; the node map keeps the robot this far from obstacles.
+    linear_speed, angular_speed : float
+        Metres and radians per second (the paper's simulated robot: 1 m/s, 45 deg/s).
+    odometry_noise : float
+        Relative error of each move (the paper's 5 cm per metre).
+    backend : {'embree', 'numpy'}, optional
+        The ray-cast backend (default: embree when it imports). Both give the same trial.
+    on_look : callable, optional
+        Called as ``on_look(robot, searcher, detection)`` after every look (a frame that is not
+        confirming a sighting), for progress lines.
+    options : SearchOptions or mapping, optional
+        The method's options (:class:`~chainsearch.search.SearchOptions` for the built-in
+        methods, a registered searcher's ``Options``).
+    **more_options
+        More options by name, on top of ``options``: ``sampler``, ``n_samples``, ``chains`` (2), ``links``, ``pairwise``, ``strength`` (the
+        link potential's exponent, :data:`~chainsearch.search.model_based.DEFAULT_STRENGTH` by default), ``persist`` (each
+        replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
+        the default: each look is one potential on its room; ``"variables"``: ``E``/``O``
+        variables with the detections as evidence, the same posterior), ``horizon``,
+        ``objective``, ``leftover`` (with ``"expected-time"``: the seconds a plan's left-off mass
+        is charged beyond the plan's own time, :data:`~chainsearch.search.model_based.DEFAULT_LEFTOVER`), ``commit``
+        (hysteresis between plans, see :func:`keep_to_plan`), ``wander`` (with nothing worth a
+        move, cross to another part of the node map or look from elsewhere in the robot's part
+        before turning in place, :data:`~chainsearch.search.model_based.DEFAULT_WANDER`), ``novelty`` (weigh each value by the
+        share of its view no look has seen, on by default), ``unknown`` (what the novelty makes
+        of cells the map does not know, :data:`~chainsearch.search.model_based.DEFAULT_UNKNOWN`), ``recount`` (once no look would
+        add anything, count the unknown cells as floor, :data:`~chainsearch.search.model_based.DEFAULT_RECOUNT`),
+        ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
+        ``aco_relocate`` (the planner's settings of the same names; 0 or off by default),
+        ``burn_in`` (the sampler's, 20), ``candidates`` (the moves a plan considers from each
+        viewpoint, 16), ``warm_start`` (each plan starts from the last one's rest), and for
+        ``"random"``, ``step`` (metres per forward move, 0.5).
+        :meth:`SearchOptions.names <chainsearch.search.SearchOptions.names>` lists them; any
+        other name is refused.
+
+    Returns
+    -------
+    TrialResult
+        Whether the target was found, the simulated time, floor area seen, path, replans and
+        compute by phase.
+
+    Raises
+    ------
+    OptionError
+        For an unknown method or option, or a bad option value (the message lists the known
+        names).
+    WorldError
+        For a bad target, time limit, speed, radius or backend, or a start pose that is not
+        free.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> r = cs.search.run_trial(house, target="bed", start=(2.0, 2.0, 0.0), method="oracle", seed=0)
+    >>> r.found, round(r.time_s, 1), r.stopped
+    (True, 2.6, 'reported')
+    >>> cs.search.run_trial(house, target="bed", method="chain-graph", horizon_s=30)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial or Searcher for method 'chain-graph'; expected one of (...)
+    """
+    params = check_trial(house, target=target, method=method, params=params)
+    cls = method_class(method)
+    if more_options:
+        base = options_from(cls.Options, options, method=method)
+        import dataclasses
+
+        options = {**dataclasses.asdict(base), **more_options}
+    options = options_from(cls.Options, options, method=method)
+    time_limit = check_time_limit(time_limit)
+    robot_radius = _number(robot_radius, "robot_radius")
+    linear_speed = _number(linear_speed, "linear_speed")
+    angular_speed = _number(angular_speed, "angular_speed")
+    odometry_noise = _number(odometry_noise, "odometry_noise", strict=False)
+    if backend is not None and backend not in BACKENDS:
+        raise WorldError(f"backend: expected one of {BACKENDS} or None, got {backend!r}")
+    rng = check_random_state(seed)
+    if start is None:
+        start = sample_free_pose(house, rng)
+    start = check_start(house, start, clearance=min(robot_radius, 0.15))
+    t0 = _time.perf_counter()
+    # one random stream for the world (camera, odometry) and the searcher, in the order they draw
+    world = house.world_for(backend)
+    lidar, camera = Lidar(), Camera()
+    grid = empty_grid(house)
+    seen = np.zeros(grid.shape, dtype=bool)
+    robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed, odometry_noise=odometry_noise,
+                  seed=rng)
+    searcher = Searcher(target, params, method, camera=camera, robot=RobotModel(robot_radius, linear_speed, angular_speed),
+                        seed=rng, options=options, time_limit=time_limit, truth=house if cls.takes_truth else None)
+    vocab = sorted(c for c in house.categories if c in params.categories or c == target)
+    sighting: list = []  # the frames of the current sighting
+
+    def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
+        return is_free(house, x, y, 0.15)
+
+    while True:
+        pose = robot.pose
+        lidar.update(grid, pose, lidar.scan(world, pose))
+        floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
+        seen |= floor
+        frame = camera.detect(world, pose, seed=rng, categories=vocab)
+        looks = len(searcher.looks)
+        decision = searcher.update(grid, pose, frame.categories, time_s=robot.time_s, floor=floor)
+        sighting = [*sighting, frame][-decision.sighting:] if decision.sighting else []
+        if on_look is not None and len(searcher.looks) > looks:
+            on_look(robot, searcher, frame)
+        if decision.status != "searching":
+            break
+        for leg in decision.legs:
+            robot.move(leg.waypoints, leg.yaw, is_free=free)
+    wall = _time.perf_counter() - t0
+    reported = decision.status == "found"
+    found = reported and any(target in f.visible_categories for f in sighting)
+    if decision.status == "found":
+        stopped = "reported"
+    elif decision.status == "timed out":
+        stopped = "time limit"
+    else:
+        stopped = decision.reason if decision.reason.startswith("boxed in") else "exhausted"
+    if found:
+        time_s = robot.time_s
+    elif stopped == "exhausted":  # it gave up: counts at the limit, as a trial that ran out of time
+        time_s = time_limit
+    else:
+        time_s = min(robot.time_s, time_limit)
+    return TrialResult(
+        method=method,
+        target=target,
+        start=tuple(start),
+        found=found,
+        reported=reported,
+        time_s=float(time_s),
+        area_m2=float(seen.sum()) * grid.resolution ** 2,
+        path_length_m=float(robot.path_length_m),
+        path=list(robot.trajectory),
+        replans=searcher.replans,
+        compute_s=searcher.compute_s if searcher.compute_s else wall,
+        timings=dict(searcher.timings),
+        detections=list(searcher.looks),
+        grid=grid,
+        node_map=searcher.node_map,
+        backend=world.backend,
+        stopped=stopped,
+    )
 
 
 def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:

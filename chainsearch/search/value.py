@@ -93,7 +93,7 @@ def viewpoint_values(
     viewpoint_ids: Sequence[str],
     links: Sequence[tuple[int, int]],
     params: SearchParameters,
-    target: str,
+    target: str | Sequence[str],
     *,
     observed: Sequence[str] = (),
     mutual_information: bool = True,
@@ -108,8 +108,11 @@ def viewpoint_values(
         As given to :func:`~chainsearch.search.model.environment_model`.
     params : SearchParameters
         The parameters the model was built with.
-    target : str
-        The target category.
+    target : str or sequence of str
+        The target category, or several (any of them ends the search): then ``p_target`` is the
+        probability that at least one of them is at the viewpoint (from the sampled rooms; the
+        presences are independent given the room) and ``mi`` the mean of their MI terms. The model
+        may have been built for any one of them.
     observed : sequence of str
         Viewpoints already looked from: their value is 0.
     mutual_information : bool
@@ -134,49 +137,66 @@ def viewpoint_values(
     """
     ids = list(viewpoint_ids)
     n = len(ids)
-    t = params.categories.index(target)
+    several = not isinstance(target, str)
+    targets = list(target) if several else [target]
     seen = np.isin(ids, list(observed))
-    # the target's E at the viewpoints not looked from (a model built with ``detections=`` has
-    # none at the others)
-    names = [f"E[{target},{v}]" for v, s in zip(ids, seen) if not s]
-    marg = result.marginals(names)
     p_target = np.zeros(n)
-    p_target[~seen] = [marg[nm][1] for nm in names]
+    draws = None
+    if several or (mutual_information and n):
+        kpos = {v: k for k, v in enumerate(result.kept_variables)}
+        cols = np.array([kpos[f"V[{v}]"] for v in ids], dtype=np.int64)
+        draws = result.kept_draws[:, :, cols].reshape(-1, n).astype(np.int64)  # (S, N)
+    if several:
+        idx = [params.categories.index(t) for t in targets]
+        q_any = 1.0 - np.prod(1.0 - params.object_given_room[:, idx], axis=1)  # P(any target | room)
+        m = _room_counts(draws, len(params.rooms)) / max(draws.shape[0], 1)
+        p_target[~seen] = (m @ q_any)[~seen]
+    else:
+        # the target's E at the viewpoints not looked from (a model built with ``detections=`` has
+        # none at the others)
+        names = [f"E[{target},{v}]" for v, s in zip(ids, seen) if not s]
+        marg = result.marginals(names)
+        p_target[~seen] = [marg[nm][1] for nm in names]
     mi = np.zeros(n)
     if mutual_information and n:
-        R = len(params.rooms)
-        pe = params.object_given_room  # (R, C) P(E_c = 1 | r)
-        det = params.detection  # [e, o]
-        q = pe[:, t]  # P(E_t = 1 | r)
-        g = (1 - pe) * det[0, 1] + pe * det[1, 1]  # P(O_c = 1 | r)
-        kpos = {v: k for k, v in enumerate(result.kept_variables)}
-        cols = np.array([kpos[f"V[{v}]"] for v in ids])
-        draws = result.kept_draws[:, :, cols].reshape(-1, n).astype(np.int64)  # (S, N)
-        S = draws.shape[0]
-        m = _room_counts(draws, R) / S  # (N, R)
-        # same viewpoint: E_t and O_c share V (and, for c = t, E itself)
-        p11 = (m * q) @ g  # (N, C)
-        p11[:, t] = (m * q).sum(1) * det[1, 1]
-        pE = (m * q).sum(1, keepdims=True)
-        pO = m @ g
-        pO[:, t] = pE[:, 0] * det[1, 1] + (1 - pE[:, 0]) * det[0, 1]
-        same = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
-        mi += same
-        if len(links):
-            pairs = np.asarray(links, dtype=np.int64).reshape(-1, 2)
-            both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
-            # a look site already looked from has value 0 whatever its MI: skip its pairs
-            both = both[~seen[both[:, 1]]]
-            J = _pair_counts(draws, both, R) / S  # (P, R, R) joint room frequencies
-            a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
-            p11 = a @ g  # (P, C)
-            pEv = a.sum(1, keepdims=True)
-            pOi = J.sum(1) @ g
-            cross = mutual_information_2x2(p11, pEv - p11, pOi - p11, 1 - pEv - pOi + p11).sum(1)
-            np.add.at(mi, both[:, 1], cross)
-        mi /= n * len(params.categories)
+        for t in targets:
+            mi += _mutual_information(draws, links, params, params.categories.index(t), seen)
+        mi /= len(targets)
     value = np.where(seen, 0.0, p_target + mi)
     return value, p_target, np.where(seen, 0.0, mi)
+
+
+def _mutual_information(draws, links, params: SearchParameters, t: int, seen) -> np.ndarray:
+    """The mean MI term of each viewpoint for target category index ``t`` (see the module docstring)."""
+    S, n = draws.shape
+    mi = np.zeros(n)
+    R = len(params.rooms)
+    pe = params.object_given_room  # (R, C) P(E_c = 1 | r)
+    det = params.detection  # [e, o]
+    q = pe[:, t]  # P(E_t = 1 | r)
+    g = (1 - pe) * det[0, 1] + pe * det[1, 1]  # P(O_c = 1 | r)
+    m = _room_counts(draws, R) / S  # (N, R)
+    # same viewpoint: E_t and O_c share V (and, for c = t, E itself)
+    p11 = (m * q) @ g  # (N, C)
+    p11[:, t] = (m * q).sum(1) * det[1, 1]
+    pE = (m * q).sum(1, keepdims=True)
+    pO = m @ g
+    pO[:, t] = pE[:, 0] * det[1, 1] + (1 - pE[:, 0]) * det[0, 1]
+    same = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
+    mi += same
+    if len(links):
+        pairs = np.asarray(links, dtype=np.int64).reshape(-1, 2)
+        both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
+        # a look site already looked from has value 0 whatever its MI: skip its pairs
+        both = both[~seen[both[:, 1]]]
+        J = _pair_counts(draws, both, R) / S  # (P, R, R) joint room frequencies
+        a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
+        p11 = a @ g  # (P, C)
+        pEv = a.sum(1, keepdims=True)
+        pOi = J.sum(1) @ g
+        cross = mutual_information_2x2(p11, pEv - p11, pOi - p11, 1 - pEv - pOi + p11).sum(1)
+        np.add.at(mi, both[:, 1], cross)
+    return mi / (n * len(params.categories))
 
 
 def view_novelty(

@@ -3,6 +3,7 @@
 from chainsearch.world.geometry import World
 from chainsearch.world.generate import STRUCTURES, generate_house, object_table
 from chainsearch.world.house import ROOMS, Door, House, Room, WorldObject
+from chainsearch.world.poses import is_free, sample_free_pose
 from chainsearch.world.robot import SPEEDS, Robot
 from chainsearch.world.sensors import Camera, Detection, Lidar, empty_grid, render_labels, seen_floor
 
@@ -24,4 +25,6 @@ __all__ = [
     "seen_floor",
     "Robot",
     "SPEEDS",
+    "is_free",
+    "sample_free_pose",
 ]

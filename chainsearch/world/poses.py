@@ -22,7 +22,31 @@ ON_THE_FLOOR = 1e-6
 
 
 def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
-    """Whether a robot of radius ``clearance`` fits at (x, y): inside a room, clear of walls and furniture."""
+    """Whether a robot of radius ``clearance`` fits at (x, y): inside a room, clear of walls and furniture.
+
+    What the simulator uses to keep the robot's odometry noise off obstacles.
+
+    Parameters
+    ----------
+    house : House
+        The house.
+    x, y : float
+        The place, metres.
+    clearance : float
+        The robot's radius, metres.
+
+    Returns
+    -------
+    bool
+        True if it fits.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> cs.world.is_free(house, 2.0, 2.0, 0.15), cs.world.is_free(house, -5.0, 2.0, 0.15)
+    (True, False)
+    """
     from shapely.geometry import Point, Polygon
 
     p = Point(x, y)
@@ -50,6 +74,38 @@ def sample_free_pose(house, rng, *, clearance: float = 0.3, headings: int = 8, m
 
     A robot of radius ``clearance`` fits there: inside a room, clear of walls and furniture
     (:func:`is_free`) and of the objects standing on the floor (:func:`clear_of_floor_objects`).
+
+    Parameters
+    ----------
+    house : House
+        The house.
+    rng : int, Generator or None
+        The random stream (``run_trial`` draws its start from the trial's own stream first).
+    clearance : float
+        The robot's radius, metres.
+    headings : int
+        The yaw is one of this many directions.
+    max_tries : int
+        Random places tried before giving up.
+
+    Returns
+    -------
+    (x, y, yaw)
+        Metres and radians.
+
+    Raises
+    ------
+    WorldError
+        If no free place is found in ``max_tries`` tries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> x, y, yaw = cs.world.sample_free_pose(house, np.random.default_rng(0))
+    >>> cs.world.is_free(house, x, y, 0.3)
+    True
     """
     rng = check_random_state(rng)
     area = np.array([r.shape.area for r in house.rooms])

@@ -70,12 +70,13 @@ def test_other_bad_trial_arguments(kwargs, match):
 def test_an_error_inside_a_trial_is_raised_not_counted_as_not_found(monkeypatch):
     # only the robot boxed in by its own map ends a trial early; a map error of any other
     # origin is the caller's to see
-    from chainsearch.search import agent
+    from chainsearch.search import RandomSearcher, searcher
 
-    def broken(sim, options):
-        raise cs.MapError("a bug in a method")
+    class Broken(RandomSearcher):
+        def decide(self, grid, pose):
+            raise cs.MapError("a bug in a method")
 
-    monkeypatch.setitem(agent._METHODS, "random", broken)
+    monkeypatch.setitem(searcher._METHODS, "random", Broken)
     with pytest.raises(cs.MapError, match="a bug in a method"):
         run_trial(HOUSE, **GOOD)
 

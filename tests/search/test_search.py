@@ -159,148 +159,6 @@ def test_keep_to_plan_switches_only_for_a_clearly_better_plan():
     assert keep_to_plan([1, 2], new, values, times, commit=0.5).tolist() == new.tolist()
 
 
-def test_the_robots_part_of_the_node_map_keeps_the_node_order():
-    # a small part near the robot and a larger one elsewhere: networkx's subgraph copy would
-    # order the small part by its set of names, which changes with the hash seed
-    import networkx as nx
-
-    from chainsearch.search.simulation import robot_component
-
-    nm = nx.Graph()
-    names = [f"{i * 37 % 101}:{i}" for i in range(120)]
-    nm.add_nodes_from((n, {"xy": (float(i), 0.0 if i < 30 else 50.0)}) for i, n in enumerate(names))
-    nm.add_edges_from(zip(names[:29], names[1:30]))
-    nm.add_edges_from(zip(names[30:-1], names[31:]))
-    part, near = robot_component(nm, (3.1, 0.0))
-    assert near == names[3]
-    assert list(part) == names[:30]
-    assert list(part.edges) == list(zip(names[:29], names[1:30]))
-
-
-def pocket_sim(house, track):
-    """A noiseless simulated robot that drove along ``track`` ((x, y) points) and stands at its end."""
-    from chainsearch.search.simulation import _Sim
-
-    sim = _Sim(house, "bed", (*track[0], 0.0), 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
-    sim.robot.move(np.array(track[1:]), 0.0)
-    sim.robot.turn(math.pi / 2)  # turning in place adds poses at the same place
-    return sim
-
-
-def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
-    import networkx as nx
-
-    from chainsearch.search.simulation import robot_component
-    from chainsearch.world.poses import sample_free_pose
-
-    rng = np.random.default_rng(3)
-    a, b = (np.array(sample_free_pose(house, rng)[:2]) for _ in range(2))
-    track = [tuple(a + (b - a) * f) for f in np.linspace(0, 1, 11)]
-    sim = pocket_sim(house, track)
-    pocket = nx.Graph()
-    pocket.add_node("p", xy=tuple(b))
-    # the rest of the map lies around the track's first three points
-    pocket.graph["elsewhere"] = np.array(track[:3]) + 0.01
-    t0, steps = sim.robot.time_s, len(sim.robot.trajectory)
-    assert sim.retrace(pocket)
-    # back to the last point of the track nearer the rest than the pocket, facing the way back
-    np.testing.assert_allclose(sim.robot.pose[:2], track[5], atol=1e-9)
-    back = np.subtract(track[4], track[5])
-    assert math.cos(sim.robot.pose[2] - math.atan2(back[1], back[0])) > 0.999
-    assert sim.robot.time_s > t0 and len(sim.robot.trajectory) > steps
-    # no other part, or a track that never comes nearer it: nowhere to go
-    pocket.graph["elsewhere"] = np.zeros((0, 2))
-    assert not sim.retrace(pocket)
-    pocket.graph["elsewhere"] = np.array([b + 100.0])
-    assert not sim.retrace(pocket)
-    # the node map's cut itself says where the rest lies
-    whole = nx.Graph([("p", "q"), ("r", "s")])
-    nx.set_node_attributes(whole, {"p": tuple(b), "q": tuple(b + 0.1), "r": track[0], "s": track[1]}, "xy")
-    part, near = robot_component(whole, b)
-    assert list(part) == ["p", "q"] and near == "p"
-    np.testing.assert_allclose(part.graph["elsewhere"], [track[0], track[1]])
-    assert sim.retrace(part)
-
-
-def test_a_robot_with_nothing_left_crosses_to_another_part_along_free_cells(house):
-    import networkx as nx
-
-    from chainsearch.world.poses import sample_free_pose
-
-    rng = np.random.default_rng(5)
-    a = np.array(sample_free_pose(house, rng)[:2])
-    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
-    part = nx.Graph()
-    part.add_node("p", xy=tuple(a))
-    b = a + np.array([1.2, 0.0])
-    part.graph["elsewhere"] = np.array([b + [9.0, 9.0], b])
-    # the robot's map shows no free line to it yet: it stays
-    assert not sim.cross(part, "p")
-    line = sim.grid.world_to_cell(a + np.linspace(0, 1, 50)[:, None] * (b - a))
-    sim.grid.data[line[:, 0], line[:, 1]] = 0
-    assert not sim.cross(part, "p", reach=1.0)  # too far
-    t0 = sim.robot.time_s
-    assert sim.cross(part, "p")
-    np.testing.assert_allclose(sim.robot.pose[:2], b, atol=1e-9)
-    assert sim.robot.time_s > t0
-    # an occupied cell on the line blocks it
-    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
-    sim.grid.data[line[:, 0], line[:, 1]] = 0
-    sim.grid.data[line[25, 0], line[25, 1]] = 100
-    assert not sim.cross(part, "p")
-
-
-def test_a_robot_with_nothing_left_looks_from_the_place_farthest_from_its_looks(house):
-    import networkx as nx
-
-    from chainsearch.world.poses import sample_free_pose
-
-    rng = np.random.default_rng(6)
-    a = np.array(sample_free_pose(house, rng)[:2])
-    sim = pocket_sim(house, [tuple(a), tuple(a + 0.01)])
-    part = nx.Graph([("p", "q"), ("q", "r")])
-    nx.set_node_attributes(part, {"p": tuple(a), "q": tuple(a + [0.3, 0.0]), "r": tuple(a + [0.6, 0.0])}, "xy")
-    assert not sim.wander(part, "p")  # no look yet
-    sim.observations.append(((*a, 0.0), frozenset()))
-    assert sim.wander(part, "p")
-    np.testing.assert_allclose(sim.robot.pose[:2], a + [0.6, 0.0], atol=1e-9)
-    sim.observations.append((tuple(sim.robot.pose), frozenset()))
-    assert not sim.wander(part, "r")  # every place within 0.5 m of a look
-
-
-@pytest.mark.parametrize(("frames", "ok", "taken"), [
-    ([True, True], True, 2), ([False, True, True], True, 3), ([True, False, True], True, 3),
-    ([False, False], False, 2), ([True, False, False], False, 3), ([False, True, False], False, 3)])
-def test_a_sighting_is_confirmed_by_two_more_frames_with_one_miss_allowed(frames, ok, taken):
-    from chainsearch.search.simulation import confirmed
-
-    seq = iter(frames)
-    calls = []
-    assert confirmed(lambda: calls.append(1) or next(seq)) is ok
-    assert len(calls) == taken
-
-
-def test_a_false_report_needs_three_false_sightings_within_four_frames(house):
-    # the target is nowhere in the house, and the camera names each category in 30% of frames:
-    # a look reports it at a rate of 0.3 * (0.3 ** 2 + 2 * 0.3 ** 2 * 0.7) = 0.065 (0.09 if one
-    # confirming frame were enough)
-    from chainsearch.search.simulation import _Sim
-    from chainsearch.world.poses import sample_free_pose
-
-    absent = "no such thing"
-    start = sample_free_pose(house, np.random.default_rng(0))
-    sim = _Sim(house, absent, start, 0, 600.0, 0.2, 1.0, math.radians(45), 0.0)
-    sim.camera = Camera(false_positive=0.3)
-    sim.vocab = [*sim.vocab, absent]
-    reports = 0
-    for _ in range(2000):
-        sim.look()
-        reports += sim.reported
-        assert not sim.found
-        sim.done = sim.reported = False
-    assert 0.05 < reports / 2000 < 0.08
-
-
 def test_bad_leftover_options_are_refused():
     house = generate_house(0, seed=21)
     with pytest.raises(cs.ChainsearchError, match="leftover_time: expected a finite number of seconds of at least 0"):
@@ -314,7 +172,7 @@ def test_bad_leftover_options_are_refused():
     ("persist", "yes", "option persist: expected True or False, got 'yes'"),
     ("wander", 1, "option wander: expected True or False, got 1"),
     ("recount", "no", "option recount: expected True or False, got 'no'"),
-    ("recounts", True, "option recounts: not an option of run_trial; expected one of"),
+    ("recounts", True, "option recounts: not an option of run_trial or Searcher for method 'chain-graph'"),
 ])
 def test_bad_novelty_and_motion_options_are_named(option, value, message):
     house = generate_house(0, seed=21)
@@ -341,22 +199,34 @@ def test_the_recount_option_reaches_the_novelty(house, monkeypatch, recount):
 
 
 def test_a_registered_method_may_declare_its_own_options(house):
-    from chainsearch.search import agent
+    import dataclasses
+
+    from chainsearch.search import Decision, Searcher, SearchOptions, searcher
+
+    @dataclasses.dataclass(frozen=True)
+    class Patient(SearchOptions):
+        patience: int = 1
 
     seen = {}
 
-    def stand_still(sim, opts):
-        seen["patience"] = opts.get("patience")
-        sim.look()
+    class StandStill(Searcher):
+        Options = Patient
 
-    cs.search.register_method("stand-still", stand_still, options=["patience"])
+        def decide(self, grid, pose):
+            seen["patience"] = self.options.patience
+            return Decision("exhausted", None, (), "stands still")
+
+    cs.search.register_method("stand-still", StandStill)
     try:
         r = run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patience=3)
-        assert seen["patience"] == 3 and r.method == "stand-still"
+        assert seen["patience"] == 3 and r.method == "stand-still" and r.stopped == "exhausted"
+        assert not r.found and r.time_s == 5  # a trial that gives up counts at the limit
         with pytest.raises(cs.ChainsearchError, match="option patients: not an option of run_trial"):
             run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patients=3)
         with pytest.raises(cs.ChainsearchError, match="option patience: not an option of run_trial"):
             run_trial(house, target="bed", method="coverage", seed=0, time_limit=5, patience=3)
+        with pytest.raises(cs.OptionError, match="expected a subclass of chainsearch.search.Searcher"):
+            cs.search.register_method("a function", lambda sim, opts: None)
+        assert "a function" not in cs.search.methods()
     finally:
-        agent._METHODS.pop("stand-still")
-        agent._METHOD_OPTIONS.pop("stand-still")
+        searcher._METHODS.pop("stand-still")

@@ -1,0 +1,156 @@
+"""The moves a searcher plans on its node map: a route to a node, and the ways on when nothing is
+worth a move (back out of a pocket, across to another part of the map, to the place farthest from
+every look). Each returns the :class:`~chainsearch.search.searcher.Leg` s to drive, or None."""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+
+from chainsearch.search.searcher import Leg, _leg
+
+__all__ = ["robot_component", "route", "retrace", "cross", "wander"]
+
+
+def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
+    """The part of node map ``nm`` the robot at ``xy`` is in (in place), and the node nearest it.
+
+    The places of the nodes cut off are kept as ``nm.graph["elsewhere"]`` ((k, 2) metres), the
+    way out of a pocket (:func:`retrace`). The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
+    component is under half the graph, networkx copies it in the order of the component's set,
+    which for string nodes changes with Python's hash seed, and so would a search's course.)
+
+    >>> nm = nx.Graph([("c", "b"), ("x", "y"), ("y", "z"), ("z", "w"), ("w", "v")])
+    >>> nx.set_node_attributes(nm, {n: (float(i), 0.0) for i, n in enumerate(nm)}, "xy")
+    >>> part, near = robot_component(nm, (0.2, 0.0))
+    >>> list(part), near, part.graph["elsewhere"][:, 0].tolist()
+    (['c', 'b'], 'c', [2.0, 3.0, 4.0, 5.0, 6.0])
+    """
+    nodes = list(nm.nodes)
+    pts = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float).reshape(-1, 2)
+    near = nodes[int(np.argmin(((pts - np.asarray(xy, dtype=float)) ** 2).sum(1)))]
+    keep = nx.node_connected_component(nm, near)
+    cut = np.array([n not in keep for n in nodes], dtype=bool)
+    nm.graph["elsewhere"] = pts[cut]
+    if cut.any():
+        nm.remove_nodes_from([n for n, c in zip(nodes, cut) if c])
+    return nm, near
+
+
+def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
+    """Along the node map's shortest path from ``start_node`` to ``node``, then facing ``yaw``.
+
+    >>> nm = nx.Graph()
+    >>> nm.add_edge("a", "b", length=1.0); nm.add_edge("b", "c", length=1.0)
+    >>> nx.set_node_attributes(nm, {"a": (0.0, 0.0), "b": (1.0, 0.0), "c": (2.0, 0.0)}, "xy")
+    >>> route(nm, "a", "c", 0.5)
+    Leg(waypoints=((1.0, 0.0), (2.0, 0.0)), yaw=0.5)
+    """
+    path = nx.shortest_path(nm, start_node, node, weight="length")
+    pts = [nm.nodes[n]["xy"] for n in path[1:]] if len(path) > 1 else [nm.nodes[node]["xy"]]
+    return _leg(pts, yaw)
+
+
+def retrace(track, nm: nx.Graph) -> Leg | None:
+    """Back along the robot's own ``track`` ((x, y) places, the last one where it stands) to the
+    nearest place of it that lies nearer another part of the node map than the robot's part
+    ``nm`` (their places are ``nm.graph["elsewhere"]``, see :func:`robot_component`); None if
+    there is none.
+
+    The way out of a pocket: the robot can end up in a small part of the node map (a gap it
+    drove through closes as the map fills in, or odometry noise puts it behind furniture), and
+    once the pocket has nothing left to see, no plan leads out. The track it came by is free, so
+    it drives back along it.
+
+    >>> nm = nx.Graph()
+    >>> nm.add_node("p", xy=(5.0, 0.0))
+    >>> nm.graph["elsewhere"] = np.array([[0.0, 0.1]])
+    >>> retrace([(0.0, 0.0), (1.0, 0.0), (4.0, 0.0), (5.0, 0.0)], nm)
+    Leg(waypoints=((4.0, 0.0), (1.0, 0.0)), yaw=3.141592653589793)
+    """
+    elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
+    if not len(elsewhere) or not len(track):
+        return None
+    mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
+    here = tuple(track[-1])
+    back: list[tuple[float, float]] = []
+    for x, y in reversed(track[:-1]):
+        if (x, y) == (back[-1] if back else here):
+            continue
+        back.append((x, y))
+        p = np.array([x, y])
+        if ((elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
+            break
+    else:
+        return None
+    (x0, y0), (x1, y1) = (back[-2] if len(back) > 1 else here), back[-1]
+    return _leg(back, math.atan2(y1 - y0, x1 - x0))
+
+
+def cross(nm: nx.Graph, here, grid, reach: float = 3.0) -> tuple[Leg, Leg] | None:
+    """From the robot's part ``nm`` to the nearest place of another part (see
+    :func:`robot_component`) that a node of it sees within ``reach`` metres along a straight
+    line of free cells of ``grid``: to that node, then straight on; None if there is none.
+
+    A doorway the lidar saw through only from one side can leave the space beyond it a part of
+    its own, joined to the robot's part by free cells too narrow for the node map's inflated
+    obstacles. The straight line is the way through.
+
+    >>> import chainsearch as cs
+    >>> grid = cs.OccupancyGrid(np.zeros((20, 60), dtype=np.int8), 0.05)
+    >>> nm = nx.Graph()
+    >>> nm.add_node("p", xy=(0.5, 0.5))
+    >>> nm.graph["elsewhere"] = np.array([[2.5, 0.5]])
+    >>> cross(nm, "p", grid)
+    (Leg(waypoints=((0.5, 0.5),), yaw=0.0), Leg(waypoints=((2.5, 0.5),), yaw=0.0))
+    """
+    elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
+    if not len(elsewhere):
+        return None
+    names = list(nm.nodes)
+    mine = np.array([nm.nodes[n]["xy"] for n in names], dtype=float).reshape(-1, 2)
+    d = np.sqrt(((mine[:, None, :] - elsewhere[None]) ** 2).sum(-1))  # (mine, elsewhere)
+    free = grid.free()
+    for k in np.argsort(d, axis=None, kind="stable"):
+        i, j = np.unravel_index(k, d.shape)
+        if d[i, j] > reach:
+            break
+        steps = max(2, int(math.ceil(d[i, j] / grid.resolution)) + 1)
+        if not grid.segment_in(free, mine[i], elsewhere[j], steps):
+            continue
+        x0, y0 = mine[i]
+        x1, y1 = elsewhere[j]
+        yaw = math.atan2(y1 - y0, x1 - x0)
+        return route(nm, here, names[i], yaw), _leg([(float(x1), float(y1))], yaw)
+    return None
+
+
+def wander(nm: nx.Graph, here, looks, min_gap: float = 0.5) -> Leg | None:
+    """To the node of the robot's part ``nm`` farthest from every place a look was taken from
+    (``looks``: (x, y, ...) poses), if one lies more than ``min_gap`` metres from all of them;
+    None otherwise.
+
+    The way on when nothing is worth a move and there is no pocket to leave: a doorway the lidar
+    has mapped only as a thin wedge from one place leaves no node beyond it, and turning in place
+    scans it from that place again. Looks from the other places of the part can open it.
+
+    >>> nm = nx.Graph([("p", "q"), ("q", "r")])
+    >>> nx.set_node_attributes(nm, {"p": (0.0, 0.0), "q": (0.3, 0.0), "r": (0.6, 0.0)}, "xy")
+    >>> wander(nm, "p", [(0.0, 0.0, 0.0)])
+    Leg(waypoints=((0.3, 0.0), (0.6, 0.0)), yaw=0.0)
+    >>> wander(nm, "p", [(0.0, 0.0, 0.0), (0.6, 0.0, 0.0)]) is None
+    True
+    """
+    nodes = [n for n in nm.nodes if n != here]
+    if not nodes or not len(looks):
+        return None
+    pts = np.array([pose[:2] for pose in looks], dtype=float)
+    xy = np.array([nm.nodes[n]["xy"] for n in nodes], dtype=float)
+    gap = np.sqrt(((xy[:, None, :] - pts[None]) ** 2).sum(-1).min(1))
+    far = int(np.argmax(gap))
+    if gap[far] <= min_gap:
+        return None
+    x0, y0 = nm.nodes[here]["xy"]
+    return route(nm, here, nodes[far], math.atan2(xy[far, 1] - y0, xy[far, 0] - x0))

@@ -1,0 +1,279 @@
+"""A searcher's settings, typed and checked once: :class:`SearchOptions` (what the methods read)
+and :class:`RobotModel` (the robot it plans for)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from chainsearch.exceptions import OptionError
+
+__all__ = ["SearchOptions", "RobotModel", "options_from"]
+
+
+def _is_bool(v) -> bool:
+    return isinstance(v, (bool, np.bool_))
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not _is_bool(v)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not _is_bool(v) and math.isfinite(float(v))
+
+
+#: The choices of the string options (``sampler``'s are the registered samplers).
+CHOICES = {
+    "evidence": ("likelihood", "variables"),
+    "unknown": ("count", "skip", "block"),
+    "links": ("aligned", "all"),
+    "pairwise": ("ratio", "joint"),
+    "objective": ("ratio", "best-prefix", "expected-time"),
+}
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """The settings of the built-in search methods, checked when made.
+
+    Every method reads the ones it uses; a name that is not a field is refused by
+    :func:`options_from` (and by ``run_trial`` and :class:`~chainsearch.search.Searcher`, which
+    take their options through it). The defaults are the measured best (the figures are in
+    ``docs/design-decisions.md``).
+
+    Parameters
+    ----------
+    sampler : str
+        The MCMC sampler (one of :func:`chainsearch.samplers`).
+    n_samples, chains, burn_in : int
+        Draws per chain, chains, and burn-in sweeps per replan.
+    persist : bool
+        Each replan's chains go on from the last replan's final states.
+    links : {'aligned', 'all'}
+        Which viewpoints the model links (:meth:`~chainsearch.maps.Viewpoints.links`).
+    pairwise : {'ratio', 'joint'}
+        The link potential (:func:`~chainsearch.search.pairwise_table`).
+    strength : float
+        The link potential's exponent (> 0).
+    evidence : {'likelihood', 'variables'}
+        Each look as one likelihood potential on its room, or as ``E``/``O`` variables with the
+        detections as evidence (the same posterior).
+    novelty : bool
+        Weigh each value by the share of its view no look has seen.
+    unknown : {'block', 'count', 'skip'}
+        What the novelty's rays make of cells the map does not know.
+    recount : bool
+        Once no look would add anything, count the unknown cells as floor.
+    horizon : int
+        Looks per plan (at least 1).
+    objective : {'expected-time', 'ratio', 'best-prefix'}
+        What the planner optimises (:func:`chainsearch.aco.plan_search_path`).
+    leftover : float
+        With ``"expected-time"``: seconds charged for the mass a plan leaves off.
+    commit : float
+        Hysteresis between plans (:func:`~chainsearch.search.model_based.keep_to_plan`); 0 is off.
+    candidates : int
+        Moves a plan considers from each viewpoint.
+    warm_start : bool
+        Each plan starts from the last one's rest.
+    aco_iterations, aco_beam, aco_reroute, aco_polish, aco_regrow : int
+        The planner's settings of the same names.
+    aco_relocate : bool
+        The planner's ``relocate``.
+    wander : bool
+        With nothing worth a move, cross to another part of the node map or look from elsewhere
+        in the robot's part before turning in place.
+    step : float
+        Metres per forward move of the ``"random"`` method.
+
+    Raises
+    ------
+    OptionError
+        For a value of the wrong type or outside its range, naming the option.
+
+    Examples
+    --------
+    >>> from chainsearch.search import SearchOptions
+    >>> SearchOptions().sampler, SearchOptions(horizon=6).horizon
+    ('suwa-todo', 6)
+    >>> SearchOptions(persist="yes")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: option persist: expected True or False, got 'yes'
+    """
+
+    sampler: str = "suwa-todo"
+    n_samples: int = 60
+    chains: int = 2
+    burn_in: int = 20
+    persist: bool = False
+    links: str = "aligned"
+    pairwise: str = "ratio"
+    strength: float = 1.0
+    evidence: str = "likelihood"
+    novelty: bool = True
+    unknown: str = "block"
+    recount: bool = True
+    horizon: int = 12
+    objective: str = "expected-time"
+    leftover: float = 0.0
+    commit: float = 0.0
+    candidates: int = 16
+    warm_start: bool = False
+    aco_iterations: int = 40
+    aco_beam: int = 0
+    aco_reroute: int = 0
+    aco_polish: int = 0
+    aco_regrow: int = 0
+    aco_relocate: bool = False
+    wander: bool = True
+    step: float = 0.5
+
+    def __post_init__(self) -> None:
+        from chainsearch.inference.sampling import samplers
+
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            kind = f.type if isinstance(f.type, str) else f.type.__name__
+            if kind == "bool" and not _is_bool(v):
+                raise OptionError(f"option {f.name}: expected True or False, got {v!r}")
+            if kind == "int" and not _is_int(v):
+                raise OptionError(f"option {f.name}: expected an int, got {v!r}")
+            if kind == "float" and not _is_number(v):
+                raise OptionError(f"option {f.name}: expected a finite number, got {v!r}")
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise OptionError(f"option {name}: expected one of {allowed}, got {getattr(self, name)!r}")
+        if self.sampler not in samplers():
+            raise OptionError(f"option sampler: expected one of {samplers()}, got {self.sampler!r}")
+        for name, low in (("n_samples", 1), ("chains", 1), ("burn_in", 0), ("horizon", 1), ("candidates", 1),
+                          ("aco_iterations", 1), ("aco_beam", 0), ("aco_reroute", 0), ("aco_polish", 0),
+                          ("aco_regrow", 0)):
+            if getattr(self, name) < low:
+                raise OptionError(f"option {name}: expected an int of at least {low}, got {getattr(self, name)!r}")
+        for name in ("strength", "step"):
+            if getattr(self, name) <= 0:
+                raise OptionError(f"option {name}: expected a number > 0, got {getattr(self, name)!r}")
+        if self.commit < 0:
+            raise OptionError(f"option commit: expected a number of at least 0, got {self.commit!r}")
+        # the planner's own checks (leftover only with "expected-time", and so on), on a problem
+        # of two viewpoints, so that a bad combination fails here and not at the first replan
+        from chainsearch import aco
+
+        try:
+            aco.plan_search_path(np.array([0.0, 1.0]), np.array([[0.0, 1.0], [1.0, 0.0]]), start=0, seed=0,
+                                 iterations=1, objective=self.objective, leftover_time=self.leftover)
+        except aco.ACOError as exc:
+            raise OptionError(f"option leftover (the planner's {exc})") from None
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The option names, in field order.
+
+        Returns
+        -------
+        tuple of str
+            One per field.
+
+        Examples
+        --------
+        >>> from chainsearch.search import SearchOptions
+        >>> SearchOptions.names()[:3]
+        ('sampler', 'n_samples', 'chains')
+        """
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def options_from(cls: type, options, *, method: str):
+    """``options`` (None, a mapping of names, or an instance of ``cls``) as an instance of the
+    options dataclass ``cls``; an unknown name is an :class:`OptionError` naming it and ``method``.
+
+    Parameters
+    ----------
+    cls : type
+        A frozen dataclass of options (:class:`SearchOptions` or a method's own).
+    options : None, mapping or cls
+        The options given.
+    method : str
+        The method they are for (named in the error).
+
+    Returns
+    -------
+    cls
+        The checked options.
+
+    Raises
+    ------
+    OptionError
+        For a name that is not a field of ``cls``, or a bad value.
+
+    Examples
+    --------
+    >>> from chainsearch.search import SearchOptions
+    >>> from chainsearch.search.options import options_from
+    >>> options_from(SearchOptions, {"horizon": 6}, method="chain-graph").horizon
+    6
+    >>> options_from(SearchOptions, {"horizon_s": 30}, method="chain-graph")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial or Searcher for method 'chain-graph'; expected one of (...)
+    """
+    if options is None:
+        return cls()
+    if isinstance(options, cls):
+        return options
+    if dataclasses.is_dataclass(options) and not isinstance(options, type):
+        options = dataclasses.asdict(options)
+    if not isinstance(options, Mapping):
+        raise OptionError(f"options: expected a {cls.__name__} or a mapping of option names, got {options!r}")
+    known = tuple(f.name for f in dataclasses.fields(cls))
+    unknown_names = sorted(set(options) - set(known))
+    if unknown_names:
+        raise OptionError(f"option {unknown_names[0]}: not an option of run_trial or Searcher for method "
+                          f"{method!r}; expected one of {known}")
+    return cls(**options)
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """The robot a searcher plans for: its radius and speeds (the paper's simulated robot by default).
+
+    Parameters
+    ----------
+    radius : float
+        Metres; the node map keeps the robot this far from obstacles.
+    linear_speed : float
+        Metres per second.
+    angular_speed : float
+        Radians per second.
+
+    Raises
+    ------
+    OptionError
+        For a value that is not a finite number > 0.
+
+    Examples
+    --------
+    >>> from chainsearch.search import RobotModel
+    >>> RobotModel()
+    RobotModel(radius=0.2, linear_speed=1.0, angular_speed=0.7853981633974483)
+    >>> RobotModel(radius=-1)
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: robot radius: expected a finite number > 0, got -1
+    """
+
+    radius: float = 0.2
+    linear_speed: float = 1.0
+    angular_speed: float = math.radians(45)
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "linear_speed", "angular_speed"):
+            v = getattr(self, name)
+            if not _is_number(v) or v <= 0:
+                raise OptionError(f"robot {name}: expected a finite number > 0, got {v!r}")
