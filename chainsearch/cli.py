@@ -105,7 +105,9 @@ def _house(text: str):
     from chainsearch import datasets
     from chainsearch.world import House
 
-    return House.load(text) if Path(text).exists() else datasets.house(text)
+    if Path(text).exists():
+        return House.load(text)
+    return datasets.aws_small_house() if text == "aws-small-house" else datasets.house(text)
 
 
 def _backend_line(backend: str | None = None) -> str:
@@ -308,6 +310,33 @@ def _cmd_rerun(args: argparse.Namespace) -> int:
                        quiet=args.quiet, start=plan["start"], backend=args.backend, params=args.params)
 
 
+def _cmd_record(args: argparse.Namespace) -> int:
+    from chainsearch.search.bags import record
+
+    house = _house(args.house)
+    info = record(house, args.bag, target=args.target, method=args.method, seed=args.seed,
+                  time_limit=args.time_limit, start=args.start, params=args.params, backend=args.backend)
+    print(f"{house!r}")
+    print(f"recorded {info['frames']} frames of a search for {args.target!r} with {args.method!r}: "
+          f"{info['status']} at {info['time_s']:.1f} s")
+    print(f"wrote {args.bag}")
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from chainsearch.search.bags import replay
+
+    r = replay(args.bag, target=args.target, method=args.method, seed=args.seed, params=args.params,
+               output=args.output, table=args.table, plot=args.plot)
+    last = r.decisions[-1]
+    print(f"replayed {len(r.decisions)} frames of {args.bag} for {r.settings['target']!r} with "
+          f"{r.settings['method']!r}: {last.status} ({last.reason}) at {r.times[-1]:.1f} s")
+    for out in (args.output, args.table, args.plot):
+        if out:
+            print(f"wrote {out}")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from chainsearch import datasets
 
@@ -464,6 +493,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the search here")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_rerun)
+
+    p = _sub(sub, "record", "run one simulated search and write it as a ROS 2 bag")
+    p.add_argument("house", help="house spec (.json) or a shipped house's name (eval-s0-00, aws-small-house)")
+    p.add_argument("bag", help="the bag directory to create")
+    p.add_argument("--target", required=True, help="object category to find")
+    p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed (the world's and the searcher's)")
+    trial_options(p, start=True)
+    p.set_defaults(func=_cmd_record)
+
+    p = _sub(sub, "replay", "feed a ROS 2 bag's frames to a searcher and write its decisions")
+    p.add_argument("bag", help="a bag with /map, /pose and /detections (chainsearch record writes one)")
+    p.add_argument("--target", default=None, help="object category to find (default: the recorded one)")
+    p.add_argument("--method", type=_method, default=None, help=f"one of: {method_names} (default: the recorded one)")
+    p.add_argument("--seed", type=_non_negative_int, default=None, help="the searcher's seed (default: the recorded one)")
+    p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
+                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+    p.add_argument("-o", "--output", default=None, metavar="DIR", help="write the frames and decisions as a new bag")
+    p.add_argument("--table", default=None, metavar="FILE.csv", help="write one row per frame")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the searcher's view at the end")
+    p.set_defaults(func=_cmd_replay)
 
     p = _sub(sub, "experiment", "many trials over houses and methods: Tables 1-2 and Fig. 4")
     p.add_argument("--houses", nargs="*", default=None, metavar="HOUSE",

@@ -3,6 +3,7 @@
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from chainsearch.maps.nodemap import build_node_map, node_id, safe_space
 from chainsearch.maps.plot import plot_grid, plot_node_map
+from chainsearch.maps.ros import pose_from_msg, pose_to_msg, quaternion_from_yaw, yaw_from_quaternion
 from chainsearch.maps.views import HEADINGS, Viewpoints, heading_index, viewpoint_id, viewpoints
 
 __all__ = [
@@ -20,4 +21,8 @@ __all__ = [
     "viewpoint_id",
     "heading_index",
     "HEADINGS",
+    "pose_from_msg",
+    "pose_to_msg",
+    "yaw_from_quaternion",
+    "quaternion_from_yaw",
 ]

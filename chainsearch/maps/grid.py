@@ -177,6 +177,65 @@ class OccupancyGrid:
             f"{h * self.resolution:.1f} m), origin {self.origin}, {known:.0%} known>"
         )
 
+    # ------------------------------------------------------------------ ROS messages
+    @classmethod
+    def from_msg(cls, msg) -> "OccupancyGrid":
+        """The grid of a ``nav_msgs/msg/OccupancyGrid`` shaped message (``rclpy``, ``rosbags`` or
+        any object with its fields); see :func:`chainsearch.maps.ros.grid_from_msg`.
+
+        Parameters
+        ----------
+        msg : object
+            With ``info`` (``resolution``, ``width``, ``height``, ``origin``) and ``data``.
+
+        Returns
+        -------
+        OccupancyGrid
+            The grid in the message's frame.
+
+        Raises
+        ------
+        MapError
+            For a message without those fields or with data that does not fit them.
+
+        Examples
+        --------
+        >>> g = OccupancyGrid(np.array([[0, 100], [-1, 0]], dtype=np.int8), 0.05, (1.0, 2.0, 0.0))
+        >>> OccupancyGrid.from_msg(g.to_msg()) == g
+        True
+        """
+        from chainsearch.maps.ros import grid_from_msg
+
+        return grid_from_msg(msg)
+
+    def to_msg(self, *, time_s: float = 0.0, frame_id: str = "map", store=None):
+        """This grid as a ``nav_msgs/msg/OccupancyGrid`` (a ``rosbags`` message, which ``rosbags``
+        writes into bags); see :func:`chainsearch.maps.ros.grid_to_msg`.
+
+        Parameters
+        ----------
+        time_s : float
+            The header's stamp, seconds.
+        frame_id : str
+            The header's frame.
+        store : Typestore, optional
+            The ``rosbags`` type store (default: ROS 2 Humble's).
+
+        Returns
+        -------
+        nav_msgs/msg/OccupancyGrid
+            Row-major ``data``, row 0 at ``info.origin``.
+
+        Examples
+        --------
+        >>> msg = OccupancyGrid(np.zeros((2, 3), dtype=np.int8), 0.05).to_msg(time_s=1.5)
+        >>> msg.info.width, msg.info.height, msg.header.stamp.sec, msg.header.frame_id
+        (3, 2, 1, 'map')
+        """
+        from chainsearch.maps.ros import grid_to_msg
+
+        return grid_to_msg(self, time_s=time_s, frame_id=frame_id, store=store)
+
     # ------------------------------------------------------------------ ROS map_server files
     @classmethod
     def from_ros(cls, yaml_path: str | os.PathLike) -> "OccupancyGrid":

@@ -1,9 +1,11 @@
 """Active object search: the online searcher and its methods, the environment model, viewpoint
 values, and the simulated trial."""
 
+from chainsearch.search.bags import Replay, record, replay
 from chainsearch.search.baselines import CoverageSearcher, OracleSearcher, RandomSearcher
 from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, environment_model, pairwise_table
 from chainsearch.search.model_based import ChainGraphSearcher, GreedySearcher, ProbabilityOnlySearcher
+from chainsearch.search.plot import plot_searcher, plot_trial
 from chainsearch.search.options import RobotModel, SearchOptions
 from chainsearch.search.searcher import (
     Decision,
@@ -26,6 +28,11 @@ __all__ = [
     "RobotModel",
     "camera_floor",
     "run_trial",
+    "record",
+    "replay",
+    "Replay",
+    "plot_searcher",
+    "plot_trial",
     "methods",
     "register_method",
     "TrialResult",

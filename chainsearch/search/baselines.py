@@ -13,7 +13,7 @@ from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.model_based import HEADING_STEP
 from chainsearch.search.moves import robot_component, route
-from chainsearch.search.searcher import Decision, Searcher, _leg, register_method
+from chainsearch.search.searcher import Decision, Searcher, _leg, register_method, searcher_docstring
 from chainsearch.world.sensors import Camera, true_grid
 
 __all__ = ["CoverageSearcher", "RandomSearcher", "OracleSearcher", "free_at"]
@@ -41,6 +41,7 @@ def free_at(grid, xy, radius: float) -> bool:
     return bool(grid.free()[cells[:, 0], cells[:, 1]].all())
 
 
+@searcher_docstring
 class CoverageSearcher(Searcher):
     """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos):
     ``"coverage"``.
@@ -94,6 +95,7 @@ class CoverageSearcher(Searcher):
         return Decision("searching", go.end(pose), (spin, go), "cover")
 
 
+@searcher_docstring
 class RandomSearcher(Searcher):
     """Random turn-left / turn-right / forward actions, a look after each (the paper's baseline):
     ``"random"``. A forward move of ``step`` metres (option) needs free cells for the robot on the
@@ -121,6 +123,7 @@ class RandomSearcher(Searcher):
         return Decision("searching", leg.end(pose), (leg,), "random")
 
 
+@searcher_docstring
 class OracleSearcher(Searcher):
     """Knows the house (``truth=``): the quickest way to a pose that sees the target (a lower
     bound): ``"oracle"``.

@@ -21,7 +21,7 @@ from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpo
 from chainsearch.search.model import detection_evidence, environment_model
 from chainsearch.search.moves import cross, retrace, robot_component, route, wander
 from chainsearch.search.options import SearchOptions
-from chainsearch.search.searcher import Decision, Searcher, _leg, register_method
+from chainsearch.search.searcher import Decision, Searcher, _leg, register_method, searcher_docstring
 from chainsearch.search.value import view_novelty, viewpoint_values
 
 __all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "keep_to_plan", "HEADING_STEP", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",
@@ -98,6 +98,7 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
 HEADING_STEP = 2 * math.pi / HEADINGS
 
 
+@searcher_docstring
 class ChainGraphSearcher(Searcher):
     """The paper's method (``"chain-graph"``): value each viewpoint with the chain graph's
     posterior and plan the looks with the ant colony.
@@ -263,6 +264,7 @@ class ChainGraphSearcher(Searcher):
         return Decision("searching", goal, tuple(legs), reason, **shown)
 
 
+@searcher_docstring
 class ProbabilityOnlySearcher(ChainGraphSearcher):
     """The ablation without the mutual-information term (``"probability-only"``).
 
@@ -276,6 +278,7 @@ class ProbabilityOnlySearcher(ChainGraphSearcher):
     use_mi = False
 
 
+@searcher_docstring
 class GreedySearcher(ChainGraphSearcher):
     """The ablation without the ant colony (``"greedy"``): the best value per second of travel.
 

@@ -10,6 +10,7 @@ looks it has taken, the robot's track, the confirmation of a sighting, and what 
 
 from __future__ import annotations
 
+import inspect
 import math
 import time as _time
 from collections.abc import Iterable, Mapping, Sequence
@@ -173,6 +174,19 @@ class SearcherState:
         The last decision.
     time_s : float or None
         The last frame's time.
+    modelled : Decision or None
+        The last decision that carried the model's viewpoints and probabilities (model-based
+        methods).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> s = cs.search.Searcher(target="bed", method="coverage", seed=0)
+    >>> _ = s.update(cs.OccupancyGrid(np.zeros((40, 40), dtype=np.int8), 0.05), (1.0, 1.0, 0.0), {"sofa"}, time_s=0.0)
+    >>> state = s.state()
+    >>> state.track.tolist(), state.looks, state.decision.reason
+    ([[1.0, 1.0]], [((1.0, 1.0, 0.0), frozenset({'sofa'}))], 'turn')
     """
 
     targets: tuple[str, ...]
@@ -184,6 +198,7 @@ class SearcherState:
     node_map: object
     decision: Decision | None
     time_s: float | None
+    modelled: Decision | None = None
 
 
 def register_method(name: str, searcher: type, *, overwrite: bool = False) -> None:
@@ -457,6 +472,7 @@ class Searcher:
         self.looks: list[tuple[tuple[float, float, float], frozenset]] = []
         self.time_s: float | None = None
         self.last: Decision | None = None
+        self.modelled: Decision | None = None
         self.node_map = None
         self.replans = 0
         self.compute_s = 0.0
@@ -627,6 +643,8 @@ class Searcher:
 
     def _decided(self, decision: Decision) -> Decision:
         self.last = decision
+        if len(decision.viewpoint_ids):
+            self.modelled = decision
         return decision
 
     def _follow(self, grid: OccupancyGrid, offset) -> None:
@@ -718,7 +736,7 @@ class Searcher:
         """
         return SearcherState(self.targets, self.method, self.grid, None if self.seen is None else self.seen.copy(),
                              np.array(self.track, dtype=float).reshape(-1, 2), list(self.looks), self.node_map,
-                             self.last, self.time_s)
+                             self.last, self.time_s, self.modelled)
 
     @property
     def seen_area_m2(self) -> float:
@@ -726,7 +744,34 @@ class Searcher:
         return 0.0 if self.seen is None else float(self.seen.sum()) * self.grid.resolution ** 2
 
 
-def turn(pose, step: float) -> Leg:
-    """A turn in place by ``step`` radians from ``pose``."""
-    return Leg((), float(pose[2] + step))
+# ``Searcher(...)`` dispatches in ``__new__``; its signature is ``__init__``'s
+Searcher.__signature__ = inspect.signature(Searcher.__init__).replace(
+    parameters=list(inspect.signature(Searcher.__init__).parameters.values())[1:])
+
+
+def _parameters_section() -> str:
+    """The Parameters and Raises sections of :class:`Searcher`'s docstring."""
+    doc = Searcher.__doc__
+    return doc[doc.index("    Parameters\n"):doc.index("    Examples\n")]
+
+
+def searcher_docstring(cls: type) -> type:
+    """Give the docstring of a :class:`Searcher` subclass the base class's Parameters (a class
+    decorator for methods that take the same parameters).
+
+    Parameters
+    ----------
+    cls : type
+        A subclass of :class:`Searcher` whose docstring has an Examples section.
+
+    Returns
+    -------
+    type
+        ``cls``, its docstring completed.
+    """
+    doc = cls.__doc__ or ""
+    at = doc.find("    Examples\n")
+    at = at if at >= 0 else len(doc)
+    cls.__doc__ = doc[:at] + _parameters_section() + doc[at:]
+    return cls
 

@@ -27,7 +27,7 @@ from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
 
-__all__ = ["TrialResult", "run_trial", "check_trial", "check_time_limit", "check_start", "default_parameters",
+__all__ = ["TrialResult", "run_trial", "simulate", "Simulated", "check_trial", "check_time_limit", "check_start", "default_parameters",
            "MODEL_BASED"]
 
 
@@ -301,35 +301,13 @@ def run_trial(
     start = check_start(house, start, clearance=min(robot_radius, 0.15))
     t0 = _time.perf_counter()
     # one random stream for the world (camera, odometry) and the searcher, in the order they draw
-    world = house.world_for(backend)
-    lidar, camera = Lidar(), Camera()
-    grid = empty_grid(house)
-    seen = np.zeros(grid.shape, dtype=bool)
     robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed, odometry_noise=odometry_noise,
                   seed=rng)
-    searcher = Searcher(target, params, method, camera=camera, robot=RobotModel(robot_radius, linear_speed, angular_speed),
+    searcher = Searcher(target, params, method, camera=Camera(), robot=RobotModel(robot_radius, linear_speed, angular_speed),
                         seed=rng, options=options, time_limit=time_limit, truth=house if cls.takes_truth else None)
-    vocab = sorted(c for c in house.categories if c in params.categories or c == target)
-    sighting: list = []  # the frames of the current sighting
-
-    def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
-        return is_free(house, x, y, 0.15)
-
-    while True:
-        pose = robot.pose
-        lidar.update(grid, pose, lidar.scan(world, pose))
-        floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
-        seen |= floor
-        frame = camera.detect(world, pose, seed=rng, categories=vocab)
-        looks = len(searcher.looks)
-        decision = searcher.update(grid, pose, frame.categories, time_s=robot.time_s, floor=floor)
-        sighting = [*sighting, frame][-decision.sighting:] if decision.sighting else []
-        if on_look is not None and len(searcher.looks) > looks:
-            on_look(robot, searcher, frame)
-        if decision.status != "searching":
-            break
-        for leg in decision.legs:
-            robot.move(leg.waypoints, leg.yaw, is_free=free)
+    world = house.world_for(backend)
+    run = simulate(house, searcher, robot, world=world, seed=rng, on_look=on_look)
+    decision, grid, seen, sighting = run.decision, run.grid, run.seen, run.sighting
     wall = _time.perf_counter() - t0
     reported = decision.status == "found"
     found = reported and any(target in f.visible_categories for f in sighting)
@@ -364,6 +342,82 @@ def run_trial(
         backend=world.backend,
         stopped=stopped,
     )
+
+
+@dataclass
+class Simulated:
+    """What :func:`simulate` ends with: the last decision, the map, the floor seen, and the frames
+    of the last sighting (for the truth of a report)."""
+
+    decision: object
+    grid: object
+    seen: np.ndarray
+    sighting: list
+
+
+def simulate(house, searcher: Searcher, robot: Robot, *, world=None, seed=None, on_look: Callable | None = None,
+             update: Callable | None = None, own_floor: bool = False) -> Simulated:
+    """Drive ``searcher`` with ``robot`` in ``house`` until it ends: each frame the lidar maps,
+    the camera reports, the searcher updates and the robot drives its decision's legs.
+
+    The loop of :func:`run_trial` (and of ``chainsearch record``), for a searcher and robot made
+    by the caller.
+
+    Parameters
+    ----------
+    house : House
+        The world.
+    searcher : Searcher
+        The searcher to drive.
+    robot : chainsearch.world.Robot
+        The robot (its clock, pose and odometry noise).
+    world : World, optional
+        The ray-cast world (default ``house.world``).
+    seed : int, Generator or None
+        The camera's random stream.
+    on_look : callable, optional
+        ``on_look(robot, searcher, detection)`` after each look.
+    update : callable, optional
+        ``update(grid, pose, detections, time_s, floor)`` instead of ``searcher.update`` (to record
+        or transform the frames); it returns the decision.
+    own_floor : bool
+        Leave the floor seen to the searcher (:func:`~chainsearch.search.camera_floor`) rather
+        than the world's ray cast (:func:`chainsearch.world.seen_floor`).
+
+    Returns
+    -------
+    Simulated
+        The last decision, the map, the floor the world's camera saw, the last sighting's frames.
+    """
+    world = world if world is not None else house.world
+    rng = check_random_state(seed)
+    lidar, camera = Lidar(), searcher.camera
+    grid = empty_grid(house)
+    seen = np.zeros(grid.shape, dtype=bool)
+    vocab = sorted(c for c in house.categories if c in searcher.params.categories or c in searcher.targets)
+    sighting: list = []  # the frames of the current sighting
+    if update is None:
+        def update(grid, pose, detections, time_s, floor):
+            return searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
+
+    def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
+        return is_free(house, x, y, 0.15)
+
+    while True:
+        pose = robot.pose
+        lidar.update(grid, pose, lidar.scan(world, pose))
+        floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
+        seen |= floor
+        frame = camera.detect(world, pose, seed=rng, categories=vocab)
+        looks = len(searcher.looks)
+        decision = update(grid, pose, frame.categories, robot.time_s, None if own_floor else floor)
+        sighting = [*sighting, frame][-decision.sighting:] if decision.sighting else []
+        if on_look is not None and len(searcher.looks) > looks:
+            on_look(robot, searcher, frame)
+        if decision.status != "searching":
+            return Simulated(decision, grid, seen, sighting)
+        for leg in decision.legs:
+            robot.move(leg.waypoints, leg.yaw, is_free=free)
 
 
 def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:
