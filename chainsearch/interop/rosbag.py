@@ -279,7 +279,7 @@ def read_search_bag(path) -> SearchBag:
     try:
         reader = Reader(path)
         reader.open()
-    except ReaderError as exc:
+    except (ReaderError, FileNotFoundError) as exc:
         raise FormatError(f"bag {path}: not a ROS 2 bag ({exc})") from None
     try:
         metadata = _recorded_settings(path)
