@@ -47,6 +47,8 @@ nav:
       - The ant colony: tutorials/06-ant-colony.md
       - Searching a house: tutorials/07-search.md
       - Experiments: tutorials/08-experiments.md
+      - The online searcher: tutorials/09-online-searcher.md
+  - On a ROS 2 robot: ros.md
   - Results: results.md
   - Design decisions: design-decisions.md
   - Reference:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import gc
 import os
 import tempfile
+from collections import Counter
 from collections.abc import Callable
 from contextlib import contextmanager
 from functools import wraps
@@ -89,8 +90,8 @@ def name_list(names, what: str, error: type[Exception], *, known=None) -> tuple[
     bad = [n for n in out if not isinstance(n, str)]
     if bad:
         raise error(f"{what}: expected names (str), got {bad[:5]!r}")
-    twice = sorted({n for n in out if out.count(n) > 1})
-    if twice:
+    if len(set(out)) < len(out):
+        twice = sorted({n for n, k in Counter(out).items() if k > 1})
         raise error(f"{what}: expected distinct names, got {twice} more than once")
     if known is not None:
         unknown = [n for n in out if n not in known]
