@@ -96,11 +96,7 @@ def plot_trial(house, result, *, path=None):
                 Line2D([], [], color="#a0522d", lw=3, label="door")]
     left.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=4, fontsize=8, frameon=False)
     if path is not None:
-        from chainsearch._utils import atomic_write_bytes
-
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-        atomic_write_bytes(path, buf.getvalue())
+        _save(fig, path)
     return fig
 
 
@@ -211,9 +207,14 @@ def plot_searcher(state, *, ax=None, path=None, title: str | None = None):
     ax.set_aspect("equal")
     ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.08), ncol=4, fontsize=8, frameon=False)
     if path is not None:
-        from chainsearch._utils import atomic_write_bytes
-
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-        atomic_write_bytes(path, buf.getvalue())
+        _save(fig, path)
     return fig
+
+
+def _save(fig, path) -> None:
+    """Write ``fig`` to ``path`` as a PNG, atomically."""
+    from chainsearch._utils import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    atomic_write_bytes(path, buf.getvalue())

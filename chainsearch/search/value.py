@@ -44,24 +44,31 @@ def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
     >>> mutual_information_2x2([0.5, 0.25], [0.0, 0.25], [0.0, 0.25], [0.5, 0.25]).round(4)
     array([0.6931, 0.    ])
     """
-    p11, p10, p01, p00 = (np.asarray(x, dtype=np.float64) for x in np.broadcast_arrays(p11, p10, p01, p00))
-    pe1, pe0 = p11 + p10, p01 + p00
-    po1, po0 = p11 + p01, p10 + p00
-    out = np.zeros(p11.shape)
-    term = np.empty(p11.shape)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for p, a, b in ((p11, pe1, po1), (p10, pe1, po0), (p01, pe0, po1), (p00, pe0, po0)):
-            # p log(p / (a b)) where p > 0, else 0; in place, one buffer
-            pos = p > 0
-            np.multiply(a, b, out=term)
-            np.divide(p, term, out=term, where=pos)
-            np.log(term, out=term, where=pos)
-            np.multiply(p, term, out=term, where=pos)
-            np.copyto(term, 0.0, where=~pos)
-            if not np.isfinite(term).all():
-                np.nan_to_num(term, copy=False)
-            out += term
-    return np.maximum(out, 0.0)
+    arrays = np.broadcast_arrays(p11, p10, p01, p00)
+    shape = arrays[0].shape
+    flat = [np.ascontiguousarray(x, dtype=np.float64).ravel() for x in arrays]
+    return _mi_2x2(*flat).reshape(shape)
+
+
+@nb.njit(cache=True)
+def _mi_2x2(p11, p10, p01, p00):
+    """The MI of each joint: the sum of p log(p / (a b)) over its four entries, where p > 0, in the
+    entries' order (11, 10, 01, 00), floored at 0; one pass, no temporaries."""
+    out = np.empty(p11.size)
+    for k in range(p11.size):
+        x11, x10, x01, x00 = p11[k], p10[k], p01[k], p00[k]
+        pe1, pe0, po1, po0 = x11 + x10, x01 + x00, x11 + x01, x10 + x00
+        s = 0.0
+        if x11 > 0:
+            s += x11 * np.log(x11 / (pe1 * po1))
+        if x10 > 0:
+            s += x10 * np.log(x10 / (pe1 * po0))
+        if x01 > 0:
+            s += x01 * np.log(x01 / (pe0 * po1))
+        if x00 > 0:
+            s += x00 * np.log(x00 / (pe0 * po0))
+        out[k] = s if s > 0.0 else 0.0  # (NaN, from entries that are not probabilities, is 0 too)
+    return out
 
 
 @nb.njit(cache=True)

@@ -4,6 +4,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import pytest  # noqa: E402
+
 import chainsearch as cs
 from chainsearch.search.plot import plot_trial
 from chainsearch.world.plot import plot_house
@@ -47,3 +49,26 @@ def test_room_labels_fit_narrow_rooms():
         # inside its own room: labels of neighbouring rooms cannot touch
         assert x0 <= min(a, c) and max(a, c) <= x1 and y0 <= min(b, d) and max(b, d) <= y1, room.category
     assert "\n" in labels["dressing room"].get_text()   # 1.2 m wide: one word per line
+
+
+def test_the_searchers_picture_shows_its_own_track_and_probabilities(tmp_path):
+    import numpy as np
+
+    import chainsearch as cs
+
+    d = np.zeros((60, 80), dtype=np.int8)
+    d[[0, -1], :] = d[:, [0, -1]] = 100
+    grid = cs.OccupancyGrid(d, 0.05)
+    s = cs.search.Searcher(target="mug", seed=0, options={"n_samples": 20})
+    with pytest.raises(cs.SearchError, match="no frame yet"):
+        cs.search.plot_searcher(s)
+    pose = (1.0, 1.5, 0.0)
+    for t in range(3):
+        pose = s.update(grid, pose, {"sofa"}, time_s=float(t)).goal
+    fig = cs.search.plot_searcher(s, path=tmp_path / "s.png")
+    ax = fig.axes[0]
+    track = next(line for line in ax.lines if line.get_label() == "track")
+    np.testing.assert_allclose(track.get_xydata(), s.state().track)
+    dots = [c for c in ax.collections if c.get_array() is not None and len(c.get_array()) == len(s.last.probability)]
+    np.testing.assert_allclose(dots[0].get_array(), s.last.probability)
+    assert (tmp_path / "s.png").stat().st_size > 5000
