@@ -179,13 +179,20 @@ class ChainGraphSearcher(Searcher):
         t = self.lap(timings, "inference", t)
         value, p_target, _ = viewpoint_values(r, vp.ids, links, self.params, target, observed=list(obs),
                                               mutual_information=self.use_mi)
+        cam = self.camera
         if o.novelty:
             # what a look would add: the share of its view no look has covered yet
             # (with ``recount``, once every known cell in reach has been seen, the unknown counts
             # as floor: the camera may see what the lidar did not, behind a bed)
-            cam = self.camera
             value = value * view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
                                          unknown=o.unknown, recount_below=RECOUNT_BELOW if o.recount else 0.0)
+        if o.explored == "stop" and not any(f for _, f in nm.nodes(data="frontier")):
+            known = view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
+                                 unknown="block")
+            if known.max(initial=0.0) < RECOUNT_BELOW:
+                self.node_map = nm
+                return Decision("exhausted", None, (), "explored", viewpoint_ids=tuple(vp.ids),
+                                viewpoint_poses=vp.poses, probability=p_target, value=value, timings=timings)
         times = vp.travel_times(linear_speed=self.robot.linear_speed, angular_speed=self.robot.angular_speed)
         start = vp.index[viewpoint_id(here, heading_index(pose[2], n=vp.per_node))]
         # from the robot's own viewpoint every move costs at least a little

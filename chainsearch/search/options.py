@@ -34,6 +34,7 @@ CHOICES = {
     "links": ("aligned", "all"),
     "pairwise": ("ratio", "joint"),
     "objective": ("ratio", "best-prefix", "expected-time"),
+    "explored": ("continue", "stop"),
 }
 
 
@@ -88,6 +89,11 @@ class SearchOptions:
     wander : bool
         With nothing worth a move, cross to another part of the node map or look from elsewhere
         in the robot's part before turning in place.
+    explored : {'continue', 'stop'}
+        Once the map is explored completely (no frontier node left, and no look would add
+        ``RECOUNT_BELOW`` of its view of known floor): look on (``"continue"``, the default, as
+        the experiments do: the camera misses 5% of what it sees) or end the search
+        ``"exhausted"`` (``"stop"``, what a robot that must give up wants).
     step : float
         Metres per forward move of the ``"random"`` method.
 
@@ -132,6 +138,7 @@ class SearchOptions:
     aco_regrow: int = 0
     aco_relocate: bool = False
     wander: bool = True
+    explored: str = "continue"
     step: float = 0.5
 
     def __post_init__(self) -> None:

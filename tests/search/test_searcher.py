@@ -122,6 +122,26 @@ def test_a_room_seen_completely_ends_exhausted():
     assert s.seen_area_m2 > 0.8 * float((grid.data == 0).sum()) * grid.resolution ** 2
 
 
+def test_a_searcher_told_to_stop_ends_once_the_map_is_explored():
+    # the same room with explored="stop": no frontier and every known floor cell seen ends it
+    # (a house, where furniture hides unknown cells from the lidar, takes the same rule)
+    ends = {}
+    for rule in ("continue", "stop"):
+        s = Searcher(target="mug", method="chain-graph", seed=0, options={"n_samples": 20, "explored": rule})
+        grid, pose = room(), (0.5, 1.0, 0.0)
+        for k in range(200):
+            d = s.update(grid, pose, set(), time_s=float(k))
+            if d.status != "searching":
+                break
+            pose = d.goal
+        ends[rule] = (d.status, d.reason, k)
+    assert ends["stop"][:2] == ("exhausted", "explored")
+    assert ends["continue"][:2] == ("exhausted", "nothing left to look at")
+    assert ends["stop"][2] <= ends["continue"][2]
+    with pytest.raises(cs.OptionError, match="option explored: expected one of"):
+        cs.search.SearchOptions(explored="halt")
+
+
 def test_the_time_limit_ends_the_search_after_a_sighting_is_settled():
     s = Searcher(target="bed", method="random", seed=0, time_limit=10)
     grid = room()
