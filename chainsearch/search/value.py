@@ -51,23 +51,36 @@ def mutual_information_2x2(p11, p10, p01, p00) -> np.ndarray:
 
 
 @nb.njit(cache=True)
+def _mi_term(p, a, b):
+    """``p log(p / (a b))`` for ``p > 0`` (else 0), NaN as 0 and infinities as the largest floats
+    (numpy's ``nan_to_num``), so that no degenerate entry poisons a sum."""
+    if not p > 0.0:
+        return 0.0
+    q = a * b
+    t = p * np.log(p / q) if q != 0.0 else np.inf
+    if t != t:
+        return 0.0
+    if t == np.inf:
+        return 1.7976931348623157e308
+    if t == -np.inf:
+        return -1.7976931348623157e308
+    return t
+
+
+@nb.njit(cache=True)
 def _mi_2x2(p11, p10, p01, p00):
-    """The MI of each joint: the sum of p log(p / (a b)) over its four entries, where p > 0, in the
-    entries' order (11, 10, 01, 00), floored at 0; one pass, no temporaries."""
+    """The MI of each joint: the sum of :func:`_mi_term` over its four entries in the entries'
+    order (11, 10, 01, 00), floored at 0; one pass, no temporaries."""
     out = np.empty(p11.size)
     for k in range(p11.size):
         x11, x10, x01, x00 = p11[k], p10[k], p01[k], p00[k]
         pe1, pe0, po1, po0 = x11 + x10, x01 + x00, x11 + x01, x10 + x00
         s = 0.0
-        if x11 > 0:
-            s += x11 * np.log(x11 / (pe1 * po1))
-        if x10 > 0:
-            s += x10 * np.log(x10 / (pe1 * po0))
-        if x01 > 0:
-            s += x01 * np.log(x01 / (pe0 * po1))
-        if x00 > 0:
-            s += x00 * np.log(x00 / (pe0 * po0))
-        out[k] = s if s > 0.0 else 0.0  # (NaN, from entries that are not probabilities, is 0 too)
+        s += _mi_term(x11, pe1, po1)
+        s += _mi_term(x10, pe1, po0)
+        s += _mi_term(x01, pe0, po1)
+        s += _mi_term(x00, pe0, po0)
+        out[k] = s if s > 0.0 else 0.0
     return out
 
 
