@@ -242,3 +242,20 @@ def test_the_grid_floor_of_a_look_is_blocked_by_walls():
     assert xs.min() >= 1.0 - 0.05 and xs.max() < 2.0
     behind = cs.search.camera_floor(grid, (1.0, 1.0, math.pi), cs.world.Camera())
     assert not (floor & behind).any() or (floor & behind).sum() < 5
+
+
+def test_the_grid_floor_agrees_with_the_worlds_ray_cast(house):
+    # what a robot without floor segmentation gets from its map, against the simulator's ray cast
+    # of the camera's view at camera height: most of the fan agrees (the grid's fan stops at low
+    # furniture the camera sees over, so some views agree less)
+    rng = np.random.default_rng(0)
+    lidar, camera = cs.world.Lidar(), cs.world.Camera()
+    overlap = []
+    for _ in range(30):
+        pose = cs.world.sample_free_pose(house, rng)
+        grid = cs.world.empty_grid(house)
+        lidar.update(grid, pose, lidar.scan(house.world, pose))
+        world = cs.world.seen_floor(house.world, pose, camera, grid, np.zeros(grid.shape, bool))
+        mine = cs.search.camera_floor(grid, pose, camera)
+        overlap.append((world & mine).sum() / max((world | mine).sum(), 1))
+    assert np.median(overlap) > 0.75 and np.mean(overlap) > 0.7
