@@ -253,7 +253,9 @@ def grid_from_msg(msg):
         w, h = int(info.width), int(info.height)
         data = np.asarray(msg.data)
         origin = info.origin
-        ox, oy, yaw = float(origin.position.x), float(origin.position.y), yaw_from_quaternion(origin.orientation)
+        # a message-shaped object without an orientation is taken as unrotated
+        q = getattr(origin, "orientation", None)
+        ox, oy, yaw = float(origin.position.x), float(origin.position.y), 0.0 if q is None else yaw_from_quaternion(q)
         res = info.resolution
     except AttributeError as exc:
         raise MapError(f"occupancy grid message: expected nav_msgs/msg/OccupancyGrid fields ({exc})") from None
