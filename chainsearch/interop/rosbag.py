@@ -24,14 +24,14 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from chainsearch._utils import check_output_path
 from chainsearch.exceptions import FormatError, OutputError
 from chainsearch.maps.grid import OccupancyGrid
-from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, seconds, typestore
+from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, typestore
 
 __all__ = ["BagFrame", "SearchBag", "BagWriter", "read_search_bag", "TOPICS"]
 

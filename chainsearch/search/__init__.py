@@ -7,15 +7,9 @@ from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, e
 from chainsearch.search.model_based import ChainGraphSearcher, GreedySearcher, ProbabilityOnlySearcher
 from chainsearch.search.plot import plot_searcher, plot_trial
 from chainsearch.search.options import RobotModel, SearchOptions
-from chainsearch.search.searcher import (
-    Decision,
-    Leg,
-    Searcher,
-    SearcherState,
-    camera_floor,
-    methods,
-    register_method,
-)
+from chainsearch.search.decision import Decision, Leg, SearcherState
+from chainsearch.search.floor import camera_floor
+from chainsearch.search.searcher import Searcher, methods, register_method
 from chainsearch.search.simulation import TrialResult, default_parameters, run_trial
 from chainsearch.search.value import mutual_information_2x2, viewpoint_values
 

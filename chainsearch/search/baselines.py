@@ -13,7 +13,8 @@ from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.model_based import HEADING_STEP
 from chainsearch.search.moves import robot_component, route
-from chainsearch.search.searcher import Decision, Searcher, _leg, register_method, searcher_docstring
+from chainsearch.search.decision import Decision, _leg
+from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
 from chainsearch.world.sensors import Camera, true_grid
 
 __all__ = ["CoverageSearcher", "RandomSearcher", "OracleSearcher", "free_at"]

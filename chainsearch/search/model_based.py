@@ -21,7 +21,8 @@ from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpo
 from chainsearch.search.model import detection_evidence, environment_model
 from chainsearch.search.moves import cross, retrace, robot_component, route, wander
 from chainsearch.search.options import SearchOptions
-from chainsearch.search.searcher import Decision, Searcher, _leg, register_method, searcher_docstring
+from chainsearch.search.decision import Decision, _leg
+from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
 from chainsearch.search.value import view_novelty, viewpoint_values
 
 __all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "keep_to_plan", "HEADING_STEP", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",

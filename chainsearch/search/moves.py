@@ -1,6 +1,6 @@
 """The moves a searcher plans on its node map: a route to a node, and the ways on when nothing is
 worth a move (back out of a pocket, across to another part of the map, to the place farthest from
-every look). Each returns the :class:`~chainsearch.search.searcher.Leg` s to drive, or None."""
+every look). Each returns the :class:`~chainsearch.search.decision.Leg` s to drive, or None."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 import networkx as nx
 import numpy as np
 
-from chainsearch.search.searcher import Leg, _leg
+from chainsearch.search.decision import Leg, _leg
 
 __all__ = ["robot_component", "route", "retrace", "cross", "wander"]
 

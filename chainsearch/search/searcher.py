@@ -13,8 +13,7 @@ from __future__ import annotations
 import inspect
 import math
 import time as _time
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
 from typing import ClassVar
 
 import numpy as np
@@ -23,15 +22,12 @@ from chainsearch._utils import check_random_state, check_registration
 from chainsearch.exceptions import MapError, OptionError, SearchError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.grid import OccupancyGrid
+from chainsearch.search.decision import Decision, SearcherState
+from chainsearch.search.floor import camera_floor
 from chainsearch.search.options import RobotModel, SearchOptions, options_from
 from chainsearch.world.sensors import Camera
 
-__all__ = ["Searcher", "Decision", "Leg", "SearcherState", "register_method", "methods", "camera_floor",
-           "STATUSES", "CONFIRM_FRAMES", "CONFIRM_MISSES"]
-
-
-#: What :attr:`Decision.status` can be.
-STATUSES = ("searching", "found", "exhausted", "timed out")
+__all__ = ["Searcher", "register_method", "methods", "searcher_docstring", "CONFIRM_FRAMES", "CONFIRM_MISSES"]
 
 
 #: Frames after a sighting of the target that must name it too before the searcher reports it ...
@@ -45,160 +41,6 @@ CONFIRM_MISSES = 1
 
 
 _METHODS: dict[str, type] = {}
-
-
-@dataclass(frozen=True)
-class Leg:
-    """One move: drive through ``waypoints`` (metres, map frame) and end facing ``yaw``.
-
-    No waypoints is a turn in place. A robot that follows the legs of a :class:`Decision` in
-    order drives what the searcher planned (the simulator does, with
-    :meth:`chainsearch.world.Robot.move`).
-
-    Parameters
-    ----------
-    waypoints : tuple of (x, y)
-        The points to drive through, the last one the leg's end.
-    yaw : float
-        The heading at the end, radians.
-
-    Examples
-    --------
-    >>> from chainsearch.search import Leg
-    >>> Leg(((1.0, 2.0), (3.0, 2.0)), 0.0).end((0.0, 0.0, 1.0))
-    (3.0, 2.0, 0.0)
-    """
-
-    waypoints: tuple[tuple[float, float], ...]
-    yaw: float
-
-    def end(self, pose) -> tuple[float, float, float]:
-        """The pose the leg ends at, starting from ``pose`` (x, y, yaw).
-
-        Parameters
-        ----------
-        pose : (x, y, yaw)
-            Where the robot starts the leg.
-
-        Returns
-        -------
-        (x, y, yaw)
-            The last waypoint (or ``pose``'s place, for a turn) facing :attr:`yaw`.
-        """
-        x, y = self.waypoints[-1] if self.waypoints else pose[:2]
-        return float(x), float(y), float(self.yaw)
-
-
-def _leg(waypoints, yaw) -> Leg:
-    pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)
-    return Leg(tuple((float(x), float(y)) for x, y in pts), float(yaw))
-
-
-@dataclass(frozen=True)
-class Decision:
-    """What a searcher decided after a frame (:meth:`Searcher.update` returns one).
-
-    Parameters
-    ----------
-    status : {'searching', 'found', 'exhausted', 'timed out'}
-        ``"found"``: a sighting of a target was confirmed; ``"exhausted"``: nothing is left to
-        look at (or the robot's map leaves it nowhere to go, see :attr:`reason`); ``"timed
-        out"``: the searcher's time limit has passed.
-    goal : (x, y, yaw) or None
-        Where to drive next (None once the search has ended). With the goal at the robot's pose,
-        the robot stays and takes another frame (confirming a sighting).
-    legs : tuple of Leg
-        The route to the goal, as the searcher planned it.
-    reason : str
-        Why this goal: ``"plan"``, ``"confirm"``, ``"turn"``, ``"retrace"``, ``"cross"``,
-        ``"wander"``, ``"cover"``, ``"random"``, ``"oracle"``, or the end's cause.
-    plan : tuple of (x, y, yaw)
-        The looks planned from here, the goal first (model-based methods).
-    viewpoint_ids : tuple of str
-        The viewpoints of the current model (model-based methods).
-    viewpoint_poses : (N, 3) ndarray
-        Their poses.
-    probability : (N,) ndarray
-        The target's probability at each viewpoint (for display).
-    value : (N,) ndarray
-        The value of a look from each viewpoint.
-    sighting : int
-        Frames of the current sighting of a target (0 if none).
-    timings : dict
-        Seconds of computing in this update, by phase.
-
-    Examples
-    --------
-    >>> import chainsearch as cs
-    >>> searcher = cs.search.Searcher(target="bed", method="coverage", seed=0)
-    >>> grid = cs.OccupancyGrid(np.zeros((60, 60), dtype=np.int8), 0.05)
-    >>> d = searcher.update(grid, (1.5, 1.5, 0.0), {"bed"}, time_s=0.0)
-    >>> d.status, d.reason, d.goal == (1.5, 1.5, 0.0), d.sighting
-    ('searching', 'confirm', True, 1)
-    """
-
-    status: str
-    goal: tuple[float, float, float] | None
-    legs: tuple[Leg, ...] = ()
-    reason: str = ""
-    plan: tuple[tuple[float, float, float], ...] = ()
-    viewpoint_ids: tuple[str, ...] = ()
-    viewpoint_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
-    probability: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    value: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    sighting: int = 0
-    timings: dict = field(default_factory=dict, repr=False)
-
-
-@dataclass(frozen=True)
-class SearcherState:
-    """What a plot of a search needs (:meth:`Searcher.state`).
-
-    Parameters
-    ----------
-    targets : tuple of str
-        The categories searched for.
-    method : str
-        The searcher's method.
-    grid : OccupancyGrid or None
-        The last grid given.
-    seen : ndarray of bool or None
-        The floor cells the camera has seen, on ``grid``.
-    track : (K, 2) ndarray
-        The places the robot went through.
-    looks : list of ((x, y, yaw), frozenset)
-        Each look's pose and what it reported.
-    node_map : networkx.Graph or None
-        The last node map (model-based methods and coverage).
-    decision : Decision or None
-        The last decision.
-    time_s : float or None
-        The last frame's time.
-    modelled : Decision or None
-        The last decision that carried the model's viewpoints and probabilities (model-based
-        methods).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> import chainsearch as cs
-    >>> s = cs.search.Searcher(target="bed", method="coverage", seed=0)
-    >>> _ = s.update(cs.OccupancyGrid(np.zeros((40, 40), dtype=np.int8), 0.05), (1.0, 1.0, 0.0), {"sofa"}, time_s=0.0)
-    >>> state = s.state()
-    >>> state.track.tolist(), state.looks, state.decision.reason
-    ([[1.0, 1.0]], [((1.0, 1.0, 0.0), frozenset({'sofa'}))], 'turn')
-    """
-
-    targets: tuple[str, ...]
-    method: str
-    grid: OccupancyGrid | None
-    seen: np.ndarray | None
-    track: np.ndarray
-    looks: list
-    node_map: object
-    decision: Decision | None
-    time_s: float | None
-    modelled: Decision | None = None
 
 
 def register_method(name: str, searcher: type, *, overwrite: bool = False) -> None:
@@ -262,66 +104,6 @@ def method_class(method: str) -> type:
         return _METHODS[method]
     except (KeyError, TypeError):
         raise OptionError(f"method: expected one of {methods()}, got {method!r}") from None
-
-
-def camera_floor(grid: OccupancyGrid, pose, camera: Camera, *, rays: int = 46) -> np.ndarray:
-    """The floor cells of ``grid`` in view from ``pose``: a fan of rays over the camera's field of
-    view, each stopped at the first occupied cell, at the grid's edge or at the camera's range.
-
-    What a searcher marks as seen when the robot gives no floor of its own: computed from the
-    robot's map and the camera model alone.
-
-    Parameters
-    ----------
-    grid : OccupancyGrid
-        The robot's map (cells of 65% occupancy or more block the view).
-    pose : (x, y, yaw)
-        The camera's pose in the map frame.
-    camera : Camera
-        Its field of view (``fov``) and range (``range_m``).
-    rays : int
-        Rays in the fan.
-
-    Returns
-    -------
-    (H, W) ndarray of bool
-        The cells inside the fan.
-
-    Examples
-    --------
-    A room 3 m x 3 m with walls, seen from its middle facing +x:
-
-    >>> import numpy as np
-    >>> import chainsearch as cs
-    >>> from chainsearch.search import camera_floor
-    >>> d = np.zeros((60, 60), dtype=np.int8)
-    >>> d[[0, -1], :] = d[:, [0, -1]] = 100
-    >>> floor = camera_floor(cs.OccupancyGrid(d, 0.05), (1.5, 1.5, 0.0), cs.world.Camera())
-    >>> round(float(floor.sum()) * 0.05 ** 2, 2), bool(floor[:, :30].any())
-    (0.84, False)
-    """
-    from skimage.draw import polygon as fill
-
-    x, y, yaw = (float(v) for v in pose)
-    step = grid.resolution / 2
-    n = max(2, int(math.ceil(camera.range_m / step)) + 1)
-    ang = yaw + np.linspace(-camera.fov / 2, camera.fov / 2, rays)
-    d = np.linspace(0.0, camera.range_m, n)
-    pts = np.stack([x + np.cos(ang)[:, None] * d, y + np.sin(ang)[:, None] * d], axis=-1)  # (rays, n, 2)
-    rc = grid.world_to_cell(pts.reshape(-1, 2))
-    inside = grid.contains(rc)
-    blocked = np.ones(len(rc), dtype=bool)
-    blocked[inside] = grid.data[rc[inside, 0], rc[inside, 1]] >= 65
-    blocked = blocked.reshape(rays, n)
-    blocked[:, 0] = False
-    first = np.where(blocked.any(1), blocked.argmax(1), n)
-    reach = d[np.clip(first - 1, 0, n - 1)]
-    ring = np.vstack([[x, y], np.stack([x + np.cos(ang) * reach, y + np.sin(ang) * reach], axis=1)])
-    cells = grid.world_to_cell(ring)
-    mask = np.zeros(grid.shape, dtype=bool)
-    rr, cc = fill(cells[:, 0], cells[:, 1], shape=grid.shape)
-    mask[rr, cc] = True
-    return mask
 
 
 def _finite_pose(pose) -> tuple[float, float, float]:

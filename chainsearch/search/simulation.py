@@ -21,7 +21,7 @@ from chainsearch._utils import check_number, check_random_state
 from chainsearch.exceptions import OptionError, WorldError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.search.options import RobotModel, options_from
-from chainsearch.search.searcher import Searcher, method_class, methods
+from chainsearch.search.searcher import Searcher, method_class
 from chainsearch.world.geometry import BACKENDS
 from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free_pose
 from chainsearch.world.robot import Robot
