@@ -368,7 +368,8 @@ def run(
     from chainsearch.search.options import options_from
     from chainsearch.search.searcher import method_class
     from chainsearch.search.searcher import methods as known
-    from chainsearch.search.simulation import check_time_limit, default_parameters, run_trial
+    from chainsearch.search.searcher import default_parameters
+    from chainsearch.search.simulation import check_time_limit, run_trial
 
     methods = list(methods) if not isinstance(methods, str) else methods
     if isinstance(methods, str) or not methods:

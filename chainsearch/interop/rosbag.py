@@ -31,7 +31,7 @@ from pathlib import Path
 from chainsearch._utils import check_output_path
 from chainsearch.exceptions import FormatError, OutputError
 from chainsearch.maps.grid import OccupancyGrid
-from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, typestore
+from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, stamp, typestore
 
 __all__ = ["BagFrame", "SearchBag", "BagWriter", "read_search_bag", "TOPICS"]
 
@@ -198,8 +198,7 @@ class BagWriter:
         self._write("/search/status", t["std_msgs/msg/String"](data=json.dumps(status)), time_s)
         if decision.goal is not None:
             self._write("/goal_pose", pose_to_msg(decision.goal, time_s=time_s, store=self.store), time_s)
-        header = t["std_msgs/msg/Header"](stamp=pose_to_msg((0, 0, 0), time_s=time_s, store=self.store).header.stamp,
-                                          frame_id="map")
+        header = t["std_msgs/msg/Header"](stamp=stamp(time_s, self.store), frame_id="map")
         poses = [pose_to_msg(p, time_s=time_s, store=self.store) for p in decision.plan]
         self._write("/plan", t["nav_msgs/msg/Path"](header=header, poses=poses), time_s)
 

@@ -9,8 +9,8 @@ from chainsearch.search.plot import plot_searcher, plot_trial
 from chainsearch.search.options import RobotModel, SearchOptions
 from chainsearch.search.decision import Decision, Leg, SearcherState
 from chainsearch.search.floor import camera_floor
-from chainsearch.search.searcher import Searcher, methods, register_method
-from chainsearch.search.simulation import TrialResult, default_parameters, run_trial
+from chainsearch.search.searcher import Searcher, default_parameters, methods, register_method
+from chainsearch.search.simulation import TrialResult, run_trial
 from chainsearch.search.value import mutual_information_2x2, viewpoint_values
 
 __all__ = [

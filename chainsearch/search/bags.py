@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import check_output_path, check_random_state
+from chainsearch._utils import check_output_path
 from chainsearch.exceptions import DataError, MapError, OptionError, OutputError, SearchError
 from chainsearch.interop.rosbag import BagWriter, read_search_bag
 from chainsearch.learning.search_parameters import SearchParameters
@@ -281,7 +281,7 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
     robot = RobotModel(**rec["robot"]) if "robot" in rec else RobotModel()
     if cls.takes_truth:
         raise OptionError(f"method {method!r} knows the house; a bag holds only what the robot sensed")
-    searcher = Searcher(target, params, method, camera=camera, robot=robot, seed=check_random_state(int(seed)),
+    searcher = Searcher(target, params, method, camera=camera, robot=robot, seed=int(seed),
                         options=options, time_limit=time_limit)
     decisions, times, poses, dets = [], [], [], []
     for k, f in enumerate(bag.frames):

@@ -15,6 +15,7 @@ from chainsearch.search.model_based import HEADING_STEP
 from chainsearch.search.moves import robot_component, route
 from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
+from chainsearch.world.robot import move_time
 from chainsearch.world.sensors import Camera, true_grid
 
 __all__ = ["CoverageSearcher", "RandomSearcher", "OracleSearcher", "free_at"]
@@ -197,10 +198,8 @@ class OracleSearcher(Searcher):
         return out
 
     def _move_time(self, pose, pts, yaw) -> float:
-        p = np.vstack([np.asarray(pose[:2])[None], np.asarray(pts, dtype=float).reshape(-1, 2)])
-        length = float(np.sqrt((np.diff(p, axis=0) ** 2).sum(axis=1)).sum())
-        dyaw = abs((yaw - pose[2] + math.pi) % (2 * math.pi) - math.pi)
-        return length / self.robot.linear_speed + dyaw / self.robot.angular_speed
+        return move_time(pose, pts, yaw, linear_speed=self.robot.linear_speed,
+                         angular_speed=self.robot.angular_speed)[0]
 
     def decide(self, grid, pose) -> Decision:
         if not self._ready:

@@ -98,6 +98,34 @@ def methods() -> list[str]:
     return list(_METHODS)
 
 
+def default_parameters() -> SearchParameters:
+    """The shipped default parameters (fitted on the training houses).
+
+    Returns
+    -------
+    SearchParameters
+        The same as ``cs.datasets.default_parameters()``.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.search.default_parameters()
+    <SearchParameters: 7 rooms, 40 categories, 6000 pairs, pseudocount 1>
+    """
+    from chainsearch._datasets import dataset_path
+
+    return SearchParameters.load(dataset_path("params", "default.json"))
+
+
+def check_category(target: str, params: SearchParameters) -> None:
+    """Raise :class:`OptionError` unless ``target`` is a category of ``params`` (what a method
+    that models the house needs of its targets)."""
+    if target not in params.categories:
+        shown = ", ".join(repr(c) for c in params.categories[:3])
+        raise OptionError(f"target {target!r} is not a category of the parameters "
+                          f"({len(params.categories)} categories, e.g. {shown})")
+
+
 def method_class(method: str) -> type:
     """The registered :class:`Searcher` subclass of ``method``, or an :class:`OptionError`."""
     try:
@@ -205,10 +233,7 @@ class Searcher:
             method_class(method)  # an unknown name is an OptionError
             raise OptionError(f"method: {type(self).__name__} is not method {method!r}")
         self.method = method
-        if params is None:
-            from chainsearch._datasets import dataset_path
-
-            params = SearchParameters.load(dataset_path("params", "default.json"))
+        params = params if params is not None else default_parameters()
         if not isinstance(params, SearchParameters):
             raise OptionError(f"params: expected SearchParameters, got {type(params).__name__}")
         self.params = params
@@ -217,11 +242,9 @@ class Searcher:
             raise OptionError(f"target: expected an object category or a sequence of them, got {target!r}")
         if self.model_based:
             for t in targets:
-                if t not in params.categories:
-                    shown = ", ".join(repr(c) for c in params.categories[:3])
-                    raise OptionError(f"target {t!r} is not a category of the parameters "
-                                      f"({len(params.categories)} categories, e.g. {shown})")
+                check_category(t, params)
         self.targets = targets
+        self._known = frozenset(params.categories) | frozenset(targets)  # what a frame may name
         self.camera = camera if camera is not None else Camera()
         if not isinstance(self.camera, Camera):
             raise OptionError(f"camera: expected a chainsearch.world.Camera, got {type(self.camera).__name__}")
@@ -311,9 +334,8 @@ class Searcher:
                 given = names = list(detections)
             except TypeError:
                 raise SearchError(f"detections: expected a set of category names, got {detections!r}") from None
-        known = set(self.params.categories) | set(self.targets)
         for c in given:
-            if not isinstance(c, str) or c not in known:
+            if not isinstance(c, str) or c not in self._known:
                 raise SearchError(f"detections: {c!r} is not a category of the parameters "
                                   f"({len(self.params.categories)} categories) nor a target")
         return frozenset(names)

@@ -18,16 +18,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chainsearch._utils import check_number, check_random_state
-from chainsearch.exceptions import OptionError, WorldError
+from chainsearch.exceptions import WorldError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.search.options import RobotModel, options_from
-from chainsearch.search.searcher import Searcher, method_class
+from chainsearch.search.searcher import Searcher, check_category, default_parameters, method_class
 from chainsearch.world.geometry import BACKENDS
 from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free_pose
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
 
-__all__ = ["TrialResult", "run_trial", "simulate", "Simulated", "check_trial", "check_time_limit", "check_start", "default_parameters",
+__all__ = ["TrialResult", "run_trial", "simulate", "Simulated", "check_trial", "check_time_limit", "check_start",
            "MODEL_BASED"]
 
 
@@ -99,25 +99,6 @@ class TrialResult:
     stopped: str = ""  # "reported", "time limit", "exhausted" (the method gave up) or "boxed in: ..."
 
 
-def default_parameters() -> SearchParameters:
-    """The shipped default parameters (fitted on the training houses).
-
-    Returns
-    -------
-    SearchParameters
-        The same as ``cs.datasets.default_parameters()``.
-
-    Examples
-    --------
-    >>> import chainsearch as cs
-    >>> cs.search.default_parameters()
-    <SearchParameters: 7 rooms, 40 categories, 6000 pairs, pseudocount 1>
-    """
-    from chainsearch._datasets import dataset_path
-
-    return SearchParameters.load(dataset_path("params", "default.json"))
-
-
 #: The built-in methods that model the house with the parameters: their target must be one of its
 #: categories (a registered searcher says so with its ``model_based``).
 MODEL_BASED = ("chain-graph", "probability-only", "greedy")
@@ -171,10 +152,8 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     if not isinstance(target, str) or not target:
         raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
     params = params if params is not None else default_parameters()
-    if cls.model_based and target not in params.categories:
-        shown = ", ".join(repr(c) for c in params.categories[:3])
-        raise OptionError(f"target {target!r} is not a category of the parameters "
-                          f"({len(params.categories)} categories, e.g. {shown})")
+    if cls.model_based:
+        check_category(target, params)
     if start is not None:
         check_start(house, start, clearance=clearance)
     return params

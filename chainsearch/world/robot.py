@@ -19,6 +19,19 @@ def _turn(a: float, b: float) -> float:
     return abs((b - a + math.pi) % (2 * math.pi) - math.pi)
 
 
+def move_time(pose, waypoints, yaw: float, *, linear_speed: float, angular_speed: float) -> tuple[float, float]:
+    """(seconds, metres) to drive from ``pose`` through ``waypoints`` ((k, 2) metres) and end
+    facing ``yaw``: the path length at ``linear_speed`` plus the heading change at
+    ``angular_speed`` (the paper's motion model; :meth:`Robot.move_time` and the oracle's plans).
+
+    >>> move_time((1.0, 2.5, 0.0), [(3.0, 2.5)], math.radians(45), linear_speed=1.0, angular_speed=math.radians(45))
+    (3.0, 2.0)
+    """
+    pts = np.vstack([np.asarray(pose[:2], dtype=float)[None], np.asarray(waypoints, dtype=float).reshape(-1, 2)])
+    length = float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
+    return length / linear_speed + _turn(pose[2], yaw) / angular_speed, length
+
+
 @dataclass
 class Robot:
     """A differential-drive robot in the plane.
@@ -77,9 +90,7 @@ class Robot:
         As in the paper, the path length at the linear speed plus the heading change at the
         angular speed.
         """
-        pts = np.vstack([np.asarray(self.pose[:2])[None], np.asarray(waypoints, dtype=float).reshape(-1, 2)])
-        length = float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
-        return length / self.linear_speed + _turn(self.pose[2], yaw) / self.angular_speed, length
+        return move_time(self.pose, waypoints, yaw, linear_speed=self.linear_speed, angular_speed=self.angular_speed)
 
     def move(self, waypoints, yaw: float, *, is_free=None) -> float:
         """Drive through ``waypoints`` to face ``yaw``; returns the seconds it took.
