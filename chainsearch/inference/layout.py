@@ -13,7 +13,7 @@ import numpy as np
 
 from chainsearch.model.chain_graph import ChainGraph
 
-__all__ = ["Flat", "finish", "scaled_exp"]
+__all__ = ["Flat", "finish", "lay_out", "scaled_exp"]
 
 def scaled_exp(log_table: np.ndarray, axis: int = -1) -> np.ndarray:
     peak = log_table.max(axis=axis, keepdims=True, initial=-np.inf)
@@ -90,8 +90,21 @@ def finish(g: ChainGraph, flat: Flat, ev_kept: Mapping[str, int]) -> dict[str, A
                 hit = (table, np.log(np.transpose(table, perm)))
                 logs[(id(table), perm)] = hit
             high_merged[key] = high_merged[key] + hit[1] if key in high_merged else hit[1]
+    return lay_out(cards, unary, pair_lo, pair_hi, pair_tab, pair_logs, high_merged, impossible)
+
+
+def lay_out(cards: np.ndarray, unary: np.ndarray, pair_lo, pair_hi, pair_tab, pair_logs: list[np.ndarray],
+            high_merged: Mapping[tuple[int, ...], np.ndarray], impossible: str = "") -> dict[str, Any]:
+    """The flat arrays and the colouring from the kept factors, sorted by kind: ``unary`` (K, P)
+    log terms; the pairwise factors as kept slots ``pair_lo < pair_hi`` with ``pair_tab`` indexing
+    ``pair_logs`` (log tables laid out (card_lo, card_hi)), in factor order; the factors over three
+    or more variables as log tables by sorted scope (``high_merged``). ``finish`` sorts a model's
+    factors into these; a model built from arrays can give them directly."""
+    K = len(cards)
+    kp = unary.shape[1]
+    pair_logs = list(pair_logs)
     # Merge the pairwise factors by scope, keeping the order in which each scope first came.
-    lo, hi, tab = (np.array(x, dtype=np.int64) for x in (pair_lo, pair_hi, pair_tab))
+    lo, hi, tab = (np.asarray(x, dtype=np.int64) for x in (pair_lo, pair_hi, pair_tab))
     codes = lo * max(K, 1) + hi
     _, first, inverse = np.unique(codes, return_index=True, return_inverse=True)
     by_first = np.argsort(first, kind="stable")
@@ -123,27 +136,27 @@ def finish(g: ChainGraph, flat: Flat, ev_kept: Mapping[str, int]) -> dict[str, A
         pair_off = np.empty(owner.size, dtype=np.int64)
         pair_off[order] = starts
         pair_log = np.full(int(sizes.sum()), -np.inf)
+        pair_lin = np.zeros(pair_log.size)
         n_pairs = len(keys)
         shape_code = cards[keys[:, 0]] * (int(cards.max()) + 1) + cards[keys[:, 1]]
         for code in np.unique(shape_code):
             m = np.flatnonzero(shape_code == code)
             ca, cb = int(cards[keys[m[0], 0]]), int(cards[keys[m[0], 1]])
             used, local = np.unique(key_tab[m], return_inverse=True)
-            stack = np.stack([pair_logs[t] for t in used])[local.reshape(-1)]  # (M, ca, cb)
+            stack = np.stack([pair_logs[t] for t in used])  # (U, ca, cb): each table once
             for blocks, inc, n_rows, width in ((np.transpose(stack, (0, 2, 1)), m, cb, ca), (stack, m + n_pairs, ca, cb)):
-                padded = np.full((len(m), n_rows, kp), -np.inf)
+                padded = np.full((len(used), n_rows, kp), -np.inf)
                 padded[:, :, :width] = blocks
+                padded = padded.reshape(len(used), -1)
+                # the linear block, scaled to a maximum of 1
+                peak = padded.max(axis=1, keepdims=True)
+                lin = np.exp(padded - np.where(np.isfinite(peak), peak, 0.0))
                 flat_index = pair_off[inc][:, None] + np.arange(n_rows * kp)[None, :]
-                pair_log[flat_index] = padded.reshape(len(m), -1)
+                pair_log[flat_index] = padded[local.reshape(-1)]
+                pair_lin[flat_index] = lin[local.reshape(-1)]
         pair_var = other[order]
         pair_off = pair_off[order]
         pair_ptr = np.concatenate([[0], np.cumsum(np.bincount(owner, minlength=K))]).astype(np.int64)
-        # linear blocks, each scaled to a maximum of 1
-        block_id = np.repeat(np.arange(owner.size), sizes)
-        peak = np.full(owner.size, -np.inf)
-        np.maximum.at(peak, block_id, pair_log)
-        peak = np.where(np.isfinite(peak), peak, 0.0)
-        pair_lin = np.exp(pair_log - peak[block_id])
     else:
         pair_ptr = np.zeros(K + 1, dtype=np.int64)
         pair_var = np.zeros(0, dtype=np.int64)

@@ -370,9 +370,11 @@ def sample(
 
     Parameters
     ----------
-    g : ChainGraph
+    g : ChainGraph or CompiledModel
+        The model, or one compiled already (:func:`~chainsearch.inference.compile_model`,
+        :func:`~chainsearch.inference.pairwise.compile_pairwise`), which is sampled as it is.
     evidence : dict, optional
-        ``{variable: state label}``; applied by reducing factors.
+        ``{variable: state label}``; applied by reducing factors (a compiled model has its own).
     sampler : str
         A name from :func:`samplers` (``"gibbs"``, ``"suwa-todo"``, ``"metropolis"``, ...).
     n_samples, n_chains, burn_in, thin : int
@@ -423,7 +425,13 @@ def sample(
     thin = _check_positive("thin", thin, 1)
     rng = check_random_state(seed)
     t0 = time.perf_counter()
-    model = compile_model(g, evidence)
+    if isinstance(g, CompiledModel):
+        if evidence:
+            raise EvidenceError("evidence: a compiled model carries its evidence; compile it with the evidence "
+                                f"instead, got {dict(evidence)!r:.120}")
+        model = g
+    else:
+        model = compile_model(g, evidence)
     if model.impossible:
         raise EvidenceError(f"evidence {dict(evidence or {})!r:.200}: it has probability zero under the model "
                             f"({model.impossible})")

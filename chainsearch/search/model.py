@@ -33,13 +33,15 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from chainsearch.exceptions import ModelError
+from chainsearch.inference.compile import CompiledModel
+from chainsearch.inference.pairwise import compile_pairwise
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.model.chain_graph import ChainGraph
 from chainsearch.model.document import build_model
 
 __all__ = [
     "ENVIRONMENT_TEMPLATE", "environment_model", "environment_inputs", "pairwise_table", "detection_evidence",
-    "look_likelihood",
+    "look_likelihood", "compiled_environment",
 ]
 
 #: The template document; index sets and tables are filled in per node map.
@@ -168,13 +170,91 @@ def environment_model(
     >>> bool(np.allclose(a, b))
     True
     """
-    n = len(viewpoint_ids)
-    for link in links:
-        if len(link) != 2 or not all(isinstance(k, (int, np.integer)) and 0 <= k < n for k in link):
-            raise ModelError(f"links: expected pairs of viewpoint indices in 0..{n - 1}, got {tuple(link)!r}")
+    _check_links(links, len(viewpoint_ids))
     index, tables = environment_inputs(viewpoint_ids, links, params, target=target, observed=observed,
                                        detections=detections, pairwise=pairwise, strength=strength)
     return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
+
+
+def _check_links(links, n: int) -> np.ndarray:
+    """The links as a (P, 2) array of viewpoint indices, checked."""
+    try:
+        a = np.asarray(links)
+    except ValueError:
+        a = np.asarray(links, dtype=object)
+    if a.size == 0 and not any(len(link) for link in links):
+        return np.zeros((0, 2), dtype=np.int64)
+    good = a.ndim == 2 and a.shape[1] == 2 and np.issubdtype(a.dtype, np.integer) \
+        and bool(((a >= 0) & (a < n)).all()) and not (a[:, 0] == a[:, 1]).any()
+    if not good:
+        for link in links:  # name the first bad one
+            if len(link) != 2 or not all(isinstance(k, (int, np.integer)) and 0 <= k < n for k in link) \
+                    or link[0] == link[1]:
+                raise ModelError(f"links: expected pairs of two viewpoint indices in 0..{n - 1}, got {tuple(link)!r}")
+        raise ModelError(f"links: expected pairs of two viewpoint indices in 0..{n - 1}, got {links!r:.80}")
+    return a.astype(np.int64)
+
+
+def compiled_environment(
+    viewpoint_ids: Sequence[str],
+    links: Sequence[tuple[int, int]],
+    params: SearchParameters,
+    *,
+    target: str,
+    detections: Mapping[str, Iterable[str]],
+    pairwise: str = "ratio",
+    strength: float = 1.0,
+) -> CompiledModel:
+    """``compile_model(environment_model(..., detections=detections))``, made from arrays.
+
+    The same compiled model, array for array (so the same seed gives the same draws), without
+    the chain graph: :func:`~chainsearch.inference.pairwise.compile_pairwise` lays it out in
+    vectorised steps. The searcher compiles its model this way at every decision.
+
+    Parameters
+    ----------
+    viewpoint_ids, links, params, target, detections, pairwise, strength
+        As for :func:`environment_model` (the looks given as ``detections``).
+
+    Returns
+    -------
+    CompiledModel
+        For ``cs.sample``.
+
+    Raises
+    ------
+    ModelError
+        As :func:`environment_model`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> from chainsearch.search import default_parameters
+    >>> params = default_parameters()
+    >>> ids, links, looks = ["a#0", "a#1", "b#0"], [(0, 1), (1, 2)], {"a#0": {"toilet"}}
+    >>> m = compiled_environment(ids, links, params, target="towel", detections=looks)
+    >>> g = environment_model(ids, links, params, target="towel", detections=looks)
+    >>> a = cs.sample(m, n_samples=200, seed=1).marginals()["E[towel,b#0]"]
+    >>> b = cs.sample(g, n_samples=200, seed=1).marginals()["E[towel,b#0]"]
+    >>> bool(np.array_equal(a, b))
+    True
+    """
+    pairs = _check_links(links, len(viewpoint_ids))
+    index, tables = environment_inputs(viewpoint_ids, (), params, target=target, detections=detections,
+                                       pairwise=pairwise, strength=strength)
+    ids = index["viewpoints"]
+    at = {v: i for i, v in enumerate(ids)}
+    looked = [at[v] for v in index["looked"]]
+    unseen = [at[v] for v in index["unobserved"]]
+    R = len(params.rooms)
+    return compile_pairwise(
+        [f"V[{v}]" for v in ids], np.full(len(ids), R, dtype=np.int64),
+        unary=[(np.arange(len(ids)), tables["room_prior"]),
+               (looked, np.array([tables[f"look[{v}]"] for v in index["looked"]]).reshape(-1, R))],
+        pairs=pairs, pair_tables=[tables["room_pair"]],
+        leaves=[f"E[{target},{v}]" for v in index["unobserved"]], leaf_parents=unseen,
+        leaf_cpds=tables[f"E|V[{target}]"])
 
 
 def environment_inputs(

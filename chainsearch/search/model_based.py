@@ -18,7 +18,7 @@ from chainsearch.exceptions import MapError
 from chainsearch.inference.sampling import sample
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
-from chainsearch.search.model import detection_evidence, environment_model
+from chainsearch.search.model import compiled_environment, detection_evidence, environment_model
 from chainsearch.search.moves import cross, retrace, robot_component, route, wander
 from chainsearch.search.options import SearchOptions
 from chainsearch.search.decision import Decision, _leg
@@ -165,11 +165,14 @@ class ChainGraphSearcher(Searcher):
         # builds the E/O form instead
         as_variables = o.evidence == "variables"
         target = self.targets[0] if len(self.targets) == 1 else self.targets
-        g = environment_model(vp.ids, links, self.params, target=self.targets[0],
-                              observed=list(obs) if as_variables else (),
-                              detections=None if as_variables else obs,
-                              pairwise=o.pairwise, strength=o.strength)
-        ev = detection_evidence(obs, self.params.categories) if as_variables else {}
+        if as_variables:
+            g = environment_model(vp.ids, links, self.params, target=self.targets[0], observed=list(obs),
+                                  pairwise=o.pairwise, strength=o.strength)
+            ev = detection_evidence(obs, self.params.categories)
+        else:  # the same compiled model as compile_model(environment_model(...)), from arrays
+            g = compiled_environment(vp.ids, links, self.params, target=self.targets[0], detections=obs,
+                                     pairwise=o.pairwise, strength=o.strength)
+            ev = None
         t = self.lap(timings, "model", t)
         # with ``persist``, the chains go on from the last replan's final states (by variable
         # name: the viewpoints that are still there keep their rooms)

@@ -70,3 +70,26 @@ def test_an_unknown_evidence_form_is_named():
     with pytest.raises(cs.ChainsearchError, match="option evidence"):
         cs.search.run_trial(generate_house(0, seed=21), target="mug", method="chain-graph", evidence="pixels",
                             time_limit=5)
+
+
+def test_the_searchers_compiled_model_is_compile_models_at_every_decision_of_a_search(monkeypatch):
+    """The searcher compiles its model from arrays (compiled_environment); over the decisions of
+    a real search, each one equals compile_model(environment_model(...)) of the same inputs."""
+    from chainsearch.search import model_based
+    from chainsearch.search.model import compiled_environment
+    from tests.inference.test_pairwise import assert_same_compiled
+
+    calls = []
+
+    def spy(*args, **kwargs):
+        calls.append((args, kwargs))
+        return compiled_environment(*args, **kwargs)
+
+    monkeypatch.setattr(model_based, "compiled_environment", spy)
+    house = generate_house(1, seed=5)
+    result = cs.search.run_trial(house, target="towel", method="chain-graph", seed=2, time_limit=120)
+    assert len(calls) >= 5 and any(kw["detections"] for _, kw in calls)
+    for args, kwargs in calls[:: max(1, len(calls) // 6)]:
+        g = environment_model(*args, **kwargs)
+        assert_same_compiled(cs.inference.compile_model(g), compiled_environment(*args, **kwargs))
+    assert result.found or result.time_s >= 120
