@@ -9,6 +9,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from chainsearch.model.chain_graph import ChainGraph
@@ -135,10 +136,26 @@ def lay_out(cards: np.ndarray, unary: np.ndarray, pair_lo, pair_hi, pair_tab, pa
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
         pair_off = np.empty(owner.size, dtype=np.int64)
         pair_off[order] = starts
-        pair_log = np.full(int(sizes.sum()), -np.inf)
-        pair_lin = np.zeros(pair_log.size)
         n_pairs = len(keys)
         shape_code = cards[keys[:, 0]] * (int(cards.max()) + 1) + cards[keys[:, 1]]
+        if (cards == cards[0]).all():
+            # one number of states (the common case): every block is one of the distinct
+            # tables in one of its two orientations, and the layout is one gather
+            used, local = np.unique(key_tab, return_inverse=True)
+            stack = np.stack([pair_logs[t] for t in used])  # (U, c, c)
+            padded = np.full((2, len(used), cards[0], kp), -np.inf)
+            padded[0, :, :, : cards[0]] = np.transpose(stack, (0, 2, 1))  # the lower variable's blocks
+            padded[1, :, :, : cards[0]] = stack
+            padded = padded.reshape(2 * len(used), -1)
+            peak = padded.max(axis=1, keepdims=True)
+            lin = np.exp(padded - np.where(np.isfinite(peak), peak, 0.0))
+            block = np.concatenate([local.reshape(-1), local.reshape(-1) + len(used)])[order]
+            pair_log = padded[block].reshape(-1)
+            pair_lin = lin[block].reshape(-1)
+            shape_code = shape_code[:0]
+        else:
+            pair_log = np.full(int(sizes.sum()), -np.inf)
+            pair_lin = np.zeros(pair_log.size)
         for code in np.unique(shape_code):
             m = np.flatnonzero(shape_code == code)
             ca, cb = int(cards[keys[m[0], 0]]), int(cards[keys[m[0], 1]])
@@ -214,19 +231,30 @@ def _greedy_colouring(n: int, pairs: np.ndarray, scopes: list[tuple[int, ...]]) 
     for key in scopes:
         edges.append(np.array([(a, b) for i, a in enumerate(key) for b in key[i + 1 :]], dtype=np.int64))
     e = np.concatenate(edges)
-    e = np.unique(np.sort(e, axis=1), axis=0) if len(e) else e
+    if len(e):  # each edge once, lower end first, in lexicographic order
+        codes = np.unique(np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1]))
+        e = np.stack(np.divmod(codes, n), axis=1)
     both = np.concatenate([e, e[:, ::-1]])
-    both = both[np.lexsort((both[:, 1], both[:, 0]))]
-    ptr = np.concatenate([[0], np.cumsum(np.bincount(both[:, 0], minlength=n))])
-    nbr = both[:, 1].tolist()
+    both = both[np.argsort(both[:, 0] * n + both[:, 1], kind="stable")]
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(both[:, 0], minlength=n))]).astype(np.int64)
     degree = np.diff(ptr)
-    colour = [-1] * n
-    ptr_l = ptr.tolist()
-    for u in np.argsort(-degree, kind="stable").tolist():
-        taken = {colour[v] for v in nbr[ptr_l[u] : ptr_l[u + 1]]}
+    col = _colour(ptr, np.ascontiguousarray(both[:, 1], dtype=np.int64), np.argsort(-degree, kind="stable"))
+    return [np.flatnonzero(col == c) for c in range(int(col.max()) + 1)]
+
+
+@nb.njit(cache=True)
+def _colour(ptr, nbr, order):  # pragma: no cover - compiled
+    """Each variable in ``order`` takes the least colour none of its neighbours has."""
+    n = ptr.size - 1
+    colour = np.full(n, -1, dtype=np.int64)
+    taken = np.full(n + 1, -1, dtype=np.int64)  # taken[c] == u: colour c is a neighbour's of u
+    for u in order:
+        for k in range(ptr[u], ptr[u + 1]):
+            c = colour[nbr[k]]
+            if c >= 0:
+                taken[c] = u
         c = 0
-        while c in taken:
+        while taken[c] == u:
             c += 1
         colour[u] = c
-    col = np.array(colour, dtype=np.int64)
-    return [np.flatnonzero(col == c) for c in range(int(col.max()) + 1)]
+    return colour

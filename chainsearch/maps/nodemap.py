@@ -273,7 +273,12 @@ def build_node_map(
         )
     rank = {int(r): i for i, r in enumerate(keep[np.argsort(-areas[keep - 1], kind="stable")])}
     mask = np.isin(regions, keep)
-    skel = skeletonize(mask, method=method).astype(bool)
+    # thinning only ever removes mask pixels and looks at their 3x3 neighbours, so the mask's own
+    # bounding box (with a margin of background) gives the same skeleton, sooner
+    rr, cc = np.nonzero(mask)
+    box = (slice(max(0, int(rr.min()) - 2), int(rr.max()) + 3), slice(max(0, int(cc.min()) - 2), int(cc.max()) + 3))
+    skel = np.zeros(mask.shape, dtype=bool)
+    skel[box] = skeletonize(mask[box], method=method)
     min_spur_px = max(2.0, (2 * robot_radius if min_spur is None else min_spur) / res)
 
     g, pix = _trace(skel)
