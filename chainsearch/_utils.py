@@ -11,6 +11,7 @@ from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 __all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
@@ -238,3 +239,22 @@ def check_registration(registry: dict, name, entry, *, what: str, overwrite: boo
         raise OptionError(f"{what} {name!r}: expected a callable, got {type(entry).__name__}")
     if name in registry and not overwrite:
         raise OptionError(f"{what} {name!r} is already registered; pass overwrite=True to replace it")
+
+
+@nb.njit(cache=True)
+def ordered_dot(a, b):  # pragma: no cover - compiled
+    """``a @ b`` for 2-D float arrays, each entry summed in index order.
+
+    BLAS sums in an order of its own that depends on the CPU it runs on; where a result feeds a
+    decision (the searcher's values, the look likelihoods), this keeps the bits the same on any
+    machine. Meant for small inner dimensions.
+    """
+    n, k = a.shape
+    out = np.zeros((n, b.shape[1]))
+    for i in range(n):
+        for j in range(b.shape[1]):
+            acc = 0.0
+            for r in range(k):
+                acc += a[i, r] * b[r, j]
+            out[i, j] = acc
+    return out

@@ -225,7 +225,8 @@ class SampleResult:
             est = tables[:, 0].copy()  # no anchor: the posterior sits in row 0
             has = anchors >= 0
             if has.any():
-                est[has] = np.einsum("nk,nkc->nc", freq[anchors[has]], tables[has, :kc])
+                # summed over the anchor's states in order (an einsum may sum in a CPU's own order)
+                est[has] = (freq[anchors[has]][:, :, None] * tables[has, :kc]).sum(axis=1)
             ab_est = dict(zip(wanted, est))
         out = {}
         for v in names:

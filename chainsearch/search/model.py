@@ -32,6 +32,7 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
+from chainsearch._utils import ordered_dot
 from chainsearch.exceptions import ModelError
 from chainsearch.inference.compile import CompiledModel
 from chainsearch.inference.pairwise import compile_pairwise
@@ -329,7 +330,9 @@ def look_likelihood(detections: Sequence[Iterable[str]], params: SearchParameter
     p, det = params.object_given_room, params.detection
     g = (1 - p) * det[0, 1] + p * det[1, 1]  # (R, C): P(O_c = 1 | r)
     with np.errstate(divide="ignore"):
-        log_lik = seen @ np.log(g).T + (1 - seen) @ np.log1p(-g).T  # (L, R)
+        # summed in a fixed order (not by BLAS), so that the bits are the same on any CPU
+        log_lik = ordered_dot(seen, np.ascontiguousarray(np.log(g).T)) \
+            + ordered_dot(1 - seen, np.ascontiguousarray(np.log1p(-g).T))  # (L, R)
     return np.exp(log_lik - log_lik.max(axis=1, keepdims=True))
 
 

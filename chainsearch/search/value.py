@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from chainsearch._utils import ordered_dot
 from chainsearch.exceptions import MapError
 from chainsearch.learning.search_parameters import SearchParameters
 
@@ -84,6 +85,48 @@ def _mi_2x2(p11, p10, p01, p00):
     return out
 
 
+@nb.njit(cache=True, nogil=True)
+def _cross_mi(draws, pairs, q, g, R):  # pragma: no cover - compiled
+    """For each pair ``(v, i)``: the sum over categories ``c`` of the MI between the target's
+    ``E`` at ``v`` and ``O_c`` at ``i``, from the rooms' joint frequencies in the draws (S, N).
+    One pass per pair, in a fixed order of operations (no BLAS: the same bits on any CPU)."""
+    S = draws.shape[0]
+    P = pairs.shape[0]
+    C = g.shape[1]
+    out = np.zeros(P)
+    J = np.zeros((R, R))
+    a = np.zeros(R)
+    b = np.zeros(R)
+    for k in range(P):
+        J[:, :] = 0.0
+        v, i = pairs[k, 0], pairs[k, 1]
+        for s in range(S):
+            J[draws[s, v], draws[s, i]] += 1.0
+        pEv = 0.0
+        for s_ in range(R):
+            a[s_] = 0.0
+            b[s_] = 0.0
+            for r in range(R):
+                f = J[r, s_] / S
+                a[s_] += q[r] * f  # P(E_t,v = 1, V_i = s)
+                b[s_] += f  # P(V_i = s)
+            pEv += a[s_]
+        total = 0.0
+        for c in range(C):
+            p11 = 0.0
+            pOi = 0.0
+            for s_ in range(R):
+                p11 += a[s_] * g[s_, c]
+                pOi += b[s_] * g[s_, c]
+            x10, x01 = pEv - p11, pOi - p11
+            x00 = 1.0 - pEv - pOi + p11
+            pe1, pe0, po1, po0 = p11 + x10, x01 + x00, p11 + x01, x10 + x00
+            m = _mi_term(p11, pe1, po1) + _mi_term(x10, pe1, po0) + _mi_term(x01, pe0, po1) + _mi_term(x00, pe0, po0)
+            total += m if m > 0.0 else 0.0
+        out[k] = total
+    return out
+
+
 @nb.njit(cache=True)
 def _room_counts(draws, R):
     """``m[i, r]``: how many of the draws (S, N) have viewpoint ``i`` in room ``r``."""
@@ -93,19 +136,6 @@ def _room_counts(draws, R):
         for i in range(N):
             m[i, draws[s, i]] += 1.0
     return m
-
-
-@nb.njit(cache=True)
-def _pair_counts(draws, pairs, R):
-    """``J[p, r, s]``: how many of the draws (S, N) have ``pairs[p, 0]`` in room ``r`` and
-    ``pairs[p, 1]`` in room ``s``."""
-    S = draws.shape[0]
-    P = pairs.shape[0]
-    J = np.zeros((P, R, R))
-    for s in range(S):
-        for k in range(P):
-            J[k, draws[s, pairs[k, 0]], draws[s, pairs[k, 1]]] += 1.0
-    return J
 
 
 def viewpoint_values(
@@ -170,7 +200,7 @@ def viewpoint_values(
         idx = [params.categories.index(t) for t in targets]
         q_any = 1.0 - np.prod(1.0 - params.object_given_room[:, idx], axis=1)  # P(any target | room)
         m = _room_counts(draws, len(params.rooms)) / max(draws.shape[0], 1)
-        p_target[~seen] = (m @ q_any)[~seen]
+        p_target[~seen] = ordered_dot(m, q_any[:, None])[~seen, 0]
     else:
         # the target's E at the viewpoints not looked from (a model built with ``detections=`` has
         # none at the others)
@@ -197,10 +227,11 @@ def _mutual_information(draws, links, params: SearchParameters, t: int, seen) ->
     g = (1 - pe) * det[0, 1] + pe * det[1, 1]  # P(O_c = 1 | r)
     m = _room_counts(draws, R) / S  # (N, R)
     # same viewpoint: E_t and O_c share V (and, for c = t, E itself)
-    p11 = (m * q) @ g  # (N, C)
+    gc = np.ascontiguousarray(g)
+    p11 = ordered_dot(m * q, gc)  # (N, C)
     p11[:, t] = (m * q).sum(1) * det[1, 1]
     pE = (m * q).sum(1, keepdims=True)
-    pO = m @ g
+    pO = ordered_dot(m, gc)
     pO[:, t] = pE[:, 0] * det[1, 1] + (1 - pE[:, 0]) * det[0, 1]
     same = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
     mi += same
@@ -209,12 +240,7 @@ def _mutual_information(draws, links, params: SearchParameters, t: int, seen) ->
         both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
         # a look site already looked from has value 0 whatever its MI: skip its pairs
         both = both[~seen[both[:, 1]]]
-        J = _pair_counts(draws, both, R) / S  # (P, R, R) joint room frequencies
-        a = np.einsum("r,prs->ps", q, J)  # P(E_t,v = 1, V_i = s)
-        p11 = a @ g  # (P, C)
-        pEv = a.sum(1, keepdims=True)
-        pOi = J.sum(1) @ g
-        cross = mutual_information_2x2(p11, pEv - p11, pOi - p11, 1 - pEv - pOi + p11).sum(1)
+        cross = _cross_mi(draws, np.ascontiguousarray(both), q, gc, R)
         np.add.at(mi, both[:, 1], cross)
     return mi / (n * len(params.categories))
 

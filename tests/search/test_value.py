@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import chainsearch as cs
 from chainsearch.maps import OccupancyGrid
-from chainsearch.search.value import _pair_counts, _room_counts, mutual_information_2x2, view_novelty
+from chainsearch.search.value import _cross_mi, _room_counts, mutual_information_2x2, view_novelty
 
 
 def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7, unknown="count"):
@@ -118,13 +118,28 @@ def test_mutual_information_in_place_is_the_plain_form_bit_for_bit(seed, zeros):
     assert (mutual_information_2x2(*args) >= 0).all()
 
 
-def test_room_and_pair_counts_are_the_bincounts():
+def test_room_counts_are_the_bincounts():
     rng = np.random.default_rng(4)
     R, draws = 5, rng.integers(0, 5, size=(40, 9))
-    pairs = rng.integers(0, 9, size=(13, 2))
     want_m = np.stack([np.bincount(draws[:, i], minlength=R) for i in range(9)])
-    codes = draws[:, pairs[:, 0]] * R + draws[:, pairs[:, 1]] + np.arange(len(pairs)) * R * R
-    want_j = np.bincount(codes.ravel(), minlength=len(pairs) * R * R).reshape(len(pairs), R, R)
     np.testing.assert_array_equal(_room_counts(draws, R), want_m)
-    np.testing.assert_array_equal(_pair_counts(draws, pairs, R), want_j)
-    assert _pair_counts(draws, pairs[:0], R).shape == (0, R, R)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_compiled_cross_term_is_the_mutual_information_of_the_pairs_joint_frequencies(seed):
+    """_cross_mi, one pass per pair, against the joint room frequencies written out in numpy."""
+    rng = np.random.default_rng(seed)
+    R, C, S, N = 4, 6, int(rng.integers(1, 60)), 7
+    draws = rng.integers(0, R, size=(S, N))
+    pairs = rng.integers(0, N, size=(int(rng.integers(0, 12)), 2))
+    pe = rng.random((R, C))
+    q, g = pe[:, 0], (1 - pe) * 0.05 + pe * 0.8
+    codes = draws[:, pairs[:, 0]] * R + draws[:, pairs[:, 1]] + np.arange(len(pairs)) * R * R
+    J = np.bincount(codes.ravel(), minlength=len(pairs) * R * R).reshape(len(pairs), R, R) / S
+    a = np.einsum("r,prs->ps", q, J)
+    p11, pE, pO = a @ g, a.sum(1, keepdims=True), J.sum(1) @ g
+    want = mutual_information_2x2(p11, pE - p11, pO - p11, 1 - pE - pO + p11).sum(1)
+    got = _cross_mi(draws, pairs.astype(np.int64), q, np.ascontiguousarray(g), R)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+    assert (got >= 0).all() and got.shape == (len(pairs),)
