@@ -48,6 +48,7 @@ nav:
       - Searching a house: tutorials/07-search.md
       - Experiments: tutorials/08-experiments.md
       - The online searcher: tutorials/09-online-searcher.md
+      - Fitting potentials: tutorials/10-fitting-potentials.md
   - On a ROS 2 robot: ros.md
   - Results: results.md
   - Design decisions: design-decisions.md

@@ -30,8 +30,8 @@ _LAZY = {
     **dict.fromkeys(["SampleResult", "compare_samplers", "plot_sampler_comparison", "exact_joint", "exact_marginals",
                      "log_probability_of_evidence", "probability_of_evidence", "register_sampler", "sample",
                      "samplers"], "chainsearch.inference"),
-    **dict.fromkeys(["SearchParameters", "fit_counts", "fit_search_parameters", "read_pairs", "validate_pairs",
-                     "write_pairs"], "chainsearch.learning"),
+    **dict.fromkeys(["SearchParameters", "fit_counts", "fit_potentials", "fit_search_parameters", "read_pairs",
+                     "validate_pairs", "write_pairs"], "chainsearch.learning"),
     **dict.fromkeys(["OccupancyGrid", "Viewpoints", "build_node_map", "plot_node_map", "viewpoints"], "chainsearch.maps"),
     **dict.fromkeys(["ChainGraph", "Factor", "build_model", "load_model", "save_model", "to_document"],
                     "chainsearch.model"),
@@ -62,8 +62,8 @@ if TYPE_CHECKING:  # pragma: no cover  (for type checkers and editors: the names
                                        log_probability_of_evidence, plot_sampler_comparison,
                                        probability_of_evidence, register_sampler, sample, samplers)
     from chainsearch.interop import from_pgmpy, read_bif, to_pgmpy
-    from chainsearch.learning import (SearchParameters, fit_counts, fit_search_parameters, read_pairs,
-                                      validate_pairs, write_pairs)
+    from chainsearch.learning import (SearchParameters, fit_counts, fit_potentials, fit_search_parameters,
+                                      read_pairs, validate_pairs, write_pairs)
     from chainsearch.maps import OccupancyGrid, Viewpoints, build_node_map, plot_node_map, viewpoints
     from chainsearch.model import ChainGraph, Factor, build_model, load_model, save_model, to_document
 
@@ -96,6 +96,7 @@ __all__ = [
     "SearchParameters",
     "fit_search_parameters",
     "fit_counts",
+    "fit_potentials",
     "read_pairs",
     "write_pairs",
     "validate_pairs",

@@ -1,6 +1,7 @@
 """Inference: exact variable elimination, the MCMC run loop, its kernels and diagnostics."""
 
 from chainsearch.inference.compile import CompiledModel, compile_model
+from chainsearch.inference.pairwise import compile_pairwise
 from chainsearch.inference.exact import (
     LWFFactorisation,
     lwf_factorisation,
@@ -25,6 +26,7 @@ __all__ = [
     "register_sampler",
     "SampleResult",
     "compile_model",
+    "compile_pairwise",
     "CompiledModel",
     "compare_samplers",
     "plot_sampler_comparison",

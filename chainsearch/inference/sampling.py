@@ -373,7 +373,7 @@ def sample(
     ----------
     g : ChainGraph or CompiledModel
         The model, or one compiled already (:func:`~chainsearch.inference.compile_model`,
-        :func:`~chainsearch.inference.pairwise.compile_pairwise`), which is sampled as it is.
+        :func:`~chainsearch.inference.compile_pairwise`), which is sampled as it is.
     evidence : dict, optional
         ``{variable: state label}``; applied by reducing factors (a compiled model has its own).
     sampler : str

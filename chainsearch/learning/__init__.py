@@ -1,11 +1,14 @@
-"""Parameter learning by counting: labelled image pairs for the search model, and any chain graph."""
+"""Parameter learning: counting labelled image pairs for the search model and tables of any chain graph, and
+potentials fitted by pseudo-likelihood or likelihood on loopy graphs."""
 
 from chainsearch.learning.counting import fit_counts
+from chainsearch.learning.potentials import fit_potentials
 from chainsearch.learning.pairs import LIST_COLUMNS, PAIR_COLUMNS, read_pairs, validate_pairs, write_pairs
 from chainsearch.learning.search_parameters import SearchParameters, fit_search_parameters
 
 __all__ = [
     "fit_counts",
+    "fit_potentials",
     "fit_search_parameters",
     "SearchParameters",
     "read_pairs",

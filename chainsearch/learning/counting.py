@@ -14,11 +14,11 @@ from chainsearch.model.chain_graph import ChainGraph
 __all__ = ["fit_counts", "count_table"]
 
 
-def _codes(g: ChainGraph, data: pd.DataFrame, names: Sequence[str]) -> dict[str, np.ndarray]:
+def _codes(g: ChainGraph, data: pd.DataFrame, names: Sequence[str], who: str = "fit_counts") -> dict[str, np.ndarray]:
     out = {}
     for v in names:
         if v not in data.columns:
-            raise DataError(f"fit_counts: the data has no column for variable {v!r}; columns are {list(data.columns)}")
+            raise DataError(f"{who}: the data has no column for variable {v!r}; columns are {list(data.columns)}")
         states = list(g.states(v))
         col = data[v]
         codes = pd.Index(states, dtype=object).get_indexer(col.astype(object)).astype(np.int64)
@@ -26,11 +26,29 @@ def _codes(g: ChainGraph, data: pd.DataFrame, names: Sequence[str]) -> dict[str,
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise DataError(
-                f"fit_counts: row {i + 1}, column {v!r}: state {col.iloc[i]!r} is not one of {states} "
+                f"{who}: row {i + 1}, column {v!r}: state {col.iloc[i]!r} is not one of {states} "
                 "(the data must be complete and use the model's state labels)"
             )
         out[v] = codes
     return out
+
+
+def _weights(data: pd.DataFrame, weights, who: str) -> np.ndarray:
+    """Per-row weights from ``None`` (ones), a column name or an array, checked."""
+    if weights is None:
+        w = np.ones(len(data))
+    elif isinstance(weights, str):
+        if weights not in data.columns:
+            raise DataError(f"{who}: weights column {weights!r} not in the data")
+        w = pd.to_numeric(data[weights], errors="coerce").to_numpy(dtype=np.float64)
+    else:
+        w = np.asarray(weights, dtype=np.float64)
+        if w.shape != (len(data),):
+            raise DataError(f"{who}: expected {len(data)} weights, got shape {w.shape}")
+    if not np.isfinite(w).all() or (w < 0).any():
+        i = int(np.flatnonzero(~np.isfinite(w) | (w < 0))[0])
+        raise DataError(f"{who}: row {i + 1}: weights must be finite and non-negative, got {w[i]!r}")
+    return w
 
 
 def count_table(codes: dict[str, np.ndarray], cards: dict[str, int], variables: Sequence[str], weights: np.ndarray) -> np.ndarray:
@@ -95,19 +113,7 @@ def fit_counts(
     if len(data) == 0:
         raise DataError("fit_counts: the data table is empty")
     pseudocount = check_number(pseudocount, "fit_counts: pseudocount", DataError)
-    if weights is None:
-        w = np.ones(len(data))
-    elif isinstance(weights, str):
-        if weights not in data.columns:
-            raise DataError(f"fit_counts: weights column {weights!r} not in the data")
-        w = pd.to_numeric(data[weights], errors="coerce").to_numpy(dtype=np.float64)
-    else:
-        w = np.asarray(weights, dtype=np.float64)
-        if w.shape != (len(data),):
-            raise DataError(f"fit_counts: expected {len(data)} weights, got shape {w.shape}")
-    if not np.isfinite(w).all() or (w < 0).any():
-        i = int(np.flatnonzero(~np.isfinite(w) | (w < 0))[0])
-        raise DataError(f"fit_counts: row {i + 1}: weights must be finite and non-negative, got {w[i]!r}")
+    w = _weights(data, weights, "fit_counts")
     codes = _codes(g, data, g.variables)
     cards = {v: g.cardinality(v) for v in g.variables}
     tables = []

@@ -3,7 +3,8 @@ values, and the simulated trial."""
 
 from chainsearch.search.bags import Replay, record, replay
 from chainsearch.search.baselines import CoverageSearcher, OracleSearcher, RandomSearcher
-from chainsearch.search.model import ENVIRONMENT_TEMPLATE, detection_evidence, environment_model, pairwise_table
+from chainsearch.search.model import (ENVIRONMENT_TEMPLATE, compiled_environment, detection_evidence, environment_model,
+                                      pairwise_table)
 from chainsearch.search.model_based import ChainGraphSearcher, GreedySearcher, ProbabilityOnlySearcher
 from chainsearch.search.plot import plot_searcher, plot_trial
 from chainsearch.search.options import RobotModel, SearchOptions
@@ -38,6 +39,7 @@ __all__ = [
     "RandomSearcher",
     "OracleSearcher",
     "environment_model",
+    "compiled_environment",
     "detection_evidence",
     "pairwise_table",
     "ENVIRONMENT_TEMPLATE",

@@ -209,7 +209,7 @@ def compiled_environment(
     """``compile_model(environment_model(..., detections=detections))``, made from arrays.
 
     The same compiled model, array for array (so the same seed gives the same draws), without
-    the chain graph: :func:`~chainsearch.inference.pairwise.compile_pairwise` lays it out in
+    the chain graph: :func:`~chainsearch.inference.compile_pairwise` lays it out in
     vectorised steps. The searcher compiles its model this way at every decision.
 
     Parameters
