@@ -110,3 +110,48 @@ def viewpoint_instance(seed: int = 0, n_nodes: int = 60, per_node: int = 8, k: i
     hot = rng.choice(len(times), 10, replace=False)
     values[hot] += rng.random(10)
     return values, times, neighbours
+
+
+def dense_viewpoints(n_nodes: int = 10, per_node: int = 8, k: int = 7, *, sparse: bool = False, coupling: float = 0.3,
+                     seed: int = 0) -> cs.ChainGraph:
+    """The dense viewpoint model of the sampler benchmark: ``n_nodes * per_node`` variables of ``k``
+    states with unary potentials ``exp(N(0, 1))``; every two viewpoints of one node and every two of
+    consecutive nodes linked by ``exp(coupling * N(0, 1))`` (856 links for 10 x 8), or, ``sparse``,
+    only viewpoint ``j`` of node ``n`` to viewpoint ``j`` of node ``n + 1``."""
+    rng = np.random.default_rng(seed)
+    g = cs.ChainGraph()
+    names = [[f"V{n}_{j}" for j in range(per_node)] for n in range(n_nodes)]
+    for row in names:
+        for v in row:
+            g.add_variable(v, list(range(k)))
+    for row in names:
+        for v in row:
+            g.add_potential([v], np.exp(rng.normal(size=k)))
+    for n in range(n_nodes):
+        if not sparse:
+            for a in range(per_node):
+                for b in range(a + 1, per_node):
+                    g.add_potential([names[n][a], names[n][b]], np.exp(coupling * rng.normal(size=(k, k))))
+        if n + 1 < n_nodes:
+            for a in range(per_node):
+                for b in (range(per_node) if not sparse else (a,)):
+                    g.add_potential([names[n][a], names[n + 1][b]], np.exp(coupling * rng.normal(size=(k, k))))
+    return g
+
+
+def lattice(rows: int = 8, cols: int = 10, k: int = 7, *, coupling: float = 0.3, seed: int = 0) -> cs.ChainGraph:
+    """A ``rows x cols`` grid of ``k``-state variables, unary ``exp(N(0, 1))``, neighbours linked by
+    ``exp(coupling * N(0, 1))``."""
+    rng = np.random.default_rng(seed)
+    g = cs.ChainGraph()
+    for r in range(rows):
+        for c in range(cols):
+            g.add_variable(f"x{r}_{c}", list(range(k)))
+    for r in range(rows):
+        for c in range(cols):
+            g.add_potential([f"x{r}_{c}"], np.exp(rng.normal(size=k)))
+            if c + 1 < cols:
+                g.add_potential([f"x{r}_{c}", f"x{r}_{c + 1}"], np.exp(coupling * rng.normal(size=(k, k))))
+            if r + 1 < rows:
+                g.add_potential([f"x{r}_{c}", f"x{r + 1}_{c}"], np.exp(coupling * rng.normal(size=(k, k))))
+    return g

@@ -1,12 +1,17 @@
-"""Sampler speed and mixing, with a pgmpy-factor Gibbs loop as the reference, in one run.
+"""Sampler speed and mixing, side by side with a plain numpy chromatic Gibbs and pgmpy, in one run.
 
-Part 1: 80 viewpoint variables (10 nodes x 8 viewpoints, 7 room states, every viewpoint linked
-to all viewpoints of its own and of the neighbouring nodes; random positive potentials
-exp(0.3 N(0, 1))). Prints site updates/s (the kernel alone, and with the Rao-Blackwell record
-that marginals use), flip rate and median tau_int (in sweeps, over the variables' worst state
-indicator) for each sampler, and the same for a single-chain Markov-blanket Gibbs loop written
-with pgmpy's DiscreteFactor (pgmpy's own GibbsSampling cannot be built for this model: it
-tabulates every joint state of the other variables).
+    .venv/bin/python benchmarks/samplers.py
+
+Part 1, on: the dense viewpoint model (80 room variables of 7 states on 10 nodes x 8 headings,
+every two viewpoints of a node and of consecutive nodes linked: 856 pairwise potentials
+exp(0.3 N(0, 1)), unary exp(N(0, 1))), its sparse variant (viewpoint k of node n linked to
+viewpoint k of node n + 1), an 8 x 10 grid of 7-state variables, the search model of a late
+decision in the 22 m x 14.5 m house, and the Bayesian networks of ``../shared/data`` with evidence
+(when present). For gibbs and suwa-todo: site updates per second (the sampling alone, no
+Rao-Blackwell record), the ratio to the numpy reference in the same run, ESS per second (median
+over the variables of the worst state indicator's bulk ESS, over the sampling seconds) and median
+tau_int (sweeps); the same for the numpy reference (all chains of one colour class at once, over
+the compiled arrays) and, on the small networks, pgmpy's own GibbsSampling.
 
 Part 2: the search model's shape (60 nodes, 480 viewpoints, 40 categories, 38,880 variables,
 20% of the viewpoints observed): wall time of one inference call (compile with new evidence,
@@ -64,27 +69,155 @@ def pgmpy_reference(g: cs.ChainGraph, n_sweeps: int, seed: int = 0) -> tuple[flo
     return rate, float(np.nanmedian(taus))
 
 
-def part1() -> None:
-    g = viewpoint_chain(coupling=0.3)
-    print("Part 1: 80 viewpoint variables, 7 states, 856 pairwise potentials, 4 chains x 5000 draws")
-    print(f"{'sampler':<22}{'kernel M upd/s':>16}{'with RB M upd/s':>17}{'flip rate':>11}{'median tau_int':>16}")
-    taus, speeds = {}, {}
-    for name in ("gibbs", "suwa-todo", "metropolis"):
-        cs.sample(g, sampler=name, n_samples=5, n_chains=1, burn_in=0, seed=0)  # load the compiled kernel
-        rates = []
-        for rep in range(3):
-            r = cs.sample(g, sampler=name, n_samples=5000, burn_in=500, seed=rep, rao_blackwell=False)
-            rates.append(r.site_updates_per_second)
-        rb = cs.sample(g, sampler=name, n_samples=5000, burn_in=500, seed=0)
-        taus[name] = chain_statistics(r)["tau_int_median"]
-        speeds[name] = statistics.median(rates)
-        print(f"{name:<22}{statistics.median(rates) / 1e6:>16.2f}{rb.site_updates_per_second / 1e6:>17.2f}"
-              f"{r.flip_rate:>11.3f}{taus[name]:>16.2f}")
-    rate, tau = pgmpy_reference(g, n_sweeps=300)
-    print(f"{'pgmpy-factor Gibbs':<22}{rate / 1e6:>16.4f}{'':>17}{'':>11}{tau:>16.2f}")
-    print(f"kernel speed over the pgmpy reference: gibbs {speeds['gibbs'] / rate:.0f}x, "
-          f"suwa-todo {speeds['suwa-todo'] / rate:.0f}x")
-    print(f"tau_int ratio suwa-todo / gibbs: {taus['suwa-todo'] / taus['gibbs']:.2f}")
+def numpy_chromatic_gibbs(m, n_chains: int, n_sweeps: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    """A plain numpy chromatic Gibbs sampler over a compiled pairwise model's arrays: the variables
+    of one colour class, in all chains at once, drawn from their full conditionals (log domain).
+    Returns the draws (chains, sweeps, variables) and the seconds the sweeps took."""
+    if m.inc_ptr[-1] > 0:
+        raise ValueError("factors over three or more variables: the numpy reference handles pairwise models")
+    rng = np.random.default_rng(seed)
+    kp = m.unary.shape[1]
+    x = (rng.random((n_chains, m.n_kept)) * m.cards).astype(np.int64)
+    classes = []
+    for col in m.colours:
+        deg = m.pair_ptr[col + 1] - m.pair_ptr[col]
+        inc = np.concatenate([np.arange(m.pair_ptr[i], m.pair_ptr[i + 1]) for i in col]) if deg.sum() else \
+            np.zeros(0, np.int64)
+        starts = np.concatenate([[0], np.cumsum(deg)[:-1]])
+        classes.append((col, m.pair_var[inc], m.pair_off[inc], starts, deg > 0))
+    log_t = m.pair_log_tables
+    states = np.arange(kp)
+    draws = np.empty((n_chains, n_sweeps, m.n_kept), dtype=np.int64)
+    t0 = time.perf_counter()
+    for s in range(n_sweeps):
+        for col, ov, off, starts, has in classes:
+            lw = np.repeat(m.unary[col][None], n_chains, axis=0)  # (C, n, P)
+            if ov.size:
+                vals = log_t[(off[None, :] + x[:, ov] * kp)[..., None] + states]  # (C, incidences, P)
+                # each variable's incidences are contiguous: one segment sum per variable
+                lw[:, has] += np.add.reduceat(vals, starts[has], axis=1)
+            w = np.exp(lw - lw.max(axis=2, keepdims=True))
+            cum = np.cumsum(w, axis=2)
+            u = rng.random((n_chains, col.size, 1)) * cum[:, :, -1:]
+            x[:, col] = np.minimum((u >= cum).sum(axis=2), m.cards[col] - 1)
+        draws[:, s] = x
+    return draws, time.perf_counter() - t0
+
+
+def ess_per_second(draws: np.ndarray, cards: np.ndarray, seconds: float) -> tuple[float, float]:
+    """(median over variables of the worst state's bulk ESS per second, median tau_int)."""
+    from chainsearch.inference.diagnostics import ess_bulk, tau_int
+
+    C, S, K = draws.shape
+    kc = int(cards.max())
+    ind = (draws[..., None] == np.arange(kc)).reshape(C, S, K * kc).astype(np.float64)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eb = np.nanmin(ess_bulk(ind).reshape(K, kc), axis=1)
+        ta = np.nanmax(tau_int(ind).reshape(K, kc), axis=1)
+    return float(np.nanmedian(eb)) / seconds, float(np.nanmedian(ta))
+
+
+def pgmpy_gibbs(g: cs.ChainGraph, n_draws: int) -> tuple[float, float] | None:
+    """pgmpy's own GibbsSampling on a Bayesian network without evidence (it takes none): (updates/s,
+    median tau_int), or None where it cannot be built (it tabulates each variable's conditional over
+    every joint state of the others)."""
+    from chainsearch.inference.diagnostics import tau_int
+
+    if g.potentials or np.prod([float(g.cardinality(v)) for v in g.variables]) > 2**16:
+        return None
+    from pgmpy.global_vars import config
+    from pgmpy.sampling import GibbsSampling
+
+    config.set_show_progress(False)
+
+    model = cs.to_pgmpy(g)
+    t0 = time.perf_counter()
+    sampler = GibbsSampling(model)
+    df = sampler.sample(size=n_draws, seed=0)
+    seconds = time.perf_counter() - t0
+    d = df[list(g.variables)].to_numpy(dtype=np.int64)[None]
+    kc = max(g.cardinality(v) for v in g.variables)
+    ind = (d[..., None] == np.arange(kc)).reshape(1, n_draws, -1).astype(float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        tau = float(np.nanmedian(np.nanmax(tau_int(ind).reshape(len(g.variables), kc), axis=1)))
+    return n_draws * len(g.variables) / seconds, tau
+
+
+def late_search_model():
+    """The compiled environment model of a late decision in the 22 m x 14.5 m house (eval-s4-02)."""
+    from chainsearch.search import model_based
+    from chainsearch.search.model import compiled_environment
+
+    last = []
+
+    def keep(*args, **kwargs):
+        last[:] = [compiled_environment(*args, **kwargs)]
+        return last[0]
+
+    model_based.compiled_environment = keep
+    try:
+        house = cs.datasets.house("eval-s4-02")
+        cs.search.run_trial(house, target=sorted(house.categories)[0], method="chain-graph", seed=0, time_limit=200)
+    finally:
+        model_based.compiled_environment = compiled_environment
+    return last[0]
+
+
+def models() -> dict:
+    from models import dense_viewpoints, lattice
+
+    out = {"dense 10x8 viewpoints, 856 links": (dense_viewpoints(), None, 64),
+           "sparse 10x8 viewpoints, 72 links": (dense_viewpoints(sparse=True), None, 64),
+           "8 x 10 grid, 7 states": (lattice(), None, 64),
+           "search model, late, eval-s4-02": (late_search_model(), None, 16)}
+    bifs = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "bif"
+    for name, ev in (("asia", {"dysp": "yes"}), ("child", {"LowerBodyO2": "<5"})):
+        if (bifs / f"{name}.bif").exists():
+            out[f"{name}.bif, {list(ev)[0]}={list(ev.values())[0]}"] = (cs.read_bif(bifs / f"{name}.bif"), ev, 64)
+    return out
+
+
+def part1(n_sweeps: int = 2000) -> None:
+    print(f"Part 1: site updates per second and ESS per second, {n_sweeps} sweeps after 200 of burn-in, "
+          "median of 3 runs; the numpy reference is a chromatic Gibbs over the same compiled arrays")
+    print(f"{'model':<36}{'sampler':<16}{'chains':>7}{'M upd/s':>9}{'x numpy':>9}{'ESS/s':>10}{'tau_int':>9}"
+          f"{'M upd/s RB':>12}")
+    for label, (g, ev, n_chains) in models().items():
+        m = g if isinstance(g, cs.inference.CompiledModel) else cs.inference.compile_model(g, ev)
+        ref = None
+        try:
+            rates, ess = [], []
+            for rep in range(3):
+                d, sec = numpy_chromatic_gibbs(m, n_chains, max(200, n_sweeps // 10), seed=rep)
+                rates.append(d.shape[0] * d.shape[1] * d.shape[2] / sec)
+                ess.append(ess_per_second(d, m.cards, sec))
+            ref = statistics.median(rates)
+            e, t = ess[int(np.argsort([r for r in rates])[1])]
+            print(f"{label:<36}{'numpy chromatic':<16}{n_chains:>7}{ref / 1e6:>9.3f}{1.0:>9.2f}{e:>10.0f}{t:>9.2f}")
+        except ValueError:
+            print(f"{label:<36}{'numpy chromatic':<16}{'':>7}{'n/a (factors over 3+ variables)':>37}")
+        for name in ("gibbs", "suwa-todo"):
+            cs.sample(m, sampler=name, n_samples=2, n_chains=1, burn_in=0, seed=0)  # the compiled kernel, loaded
+            runs = []
+            for rep in range(3):
+                r = cs.sample(m, sampler=name, n_samples=n_sweeps, n_chains=n_chains, burn_in=200, seed=rep,
+                              rao_blackwell=False)
+                runs.append((r.site_updates_per_second, r))
+            runs.sort(key=lambda t: t[0])
+            rate, r = runs[1]
+            e, t = ess_per_second(r.kept_draws.astype(np.int64), m.cards, r.sampling_time)
+            # with the Rao-Blackwell record (every full conditional kept), as marginals use by default
+            rb = statistics.median(cs.sample(m, sampler=name, n_samples=n_sweeps, n_chains=n_chains, burn_in=200,
+                                             seed=rep).site_updates_per_second for rep in range(3))
+            ratio = f"{rate / ref:>9.2f}" if ref else f"{'':>9}"
+            print(f"{'':<36}{name:<16}{n_chains:>7}{rate / 1e6:>9.3f}{ratio}{e:>10.0f}{t:>9.2f}{rb / 1e6:>12.3f}")
+        if not isinstance(g, cs.inference.CompiledModel):
+            pg = pgmpy_gibbs(g, 2000)
+            if pg is not None:
+                print(f"{'':<36}{'pgmpy Gibbs':<16}{1:>7}{pg[0] / 1e6:>9.4f}{'':>9}{'':>10}{pg[1]:>9.2f}"
+                      "   (no evidence: pgmpy's GibbsSampling takes none)")
 
 
 def part2() -> None:
@@ -114,5 +247,5 @@ def part2() -> None:
 
 
 if __name__ == "__main__":
-    part1()
+    part1(int(sys.argv[1]) if len(sys.argv) > 1 else 2000)
     part2()

@@ -81,9 +81,23 @@ def _log_conditional(x, c, i, card, log_unary, pair_ptr, pair_var, pair_off, pai
         w[s] = np.exp(w[s] - peak)
 
 
+#: Row widths the sweep is compiled for as constants (its state loops then unroll into vector
+#: operations, about twice as fast on 7-state models); other widths run the same code with the
+#: width read at run time.
+FIXED_WIDTHS = (2, 4, 8)
+
+
+def row_width(model: CompiledModel) -> tuple:
+    """The ``width`` argument of :func:`sweep` for ``model``: a tuple as long as its padded rows
+    if the sweep is compiled for that width (a tuple's length is part of its type, so the compiled
+    code has it as a constant), else the empty tuple (the width is read at run time)."""
+    kp = int(model.unary.shape[1])
+    return (0,) * kp if kp in FIXED_WIDTHS else ()
+
+
 @nb.njit(cache=True)
 def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pair_tables, pair_log,
-          inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, cond, record):
+          inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, cond, record, width):
     """One sweep of all chains in place; ``u[c, t]`` is the uniform of chain c's t-th update.
 
     With ``record``, the normalised full conditional of every update is written to
@@ -93,10 +107,11 @@ def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pa
     each (variable, factor) incidence's metadata read once for all chains. Weights are products
     of linear tables scaled to a maximum of 1 (pairwise rows padded to a fixed length so the
     state loop vectorises); where a product underflows, the log tables are used instead.
+    ``width`` gives the padded row length as a compile-time constant (:func:`row_width`).
     Returns the number of updates that changed a state.
     """
     n_chains = x.shape[0]
-    kp = unary.shape[1]
+    kp = len(width) if len(width) > 0 else unary.shape[1]
     w = np.empty((n_chains, kp))
     changes = 0
     for t in range(order.shape[0]):
@@ -188,7 +203,7 @@ def _initial_sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pai
 @nb.njit(cache=True)
 def _run(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pair_tables, pair_log,
          inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables, log_tables, rule, thin, out, cond_out, d0,
-         record):
+         record, width):
     """``u.shape[0]`` sweeps, recording every ``thin``-th state into ``out[:, d0 + d]`` and, with
     ``record``, the full conditionals of that sweep into ``cond_out[:, d0 + d]``."""
     changes = 0
@@ -200,7 +215,7 @@ def _run(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pai
             target = cond_out[:, d0 + d] if last else scratch
             changes += sweep(x, u[d * thin + r], order, cards, unary, log_unary, pair_ptr, pair_var, pair_off,
                              pair_tables, pair_log, inc_ptr, inc_off, oth_ptr, oth_var, oth_stride, tables,
-                             log_tables, rule, target, last)
+                             log_tables, rule, target, last, width)
         for c in range(x.shape[0]):
             for i in range(x.shape[1]):
                 out[c, d0 + d, i] = x[c, i]
@@ -224,6 +239,7 @@ class SweepKernel:
         self.name = name
         self.rule = RULES[name]
         self._order = model.order
+        self._width = row_width(model)
         self._args = (
             model.cards, model.lin_unary, model.unary, model.pair_ptr, model.pair_var, model.pair_off,
             model.pair_tables, model.pair_log_tables, model.inc_ptr, model.inc_off, model.oth_ptr,
@@ -258,7 +274,7 @@ class SweepKernel:
         x = state.x.copy()
         u = rng.random((x.shape[0], self._order.size))
         scratch = np.zeros((1, 1, 1), dtype=np.float32)
-        changes = sweep(x, u, self._order, *self._args, self.rule, scratch[:, :, :], False)
+        changes = sweep(x, u, self._order, *self._args, self.rule, scratch[:, :, :], False, self._width)
         return SweepState(x), SweepInfo(x.size, int(changes))
 
     def run(
@@ -288,6 +304,7 @@ class SweepKernel:
         for start in range(0, n_draws, block):  # bound the memory held by uniforms
             stop = min(n_draws, start + block)
             u = rng.random(((stop - start) * thin, n_chains, self._order.size))
-            changes += _run(x, u, self._order, *self._args, self.rule, thin, out, cond_all, start, conditionals)
+            changes += _run(x, u, self._order, *self._args, self.rule, thin, out, cond_all, start, conditionals,
+                            self._width)
         info = SweepInfo(n_chains * n_kept * n_draws * thin, int(changes))
         return SweepState(x), info, out, cond_all if conditionals else None
