@@ -21,6 +21,8 @@ run, at two couplings of the room potentials.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import statistics
 import sys
 import time
@@ -73,29 +75,41 @@ def numpy_chromatic_gibbs(m, n_chains: int, n_sweeps: int, seed: int = 0) -> tup
     """A plain numpy chromatic Gibbs sampler over a compiled pairwise model's arrays: the variables
     of one colour class, in all chains at once, drawn from their full conditionals (log domain).
     Returns the draws (chains, sweeps, variables) and the seconds the sweeps took."""
-    if m.inc_ptr[-1] > 0:
-        raise ValueError("factors over three or more variables: the numpy reference handles pairwise models")
+    from chainsearch.inference.sweep import SweepKernel
+
     rng = np.random.default_rng(seed)
     kp = m.unary.shape[1]
-    x = (rng.random((n_chains, m.n_kept)) * m.cards).astype(np.int64)
+    x = SweepKernel(m, "gibbs").init(rng, n_chains).x.copy()  # the package's starting states (in the support)
     classes = []
     for col in m.colours:
         deg = m.pair_ptr[col + 1] - m.pair_ptr[col]
         inc = np.concatenate([np.arange(m.pair_ptr[i], m.pair_ptr[i + 1]) for i in col]) if deg.sum() else \
             np.zeros(0, np.int64)
         starts = np.concatenate([[0], np.cumsum(deg)[:-1]])
-        classes.append((col, m.pair_var[inc], m.pair_off[inc], starts, deg > 0))
+        # factors over three or more variables: each incidence's other variables and strides
+        hdeg = m.inc_ptr[col + 1] - m.inc_ptr[col]
+        hinc = np.concatenate([np.arange(m.inc_ptr[i], m.inc_ptr[i + 1]) for i in col]) if hdeg.sum() else \
+            np.zeros(0, np.int64)
+        high = []
+        for k, owner in zip(hinc, np.repeat(np.arange(col.size), hdeg)):
+            j = slice(m.oth_ptr[k], m.oth_ptr[k + 1])
+            high.append((owner, m.inc_off[k], m.oth_var[j], m.oth_stride[j]))
+        classes.append((col, m.pair_var[inc], m.pair_off[inc], starts, deg > 0, high))
     log_t = m.pair_log_tables
     states = np.arange(kp)
     draws = np.empty((n_chains, n_sweeps, m.n_kept), dtype=np.int64)
     t0 = time.perf_counter()
     for s in range(n_sweeps):
-        for col, ov, off, starts, has in classes:
+        for col, ov, off, starts, has, high in classes:
             lw = np.repeat(m.unary[col][None], n_chains, axis=0)  # (C, n, P)
             if ov.size:
                 vals = log_t[(off[None, :] + x[:, ov] * kp)[..., None] + states]  # (C, incidences, P)
                 # each variable's incidences are contiguous: one segment sum per variable
                 lw[:, has] += np.add.reduceat(vals, starts[has], axis=1)
+            for owner, base, oth, stride in high:  # (rare) one incidence at a time, all chains at once
+                at = base + x[:, oth] @ stride
+                card = int(m.cards[col[owner]])
+                lw[:, owner, :card] += m.log_tables[at[:, None] + np.arange(card)]
             w = np.exp(lw - lw.max(axis=2, keepdims=True))
             cum = np.cumsum(w, axis=2)
             u = rng.random((n_chains, col.size, 1)) * cum[:, :, -1:]
@@ -126,16 +140,22 @@ def pgmpy_gibbs(g: cs.ChainGraph, n_draws: int) -> tuple[float, float] | None:
 
     if g.potentials or np.prod([float(g.cardinality(v)) for v in g.variables]) > 2**16:
         return None
-    from pgmpy.global_vars import config
     from pgmpy.sampling import GibbsSampling
 
-    config.set_show_progress(False)
+    from pgmpy.factors.discrete import State
+    from pgmpy.sampling import BayesianModelSampling
 
     model = cs.to_pgmpy(g)
-    t0 = time.perf_counter()
-    sampler = GibbsSampling(model)
-    df = sampler.sample(size=n_draws, seed=0)
-    seconds = time.perf_counter() - t0
+    with contextlib.redirect_stderr(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        # a start in the support (a forward sample): a random start may have probability zero,
+        # where pgmpy's kernel divides by zero
+        first = BayesianModelSampling(model).forward_sample(size=1, seed=0).iloc[0]
+        t0 = time.perf_counter()
+        sampler = GibbsSampling(model)
+        start = [State(v, model.get_cpds(v).state_names[v].index(first[v])) for v in model.nodes()]
+        df = sampler.sample(start_state=start, size=n_draws, seed=0)
+        seconds = time.perf_counter() - t0
     d = df[list(g.variables)].to_numpy(dtype=np.int64)[None]
     kc = max(g.cardinality(v) for v in g.variables)
     ind = (d[..., None] == np.arange(kc)).reshape(1, n_draws, -1).astype(float)
@@ -196,8 +216,8 @@ def part1(n_sweeps: int = 2000) -> None:
             ref = statistics.median(rates)
             e, t = ess[int(np.argsort([r for r in rates])[1])]
             print(f"{label:<36}{'numpy chromatic':<16}{n_chains:>7}{ref / 1e6:>9.3f}{1.0:>9.2f}{e:>10.0f}{t:>9.2f}")
-        except ValueError:
-            print(f"{label:<36}{'numpy chromatic':<16}{'':>7}{'n/a (factors over 3+ variables)':>37}")
+        except ValueError as exc:
+            print(f"{label:<36}{'numpy chromatic':<16}{'':>7}  n/a ({exc})")
         for name in ("gibbs", "suwa-todo"):
             cs.sample(m, sampler=name, n_samples=2, n_chains=1, burn_in=0, seed=0)  # the compiled kernel, loaded
             runs = []
@@ -215,6 +235,9 @@ def part1(n_sweeps: int = 2000) -> None:
             print(f"{'':<36}{name:<16}{n_chains:>7}{rate / 1e6:>9.3f}{ratio}{e:>10.0f}{t:>9.2f}{rb / 1e6:>12.3f}")
         if not isinstance(g, cs.inference.CompiledModel):
             pg = pgmpy_gibbs(g, 2000)
+            if pg is None and not g.potentials:
+                print(f"{'':<36}{'pgmpy Gibbs':<16}{'':>7}  not built: it tabulates each variable's conditional "
+                      "over every joint state of the others")
             if pg is not None:
                 print(f"{'':<36}{'pgmpy Gibbs':<16}{1:>7}{pg[0] / 1e6:>9.4f}{'':>9}{'':>10}{pg[1]:>9.2f}"
                       "   (no evidence: pgmpy's GibbsSampling takes none)")

@@ -181,15 +181,20 @@ class ChainGraphSearcher(Searcher):
                    seed=self.rng, initial=last.last_states() if last is not None else None)
         self._last_sample = r if o.persist else None
         t = self.lap(timings, "inference", t)
-        value, p_target, _ = viewpoint_values(r, vp.ids, links, self.params, target, observed=list(obs),
-                                              mutual_information=self.use_mi)
         cam = self.camera
+        novelty = None
         if o.novelty:
             # what a look would add: the share of its view no look has covered yet
             # (with ``recount``, once every known cell in reach has been seen, the unknown counts
             # as floor: the camera may see what the lidar did not, behind a bed)
-            value = value * view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
-                                         unknown=o.unknown, recount_below=RECOUNT_BELOW if o.recount else 0.0)
+            novelty = view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
+                                   unknown=o.unknown, recount_below=RECOUNT_BELOW if o.recount else 0.0)
+        # a look that would add nothing is worth nothing whatever its information: not computed
+        value, p_target, _ = viewpoint_values(r, vp.ids, links, self.params, target, observed=list(obs),
+                                              mutual_information=self.use_mi,
+                                              skip=None if novelty is None else novelty == 0)
+        if novelty is not None:
+            value = value * novelty
         if o.explored == "stop" and not any(f for _, f in nm.nodes(data="frontier")):
             known = view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
                                  unknown="block")

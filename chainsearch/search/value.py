@@ -147,6 +147,7 @@ def viewpoint_values(
     *,
     observed: Sequence[str] = (),
     mutual_information: bool = True,
+    skip: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Value of looking from each viewpoint.
 
@@ -167,6 +168,10 @@ def viewpoint_values(
         Viewpoints already looked from: their value is 0.
     mutual_information : bool
         Include the MI term (False gives the "probability-only" ablation).
+    skip : ndarray of bool, optional
+        Viewpoints whose value the caller will not use (the searcher's, where a look would see
+        nothing new): the MI of looking from them is not computed (their ``mi`` holds only the
+        same-viewpoint term). ``p_target`` is computed everywhere.
 
     Returns
     -------
@@ -210,13 +215,14 @@ def viewpoint_values(
     mi = np.zeros(n)
     if mutual_information and n:
         for t in targets:
-            mi += _mutual_information(draws, links, params, params.categories.index(t), seen)
+            mi += _mutual_information(draws, links, params, params.categories.index(t), seen,
+                                      seen if skip is None else seen | np.asarray(skip, dtype=bool))
         mi /= len(targets)
     value = np.where(seen, 0.0, p_target + mi)
     return value, p_target, np.where(seen, 0.0, mi)
 
 
-def _mutual_information(draws, links, params: SearchParameters, t: int, seen) -> np.ndarray:
+def _mutual_information(draws, links, params: SearchParameters, t: int, seen, unwanted=None) -> np.ndarray:
     """The mean MI term of each viewpoint for target category index ``t`` (see the module docstring)."""
     S, n = draws.shape
     mi = np.zeros(n)
@@ -238,8 +244,9 @@ def _mutual_information(draws, links, params: SearchParameters, t: int, seen) ->
     if len(links):
         pairs = np.asarray(links, dtype=np.int64).reshape(-1, 2)
         both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
-        # a look site already looked from has value 0 whatever its MI: skip its pairs
-        both = both[~seen[both[:, 1]]]
+        # a look site already looked from has value 0 whatever its MI (and one the caller does
+        # not want): skip its pairs
+        both = both[~(seen if unwanted is None else unwanted)[both[:, 1]]]
         cross = _cross_mi(draws, np.ascontiguousarray(both), q, gc, R)
         np.add.at(mi, both[:, 1], cross)
     return mi / (n * len(params.categories))

@@ -240,3 +240,36 @@ def test_impossible_evidence_names_what_makes_it_impossible():
         with pytest.raises(cs.EvidenceError, match=match):
             cs.sample(g, evidence=ev, n_samples=10, seed=0)
     assert cs.sample(g, evidence={"a": "1"}, n_samples=50, seed=0).marginals(["b"])["b"][1] == 1.0
+
+
+@pytest.mark.parametrize("card", [2, 3, 7, 9])  # padded rows of 2, 4, 8 (compiled as constants) and 12
+@pytest.mark.parametrize("sampler", ["gibbs", "suwa-todo", "metropolis"])
+def test_the_sweep_compiled_for_a_row_width_draws_what_the_general_sweep_draws(card, sampler):
+    """The sweep is compiled with the padded row width as a constant for 2, 4 and 8 states; the
+    draws are those of the same sweep reading the width at run time, bit for bit."""
+    from chainsearch.inference.sweep import FIXED_WIDTHS, SweepKernel, row_width
+
+    rng = np.random.default_rng(card)
+    g = cs.ChainGraph()
+    for i in range(12):
+        g.add_variable(f"x{i}", list(range(card)))
+        g.add_potential([f"x{i}"], np.exp(rng.normal(size=card)))
+    for i in range(12):
+        for j in (i + 1, i + 3):
+            if j < 12:
+                g.add_potential([f"x{i}", f"x{j}"], np.exp(0.5 * rng.normal(size=(card, card))))
+    g.add_variable("y", [0, 1])
+    g.add_potential(["x0", "x1", "y"], np.exp(rng.normal(size=(card, card, 2))))  # a factor over three
+    m = compile_model(g)
+    fixed = row_width(m)
+    assert (len(fixed) in FIXED_WIDTHS) == (m.unary.shape[1] in FIXED_WIDTHS)
+    runs = []
+    for width in (fixed, ()):
+        kernel = SweepKernel(m, sampler)
+        kernel._width = width
+        state = kernel.init(np.random.default_rng(0), 3)
+        state, _, draws, cond = kernel.run(np.random.default_rng(1), state, 200, conditionals=True)
+        stepped, _ = kernel.step(np.random.default_rng(2), state)
+        runs.append((draws, cond, stepped.x))
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
