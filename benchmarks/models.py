@@ -7,6 +7,16 @@ import numpy as np
 import chainsearch as cs
 
 
+def _viewpoint_variables(n_nodes: int, per_node: int, k: int) -> tuple[cs.ChainGraph, list[list[str]]]:
+    """A model with ``k``-state variables ``V<node>_<heading>``, and their names by node."""
+    g = cs.ChainGraph()
+    names = [[f"V{n}_{j}" for j in range(per_node)] for n in range(n_nodes)]
+    for row in names:
+        for v in row:
+            g.add_variable(v, list(range(k)))
+    return g, names
+
+
 def viewpoint_chain(n_nodes: int = 10, per_node: int = 8, k: int = 7, coupling: float = 0.3, seed: int = 0) -> cs.ChainGraph:
     """``n_nodes * per_node`` room variables of ``k`` states along a chain of nodes.
 
@@ -14,11 +24,7 @@ def viewpoint_chain(n_nodes: int = 10, per_node: int = 8, k: int = 7, coupling: 
     nodes, by random positive potentials ``exp(coupling * N(0, 1))``.
     """
     rng = np.random.default_rng(seed)
-    g = cs.ChainGraph()
-    names = [[f"V{n}_{j}" for j in range(per_node)] for n in range(n_nodes)]
-    for row in names:
-        for v in row:
-            g.add_variable(v, list(range(k)))
+    g, names = _viewpoint_variables(n_nodes, per_node, k)
     for n in range(n_nodes):
         for a in range(per_node):
             for b in range(a + 1, per_node):
@@ -119,11 +125,7 @@ def dense_viewpoints(n_nodes: int = 10, per_node: int = 8, k: int = 7, *, sparse
     consecutive nodes linked by ``exp(coupling * N(0, 1))`` (856 links for 10 x 8), or, ``sparse``,
     only viewpoint ``j`` of node ``n`` to viewpoint ``j`` of node ``n + 1``."""
     rng = np.random.default_rng(seed)
-    g = cs.ChainGraph()
-    names = [[f"V{n}_{j}" for j in range(per_node)] for n in range(n_nodes)]
-    for row in names:
-        for v in row:
-            g.add_variable(v, list(range(k)))
+    g, names = _viewpoint_variables(n_nodes, per_node, k)
     for row in names:
         for v in row:
             g.add_potential([v], np.exp(rng.normal(size=k)))

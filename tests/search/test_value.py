@@ -143,3 +143,21 @@ def test_the_compiled_cross_term_is_the_mutual_information_of_the_pairs_joint_fr
     got = _cross_mi(draws, pairs.astype(np.int64), q, np.ascontiguousarray(g), R)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
     assert (got >= 0).all() and got.shape == (len(pairs),)
+
+
+def test_skipped_viewpoints_leave_the_others_values_and_every_probability_unchanged():
+    """viewpoint_values(skip=): the looks the caller will not use get no mutual information
+    computed; every other viewpoint's value, and every p_target, are the same bits."""
+    from chainsearch.search import default_parameters, environment_model, viewpoint_values
+
+    params = default_parameters()
+    ids = [f"n{i}#{k}" for i in range(4) for k in range(2)]
+    links = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (2, 4), (3, 5), (4, 6), (5, 7)]
+    g = environment_model(ids, links, params, target="towel", detections={"n0#0": {"toilet"}})
+    r = cs.sample(g, n_samples=300, n_chains=2, seed=3)
+    skip = np.array([False, False, True, False, True, True, False, False])
+    full = viewpoint_values(r, ids, links, params, "towel", observed=["n0#0"])
+    part = viewpoint_values(r, ids, links, params, "towel", observed=["n0#0"], skip=skip)
+    np.testing.assert_array_equal(part[0][~skip], full[0][~skip])
+    np.testing.assert_array_equal(part[1], full[1])
+    assert (part[2][skip] <= full[2][skip]).all()  # only the same-viewpoint term is left there
