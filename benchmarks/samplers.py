@@ -214,7 +214,7 @@ def part1(n_sweeps: int = 2000) -> None:
                 rates.append(d.shape[0] * d.shape[1] * d.shape[2] / sec)
                 ess.append(ess_per_second(d, m.cards, sec))
             ref = statistics.median(rates)
-            e, t = ess[int(np.argsort([r for r in rates])[1])]
+            e, t = ess[0]  # mixing from the run of seed 0, the same chains in every run of this script
             print(f"{label:<36}{'numpy chromatic':<16}{n_chains:>7}{ref / 1e6:>9.3f}{1.0:>9.2f}{e:>10.0f}{t:>9.2f}")
         except ValueError as exc:
             print(f"{label:<36}{'numpy chromatic':<16}{'':>7}  n/a ({exc})")
@@ -225,8 +225,8 @@ def part1(n_sweeps: int = 2000) -> None:
                 r = cs.sample(m, sampler=name, n_samples=n_sweeps, n_chains=n_chains, burn_in=200, seed=rep,
                               rao_blackwell=False)
                 runs.append((r.site_updates_per_second, r))
-            runs.sort(key=lambda t: t[0])
-            rate, r = runs[1]
+            rate = statistics.median(x[0] for x in runs)
+            r = runs[0][1]  # mixing from the run of seed 0 (the median speed may be another seed's)
             e, t = ess_per_second(r.kept_draws.astype(np.int64), m.cards, r.sampling_time)
             # with the Rao-Blackwell record (every full conditional kept), as marginals use by default
             rb = statistics.median(cs.sample(m, sampler=name, n_samples=n_sweeps, n_chains=n_chains, burn_in=200,
