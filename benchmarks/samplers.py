@@ -8,10 +8,11 @@ exp(0.3 N(0, 1)), unary exp(N(0, 1))), its sparse variant (viewpoint k of node n
 viewpoint k of node n + 1), an 8 x 10 grid of 7-state variables, the search model of a late
 decision in the 22 m x 14.5 m house, and the Bayesian networks of ``../shared/data`` with evidence
 (when present). For gibbs and suwa-todo: site updates per second (the sampling alone, no
-Rao-Blackwell record), the ratio to the numpy reference in the same run, ESS per second (median
-over the variables of the worst state indicator's bulk ESS, over the sampling seconds) and median
-tau_int (sweeps); the same for the numpy reference (all chains of one colour class at once, over
-the compiled arrays) and, on the small networks, pgmpy's own GibbsSampling.
+Rao-Blackwell record; the last column with it), the ratio to the numpy reference in the same run,
+ESS per second (median over the variables of the worst state indicator's bulk ESS, over the
+sampling seconds) and median tau_int (sweeps), both from the run of seed 0; the same for the
+numpy reference (all chains of one colour class at once, over the compiled arrays) and, on the
+small networks, pgmpy's own GibbsSampling.
 
 Part 2: the search model's shape (60 nodes, 480 viewpoints, 40 categories, 38,880 variables,
 20% of the viewpoints observed): wall time of one inference call (compile with new evidence,
