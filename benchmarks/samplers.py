@@ -36,40 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 warnings.filterwarnings("ignore", category=FutureWarning)
 
 import chainsearch as cs  # noqa: E402
-from chainsearch.inference.compare import chain_statistics  # noqa: E402
-from models import search_shape_model, viewpoint_chain  # noqa: E402
-
-
-def pgmpy_reference(g: cs.ChainGraph, n_sweeps: int, seed: int = 0) -> tuple[float, float]:
-    """Single-chain Markov-blanket Gibbs over pgmpy DiscreteFactors: (updates/s, median tau_int)."""
-    from chainsearch.inference.diagnostics import tau_int
-
-    factors = cs.to_pgmpy(g).get_factors()
-    names = list(g.variables)
-    by_var = {v: [f for f in factors if v in f.variables] for v in names}
-    rng = np.random.default_rng(seed)
-    x = {v: int(rng.integers(g.cardinality(v))) for v in names}
-    draws = np.zeros((n_sweeps, len(names)), dtype=np.int64)
-    t0 = time.perf_counter()
-    for s in range(n_sweeps):
-        for i, v in enumerate(names):
-            reduced = []
-            for f in by_var[v]:
-                ev = [(u, x[u]) for u in f.variables if u != v]
-                reduced.append(f.reduce(ev, inplace=False, show_warnings=False) if ev else f)
-            prod = reduced[0]
-            for r in reduced[1:]:
-                prod = prod.product(r, inplace=False)
-            p = prod.values / prod.values.sum()
-            x[v] = int(rng.choice(len(p), p=p))
-            draws[s, i] = x[v]
-    rate = n_sweeps * len(names) / (time.perf_counter() - t0)
-    k = g.cardinality(names[0])
-    ind = (draws[None, :, :, None] == np.arange(k)).reshape(1, n_sweeps, -1).astype(float)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        taus = np.nanmax(tau_int(ind).reshape(len(names), k), axis=1)
-    return rate, float(np.nanmedian(taus))
+from models import search_shape_model  # noqa: E402
 
 
 def numpy_chromatic_gibbs(m, n_chains: int, n_sweeps: int, seed: int = 0) -> tuple[np.ndarray, float]:

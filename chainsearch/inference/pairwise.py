@@ -182,16 +182,15 @@ def compile_pairwise(
     if L and not (np.isfinite(cpds).all() and (cpds >= 0).all() and np.allclose(cpds.sum(axis=2), 1.0)):
         raise ModelError("leaf_cpds: expected rows of non-negative entries summing to one")
     ab_cards = np.full(L, cpds.shape[2] if L else 1, dtype=np.int64)
-    ab_parent = parent
     ab_parent_kept = np.ones(L, dtype=bool)
-    groups = [AbsorbedGroup(np.arange(L, dtype=np.int64), np.ascontiguousarray(cpds), ab_parent, ab_parent_kept,
+    groups = [AbsorbedGroup(np.arange(L, dtype=np.int64), np.ascontiguousarray(cpds), parent, ab_parent_kept,
                             int(ab_cards[0]))] if L else []
     index = {v: i for i, v in enumerate(names)}
     kept = list(range(K))
     absorbed = list(range(K, K + L))
     all_cards = np.concatenate([cards, ab_cards])
     ab_of_var = np.concatenate([np.full(K, -1, dtype=np.int64), np.arange(L, dtype=np.int64)])
-    st = _Structure(absorbed, kept, groups, ab_parent, ab_parent_kept, ab_cards, Flat(kept, cards, [], index),
+    st = _Structure(absorbed, kept, groups, parent, ab_parent_kept, ab_cards, Flat(kept, cards, [], index),
                     {vi: a for a, vi in enumerate(absorbed)}, all_cards, names, index,
                     {vi: k for k, vi in enumerate(kept)}, ab_of_var)
     unary_arr = arrays.pop("unary")
@@ -205,6 +204,6 @@ def compile_pairwise(
                           int(cards.max(initial=1)))
     return CompiledModel(
         variables=names, kept=np.array(kept, dtype=np.int64), cards=cards, unary=unary_arr, evidence={},
-        absorbed=np.array(absorbed, dtype=np.int64), all_cards=all_cards, ab_parent=ab_parent,
+        absorbed=np.array(absorbed, dtype=np.int64), all_cards=all_cards, ab_parent=parent,
         ab_parent_kept=ab_parent_kept, posteriors=posteriors, index=index, kept_pos=st.kept_pos,
         ab_pos=st.ab_pos, impossible=impossible, **arrays)

@@ -123,8 +123,9 @@ def _components(g: ChainGraph) -> list[_Component]:
     factors = g.factors()
     comp_of = {}
     comps = []
+    pos = g.positions
     for k, c in enumerate(g.chain_components()):
-        order = tuple(v for v in g.variables if v in c)
+        order = tuple(sorted(c, key=pos.__getitem__))
         comps.append(_Component(order, g.component_parents(c), []))
         for v in c:
             comp_of[v] = k
@@ -189,45 +190,72 @@ class _Problem:
 
     # --- pseudo-likelihood
 
-    def pseudo(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
-        """Minus the pseudo-log-likelihood per unit weight, and its gradient."""
-        nll = 0.0
-        grad = np.zeros(self.n_theta)
+    def _pseudo_blocks(self) -> list[dict[str, Any]]:
+        """What the pseudo-likelihood needs that does not depend on theta, made once: for the
+        variables of each number of states, every (variable, potential) incidence's indices into
+        theta for each row and state (padded with the index of a zero past theta's end), the
+        counted CPD's log terms, the data's states, and the data's part of the gradient."""
+        if hasattr(self, "_blocks"):
+            return self._blocks
         n = len(self.w)
+        by_card: dict[int, list[tuple[str, list[np.ndarray], np.ndarray]]] = {}
         for c in self.comps:
             for v in c.variables:
                 card = self.cards[v]
                 s = np.arange(card)
-                score = np.zeros((n, card))
                 terms = []
                 for i in c.potentials:
                     f = self.factors[i]
-                    if v not in f.variables:
-                        continue
-                    base = self.flat_index(i, {v: np.zeros(n, np.int64)})
-                    stride = int(np.prod(self.group_of[i].shape[f.variables.index(v) + 1:], dtype=np.int64))
-                    at = base[:, None] + s[None, :] * stride
-                    score += theta[at]
-                    terms.append(at)
+                    if v in f.variables:
+                        base = self.flat_index(i, {v: np.zeros(n, np.int64)})
+                        stride = int(np.prod(self.group_of[i].shape[f.variables.index(v) + 1:], dtype=np.int64))
+                        terms.append(base[:, None] + s[None, :] * stride)
+                if not terms:
+                    continue
+                fixed = np.zeros((n, card))
                 for i in c.cpds:
                     f = self.factors[i]
                     if f.child == v:
                         idx = tuple(self.x[p] for p in f.parents)
-                        score += self.cpd_log[i][idx] if idx else self.cpd_log[i][None, :]
-                if not terms:
-                    continue
-                norm = logsumexp(score, axis=1)
-                mine = score[np.arange(n), self.x[v]]
-                if not np.isfinite(mine).all():
-                    j = int(np.flatnonzero(~np.isfinite(mine))[0])
-                    raise DataError(f"fit_potentials: a data row has probability zero under the model's structural "
-                                    f"zeros (variable {v!r} in state {self.g.states(v)[self.x[v][j]]!r})")
-                nll -= float(self.w @ (mine - norm))
-                p = np.exp(score - norm[:, None]) * self.w[:, None]
-                for at in terms:
-                    grad += np.bincount(at.ravel(), weights=p.ravel(), minlength=self.n_theta)
-                    grad -= np.bincount(at[np.arange(n), self.x[v]], weights=self.w, minlength=self.n_theta)
-        return nll / self.W, grad / self.W
+                        fixed = fixed + (self.cpd_log[i][idx] if idx else self.cpd_log[i][None, :])
+                by_card.setdefault(card, []).append((v, terms, fixed))
+        blocks = []
+        data_grad = np.zeros(self.n_theta + 1)
+        for card, items in by_card.items():
+            width = max(len(t) for _, t, _ in items)
+            at = np.full((len(items), width, n, card), self.n_theta, dtype=np.int64)
+            for k, (_, terms, _) in enumerate(items):
+                at[k, : len(terms)] = terms
+            x = np.stack([self.x[v] for v, _, _ in items])  # (V, n)
+            mine = np.take_along_axis(at, x[:, None, :, None], axis=3)[..., 0]  # (V, T, n)
+            data_grad += np.bincount(mine.ravel(), weights=np.broadcast_to(self.w, mine.shape).ravel(),
+                                     minlength=self.n_theta + 1)
+            blocks.append({"names": [v for v, _, _ in items], "at": at, "x": x,
+                           "fixed": np.stack([f for _, _, f in items])})
+        self._blocks = blocks
+        self._data_grad = data_grad[: self.n_theta]
+        return blocks
+
+    def pseudo(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
+        """Minus the pseudo-log-likelihood per unit weight, and its gradient."""
+        blocks = self._pseudo_blocks()
+        ext = np.append(theta, 0.0)  # the padding's index reads a zero
+        nll = 0.0
+        grad = np.zeros(self.n_theta + 1)
+        for b in blocks:
+            score = b["fixed"] + ext[b["at"]].sum(axis=1)  # (V, n, card)
+            norm = logsumexp(score, axis=2)
+            mine = np.take_along_axis(score, b["x"][..., None], axis=2)[..., 0]
+            if not np.isfinite(mine).all():
+                k, j = (int(a[0]) for a in np.nonzero(~np.isfinite(mine)))
+                v = b["names"][k]
+                raise DataError(f"fit_potentials: a data row has probability zero under the model's structural "
+                                f"zeros (variable {v!r} in state {self.g.states(v)[b['x'][k, j]]!r})")
+            nll -= float(((mine - norm) * self.w).sum())
+            p = np.exp(score - norm[..., None]) * self.w[None, :, None]
+            grad += np.bincount(b["at"].ravel(), weights=np.broadcast_to(p[:, None], b["at"].shape).ravel(),
+                                minlength=self.n_theta + 1)
+        return nll / self.W, (grad[: self.n_theta] - self._data_grad) / self.W
 
     # --- likelihood, exact part
 
@@ -299,16 +327,16 @@ def _check_identifiable(pr: _Problem, l2: float) -> None:
     if l2 > 0:
         return
     factors = pr.factors
-    seen: dict[tuple[frozenset[str], Hashable], int] = {}
+    untied: dict[frozenset[str], int] = {}  # the scope of each potential that is a group of its own
     for grp in pr.groups:
-        for m in grp.members:
-            key = frozenset(factors[m].variables)
-            if len(grp.members) == 1 and (key, None) in seen:
+        if len(grp.members) == 1:
+            (m,) = grp.members
+            scope = frozenset(factors[m].variables)
+            if scope in untied:
                 raise ModelError(
-                    f"potentials {factors[seen[(key, None)]]!r} and {factors[m]!r} have the same variables and are not "
+                    f"potentials {factors[untied[scope]]!r} and {factors[m]!r} have the same variables and are not "
                     "tied: only their product is identified; tie them, merge them, or give l2 > 0")
-            if len(grp.members) == 1:
-                seen[(key, None)] = m
+            untied[scope] = m
     counts = pr.data_counts()
     for grp in pr.groups:
         c = counts[grp.offset: grp.offset + grp.size].reshape(grp.shape)

@@ -147,21 +147,13 @@ class Viewpoints:
             adj[j].append(i)
         return [np.array(sorted(a), dtype=np.int64) for a in adj]
 
-    def _node_distances(self):
-        """``(node distances, k)`` when the viewpoints are node-major with ``k`` headings each (as
-        :func:`viewpoints` makes them), else None."""
-        names = list(dict.fromkeys(self.nodes))
-        m = len(names)
-        k = len(self.nodes) // max(m, 1)
-        if not m or k * m != len(self.nodes) or any(self.nodes[i * k] != n for i, n in enumerate(names)) \
-                or any(self.nodes[i] != self.nodes[i - i % k] for i in range(len(self.nodes))):
-            return None
-        return self._shortest(names), k
-
-    def _shortest(self, names) -> np.ndarray:
+    def _node_table(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """The shortest node-to-node distances, each viewpoint's node, and ``k`` when the viewpoints
+        are node-major with ``k`` headings each (as :func:`viewpoints` makes them), else 0."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import shortest_path
 
+        names = list(dict.fromkeys(self.nodes))
         idx = {n: i for i, n in enumerate(names)}
         rows, cols, w = [], [], []
         for u, v, d in self.node_map.edges(data=True):
@@ -170,17 +162,16 @@ class Viewpoints:
             w += [d["length"], d["length"]]
         m = len(names)
         graph = coo_matrix((w, (rows, cols)), shape=(m, m)).tocsr()
-        return shortest_path(graph, method="D", directed=False)
+        node_dist = shortest_path(graph, method="D", directed=False)
+        which = np.array([idx[n] for n in self.nodes], dtype=np.int64)
+        k = len(which) // max(m, 1)
+        blocks = k if m and k * m == len(which) and np.array_equal(which, np.repeat(np.arange(m), k)) else 0
+        return node_dist, which, blocks
 
     def travel_distances(self) -> np.ndarray:
         """(N, N) metres along the node map between the viewpoints' nodes (inf if unreachable)."""
-        names = list(dict.fromkeys(self.nodes))
-        idx = {n: i for i, n in enumerate(names)}
-        m = len(names)
-        node_dist = self._shortest(names)
-        which = np.array([idx[n] for n in self.nodes], dtype=np.int64)
-        k = len(which) // max(m, 1)
-        if k * m == len(which) and np.array_equal(which, np.repeat(np.arange(m), k)):
+        node_dist, which, k = self._node_table()
+        if k:
             # node-major with k headings each (as :func:`viewpoints` makes them): blocks of k
             return np.repeat(np.repeat(node_dist, k, axis=0), k, axis=1)
         return node_dist[np.ix_(which, which)]
@@ -207,17 +198,14 @@ class Viewpoints:
         turn = np.abs((yaw[:, None] - yaw[None, :] + math.pi) % (2 * math.pi) - math.pi) / angular_speed
         which = which.reshape(-1)
         k = len(yaw)
-        node_dist = self._node_distances()
-        if node_dist is not None and k == node_dist[1] and np.array_equal(which, np.tile(np.arange(k), len(which) // k)):
+        node_dist, node_of, blocks = self._node_table()
+        if k and blocks == k and np.array_equal(which, np.tile(np.arange(k), len(which) // k)):
             # node-major, every node with the same k headings in the same order: one broadcast sum
-            # over (node, heading, node, heading), the same numbers as the full tables' sum
-            m = len(node_dist[0])
-            drive = (node_dist[0] / linear_speed)[:, None, :, None]
+            # over (node, heading, node, heading)
+            m = len(node_dist)
+            drive = (node_dist / linear_speed)[:, None, :, None]
             return (drive + turn[None, :, None, :]).reshape(m * k, m * k)
-        dist = self.travel_distances()
-        if len(which) % k == 0 and np.array_equal(which, np.tile(np.arange(k), len(which) // k)):
-            # every node with the same k headings in the same order: the turn table tiles
-            return dist / linear_speed + np.tile(turn, (len(which) // k, len(which) // k))
+        dist = node_dist[np.ix_(node_of, node_of)]
         return dist / linear_speed + turn[which[:, None], which[None, :]]
 
 

@@ -242,6 +242,7 @@ def compiled_environment(
     True
     """
     pairs = _check_links(links, len(viewpoint_ids))
+    # the links go to the compiler as indices: the index sets' names of them are not needed
     index, tables = environment_inputs(viewpoint_ids, (), params, target=target, detections=detections,
                                        pairwise=pairwise, strength=strength)
     ids = index["viewpoints"]

@@ -69,19 +69,20 @@ def _mi_term(p, a, b):
 
 
 @nb.njit(cache=True)
+def _mi_joint(x11, x10, x01, x00):
+    """The MI of one 2 x 2 joint: the sum of :func:`_mi_term` over its entries in the order
+    (11, 10, 01, 00), floored at 0."""
+    pe1, pe0, po1, po0 = x11 + x10, x01 + x00, x11 + x01, x10 + x00
+    s = _mi_term(x11, pe1, po1) + _mi_term(x10, pe1, po0) + _mi_term(x01, pe0, po1) + _mi_term(x00, pe0, po0)
+    return s if s > 0.0 else 0.0
+
+
+@nb.njit(cache=True)
 def _mi_2x2(p11, p10, p01, p00):
-    """The MI of each joint: the sum of :func:`_mi_term` over its four entries in the entries'
-    order (11, 10, 01, 00), floored at 0; one pass, no temporaries."""
+    """The MI of each joint (:func:`_mi_joint`); one pass, no temporaries."""
     out = np.empty(p11.size)
     for k in range(p11.size):
-        x11, x10, x01, x00 = p11[k], p10[k], p01[k], p00[k]
-        pe1, pe0, po1, po0 = x11 + x10, x01 + x00, x11 + x01, x10 + x00
-        s = 0.0
-        s += _mi_term(x11, pe1, po1)
-        s += _mi_term(x10, pe1, po0)
-        s += _mi_term(x01, pe0, po1)
-        s += _mi_term(x00, pe0, po0)
-        out[k] = s if s > 0.0 else 0.0
+        out[k] = _mi_joint(p11[k], p10[k], p01[k], p00[k])
     return out
 
 
@@ -118,11 +119,7 @@ def _cross_mi(draws, pairs, q, g, R):  # pragma: no cover - compiled
             for s_ in range(R):
                 p11 += a[s_] * g[s_, c]
                 pOi += b[s_] * g[s_, c]
-            x10, x01 = pEv - p11, pOi - p11
-            x00 = 1.0 - pEv - pOi + p11
-            pe1, pe0, po1, po0 = p11 + x10, x01 + x00, p11 + x01, x10 + x00
-            m = _mi_term(p11, pe1, po1) + _mi_term(x10, pe1, po0) + _mi_term(x01, pe0, po1) + _mi_term(x00, pe0, po0)
-            total += m if m > 0.0 else 0.0
+            total += _mi_joint(p11, pEv - p11, pOi - p11, 1.0 - pEv - pOi + p11)
         out[k] = total
     return out
 
@@ -214,16 +211,17 @@ def viewpoint_values(
         p_target[~seen] = [marg[nm][1] for nm in names]
     mi = np.zeros(n)
     if mutual_information and n:
+        unwanted = seen if skip is None else seen | np.asarray(skip, dtype=bool)
         for t in targets:
-            mi += _mutual_information(draws, links, params, params.categories.index(t), seen,
-                                      seen if skip is None else seen | np.asarray(skip, dtype=bool))
+            mi += _mutual_information(draws, links, params, params.categories.index(t), unwanted)
         mi /= len(targets)
     value = np.where(seen, 0.0, p_target + mi)
     return value, p_target, np.where(seen, 0.0, mi)
 
 
-def _mutual_information(draws, links, params: SearchParameters, t: int, seen, unwanted=None) -> np.ndarray:
-    """The mean MI term of each viewpoint for target category index ``t`` (see the module docstring)."""
+def _mutual_information(draws, links, params: SearchParameters, t: int, unwanted) -> np.ndarray:
+    """The mean MI term of each viewpoint for target category index ``t`` (see the module docstring);
+    the pairs whose look site is ``unwanted`` (looked from already, or not asked for) are skipped."""
     S, n = draws.shape
     mi = np.zeros(n)
     R = len(params.rooms)
@@ -244,9 +242,7 @@ def _mutual_information(draws, links, params: SearchParameters, t: int, seen, un
     if len(links):
         pairs = np.asarray(links, dtype=np.int64).reshape(-1, 2)
         both = np.vstack([pairs, pairs[:, ::-1]])  # (v = target site, i = look site)
-        # a look site already looked from has value 0 whatever its MI (and one the caller does
-        # not want): skip its pairs
-        both = both[~(seen if unwanted is None else unwanted)[both[:, 1]]]
+        both = both[~unwanted[both[:, 1]]]
         cross = _cross_mi(draws, np.ascontiguousarray(both), q, gc, R)
         np.add.at(mi, both[:, 1], cross)
     return mi / (n * len(params.categories))

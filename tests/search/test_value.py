@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -96,13 +98,22 @@ def test_a_seen_mask_of_another_shape_is_named():
         view_novelty(np.zeros((1, 3)), grid, np.zeros((10, 11), dtype=bool), fov=0.8, range_m=1.0)
 
 
+def _libm_log(x):
+    """The C library's logarithm, element by element: numpy's own ``np.log`` takes a SIMD path on
+    CPUs with AVX-512 whose last bits differ from the C library's (which compiled code calls)."""
+    out = np.empty(np.shape(x))
+    for k, v in np.ndenumerate(x):
+        out[k] = math.log(v) if v > 0 else (-math.inf if v == 0 else math.nan)
+    return out
+
+
 def mi_by_where(p11, p10, p01, p00):
     """The plain form: ``p log(p / (a b))`` for each cell with ``p > 0``, NaN and infinities mapped."""
     pe1, pe0, po1, po0 = p11 + p10, p01 + p00, p11 + p01, p10 + p00
     out = np.zeros(np.shape(p11))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for p, a, b in ((p11, pe1, po1), (p10, pe1, po0), (p01, pe0, po1), (p00, pe0, po0)):
-            out += np.nan_to_num(np.where(p > 0, p * np.log(p / (a * b)), 0.0))
+            out += np.nan_to_num(np.where(p > 0, p * _libm_log(p / (a * b)), 0.0))
     return np.maximum(out, 0.0)
 
 
