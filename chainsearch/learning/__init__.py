@@ -2,6 +2,7 @@
 potentials fitted by pseudo-likelihood or likelihood on loopy graphs."""
 
 from chainsearch.learning.counting import fit_counts
+from chainsearch.learning.link_potentials import LabelledViewpoints, LinkPotentials, fit_link_potentials
 from chainsearch.learning.potentials import fit_potentials
 from chainsearch.learning.pairs import LIST_COLUMNS, PAIR_COLUMNS, read_pairs, validate_pairs, write_pairs
 from chainsearch.learning.search_parameters import SearchParameters, fit_search_parameters
@@ -9,6 +10,9 @@ from chainsearch.learning.search_parameters import SearchParameters, fit_search_
 __all__ = [
     "fit_counts",
     "fit_potentials",
+    "fit_link_potentials",
+    "LinkPotentials",
+    "LabelledViewpoints",
     "fit_search_parameters",
     "SearchParameters",
     "read_pairs",

@@ -60,7 +60,17 @@ def heading_index(yaw: float, *, n: int = HEADINGS) -> int:
     """
     return int(round(yaw / (2 * math.pi / n))) % n
 
-__all__ = ["Viewpoints", "viewpoints"]
+__all__ = ["Viewpoints", "viewpoints", "LINK_KINDS", "PASSAGE_WIDTH"]
+
+#: The kinds of link :meth:`Viewpoints.link_kinds` tells apart: two headings of one node; two
+#: viewpoints of connected nodes whose connection stays in open space; and two whose connection
+#: squeezes through a passage narrower than :data:`PASSAGE_WIDTH` (a door, a gap between furniture).
+LINK_KINDS = ("heading", "open", "passage")
+
+#: Metres: a connection between nodes whose free width falls below this somewhere passes a door
+#: or a narrow passage. Interior doors are 0.7 to 1 m wide; the 0.05 m over 1 m is a grid cell of
+#: rounding at their frames.
+PASSAGE_WIDTH = 1.05
 
 
 @dataclass(frozen=True)
@@ -138,6 +148,64 @@ class Viewpoints:
         codes = np.unique(lo * max(len(self.ids), 1) + hi)  # sorted, without repeats
         lo, hi = np.divmod(codes, max(len(self.ids), 1))
         return list(zip(lo.tolist(), hi.tolist()))
+
+    def link_kinds(self, grid, mode: str = "all", *, passage_width: float = PASSAGE_WIDTH) -> np.ndarray:
+        """The kind of each link of :meth:`links` (same ``mode``), one of :data:`LINK_KINDS`.
+
+        ``"heading"`` for two headings of one node; for viewpoints of connected nodes,
+        ``"passage"`` when the free width along the node map's connection between them (twice
+        the distance from its polyline to the nearest occupied cell of ``grid``) falls below
+        ``passage_width`` somewhere, else ``"open"``. Unknown cells count as free: a frontier is
+        not a wall.
+
+        Parameters
+        ----------
+        grid : OccupancyGrid
+            The grid the node map was built from.
+        mode : {"all", "aligned"}
+        passage_width : float
+            Metres.
+
+        Returns
+        -------
+        ndarray of str, shape (len(links(mode)),)
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import chainsearch as cs
+        >>> d = np.full((60, 140), 100, dtype=np.int8)
+        >>> d[5:55, 5:65] = 0; d[5:55, 75:135] = 0   # two 3 m x 2.5 m rooms ...
+        >>> d[25:41, 65:75] = 0                       # ... joined by a door 0.8 m wide
+        >>> grid = cs.OccupancyGrid(d, 0.05)
+        >>> vp = cs.viewpoints(cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0), n=4)
+        >>> kinds = vp.link_kinds(grid, "aligned")
+        >>> sorted(set(kinds.tolist())), int((kinds == "passage").sum()) > 0
+        (['heading', 'open', 'passage'], True)
+        """
+        from scipy.ndimage import distance_transform_edt
+
+        if not (passage_width > 0 and math.isfinite(passage_width)):
+            raise MapError(f"passage_width: expected metres > 0, got {passage_width!r}")
+        pairs = np.asarray(self.links(mode), dtype=np.int64).reshape(-1, 2)
+        node_of = np.array(self.nodes, dtype=object)
+        clear = distance_transform_edt(~grid.occupied()) * grid.resolution
+        narrow: dict[frozenset, bool] = {}
+        for u, v, d in self.node_map.edges(data=True):
+            line = np.asarray(d.get("polyline", [self.node_map.nodes[u]["xy"], self.node_map.nodes[v]["xy"]]),
+                              dtype=np.float64).reshape(-1, 2)
+            # every segment sampled at the grid's resolution, so that no cell of a straight edge is skipped
+            steps = [np.linspace(a, b, max(2, int(math.ceil(np.hypot(*(b - a)) / grid.resolution)) + 1))
+                     for a, b in zip(line[:-1], line[1:])] or [line]
+            cells = grid.world_to_cell(np.concatenate(steps))
+            cells = cells[grid.contains(cells)]
+            width = 2 * float(clear[cells[:, 0], cells[:, 1]].min()) if len(cells) else math.inf
+            narrow[frozenset((u, v))] = width < passage_width
+        out = np.empty(len(pairs), dtype=object)
+        a, b = node_of[pairs[:, 0]], node_of[pairs[:, 1]]
+        for k, (u, v) in enumerate(zip(a, b)):
+            out[k] = "heading" if u == v else "passage" if narrow.get(frozenset((u, v)), False) else "open"
+        return out.astype(str)
 
     def neighbours(self, mode: str = "all") -> list[np.ndarray]:
         """Adjacency lists over viewpoints, from :meth:`links`."""

@@ -31,12 +31,13 @@ import pandas as pd
 from chainsearch._utils import check_random_state
 from chainsearch.exceptions import DataError
 from chainsearch.inference.sampling import sample
+from chainsearch.learning.link_potentials import LabelledViewpoints
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, viewpoints
 from chainsearch.search.model import environment_model
 
-__all__ = ["link_strength_scores", "fit_link_strength"]
+__all__ = ["link_strength_scores", "fit_link_strength", "labelled_viewpoints"]
 
 #: Probabilities are clipped to at least this before their logarithm is taken, so that one
 #: confident mistake costs a bounded amount.
@@ -96,8 +97,7 @@ def link_strength_scores(
     """
     from tqdm.auto import tqdm
 
-    from chainsearch.world.sensors import Camera, render_labels, true_grid
-    from chainsearch.world.training import scene_room
+    from chainsearch.world.sensors import Camera
 
     strengths = [_check_strength(s) for s in strengths]
     if not strengths:
@@ -111,23 +111,13 @@ def link_strength_scores(
     rng = check_random_state(seed)
     cats, rooms = list(params.categories), list(params.rooms)
     pe = params.object_given_room  # (R, C)
-    camera, truth = Camera(), Camera(false_negative=0.0, false_positive=0.0)
+    camera = Camera()
     rows = []
     for house in tqdm(houses, desc="houses", disable=not progress):
         world = house.world
-        nm = build_node_map(true_grid(house), robot_radius=0.2, waypoint_spacing=1.5)
-        vp = viewpoints(nm, n=HEADINGS)
+        _, nm, vp, room_of, present = _house_truth(house, rooms, cats, rng)
         pairs = vp.links(links)
         vocab = sorted(house.categories)
-        room_of = np.full(len(vp.ids), -1)
-        present = np.zeros((len(vp.ids), len(cats)), dtype=bool)
-        for i, pose in enumerate(vp.poses):
-            pose = tuple(float(v) for v in pose)
-            r = scene_room(world, render_labels(world, pose, width=64, height=48), pose)
-            if r >= 0 and house.rooms[r].category in rooms:
-                room_of[i] = rooms.index(house.rooms[r].category)
-            seen = truth.detect(world, pose, seed=rng).visible_categories
-            present[i] = [c in seen for c in cats]
         nodes = list(nm.nodes)
         for pattern in range(n_patterns):
             centre = nodes[int(rng.integers(len(nodes)))]
@@ -161,6 +151,65 @@ def link_strength_scores(
                                  "n_viewpoints": int(sel.sum())})
     return pd.DataFrame(rows, columns=["house", "pattern", "strength", "region", "object_score", "room_score",
                                        "n_viewpoints"])
+
+
+def _house_truth(house, rooms: Sequence[str], cats: Sequence[str], rng):
+    """A house's true grid, its node map and viewpoints, each viewpoint's true room (an index
+    into ``rooms``, -1 for none of them) and the categories truly in its view (V, C)."""
+    from chainsearch.world.sensors import Camera, render_labels, true_grid
+    from chainsearch.world.training import scene_room
+
+    truth = Camera(false_negative=0.0, false_positive=0.0)
+    world = house.world
+    grid = true_grid(house)
+    nm = build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
+    vp = viewpoints(nm, n=HEADINGS)
+    room_of = np.full(len(vp.ids), -1)
+    present = np.zeros((len(vp.ids), len(cats)), dtype=bool)
+    for i, pose in enumerate(vp.poses):
+        pose = tuple(float(v) for v in pose)
+        r = scene_room(world, render_labels(world, pose, width=64, height=48), pose)
+        if r >= 0 and house.rooms[r].category in rooms:
+            room_of[i] = list(rooms).index(house.rooms[r].category)
+        if rng is not None:
+            seen = truth.detect(world, pose, seed=rng).visible_categories
+            present[i] = [c in seen for c in cats]
+    return grid, nm, vp, room_of, present
+
+
+def labelled_viewpoints(house, rooms: Sequence[str], *, links: str = "aligned") -> LabelledViewpoints:
+    """The viewpoint graph of a house's true map with the room each viewpoint truly shows, for
+    :func:`~chainsearch.learning.fit_link_potentials`.
+
+    The node map and viewpoints are the search's (0.2 m robot, 1.5 m waypoints, eight headings),
+    on the house's true occupancy grid; each viewpoint's room is the room category that fills
+    most of its rendered view (None where that is none of ``rooms``); the links are
+    :meth:`~chainsearch.maps.Viewpoints.links` with their
+    :meth:`~chainsearch.maps.Viewpoints.link_kinds`.
+
+    Parameters
+    ----------
+    house : House
+    rooms : sequence of str
+        The room categories (``params.rooms``).
+    links : {"aligned", "all"}
+
+    Returns
+    -------
+    LabelledViewpoints
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.world.generate_house(0, seed=1)
+    >>> lv = labelled_viewpoints(house, cs.search.default_parameters().rooms)
+    >>> len(lv.links) == len(lv.kinds), sorted(set(lv.kinds.tolist()))
+    (True, ['heading', 'open', 'passage'])
+    """
+    rooms = list(rooms)
+    grid, _, vp, room_of, _ = _house_truth(house, rooms, (), None)
+    return LabelledViewpoints([rooms[r] if r >= 0 else None for r in room_of], vp.links(links),
+                              vp.link_kinds(grid, links), name=house.name)
 
 
 def fit_link_strength(scores: pd.DataFrame) -> float:

@@ -33,7 +33,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import numpy as np
 
 from chainsearch._utils import ordered_dot
-from chainsearch.exceptions import ModelError
+from chainsearch.exceptions import DataError, ModelError
 from chainsearch.inference.compile import CompiledModel
 from chainsearch.inference.pairwise import compile_pairwise
 from chainsearch.learning.search_parameters import SearchParameters
@@ -67,6 +67,11 @@ ENVIRONMENT_TEMPLATE = {
         {"child": "E[{t},{v}]", "parents": ["V[{v}]"], "for": {"v": "unobserved", "t": "target"}, "table": "@E|V[{t}]"},
     ],
 }
+
+
+#: The template with a table per link (``@link[a,b]``), for links of several kinds.
+_PER_LINK_TEMPLATE = {**ENVIRONMENT_TEMPLATE, "potentials": [
+    dict(p, table="@link[{a},{b}]") if p["table"] == "@room_pair" else p for p in ENVIRONMENT_TEMPLATE["potentials"]]}
 
 
 def pairwise_table(params: SearchParameters, *, kind: str = "ratio", strength: float = 1.0) -> np.ndarray:
@@ -107,9 +112,33 @@ def pairwise_table(params: SearchParameters, *, kind: str = "ratio", strength: f
     elif kind == "ratio":
         marg = joint.sum(axis=1)
         table = joint / np.outer(marg, marg)
+    elif kind == "learned":
+        raise ModelError('pairwise kind "learned": its tables are LinkPotentials, one per kind of link; give them '
+                         'to environment_model(pairwise="learned", potentials=..., link_kinds=...)')
     else:
-        raise ModelError(f'pairwise kind: expected "ratio" or "joint", got {kind!r}')
+        raise ModelError(f'pairwise kind: expected "ratio", "joint" or "learned", got {kind!r}')
     return table**strength
+
+
+def _learned(params: SearchParameters, potentials, link_kinds, n_links: int, strength: float):
+    """The unary table, the tables of the kinds and each link's kind (an index), for
+    ``pairwise="learned"``; the tables raised to ``strength``."""
+    from chainsearch.learning.link_potentials import LinkPotentials
+
+    if not isinstance(potentials, LinkPotentials):
+        raise ModelError(f'pairwise="learned": expected potentials, a LinkPotentials, got {type(potentials).__name__}')
+    try:
+        lp = potentials.for_rooms(params.rooms)
+    except DataError as exc:  # another set of rooms
+        raise ModelError(f"potentials: {exc}") from None
+    kinds = np.asarray(link_kinds if link_kinds is not None else [], dtype=str).reshape(-1)
+    if len(kinds) != n_links:
+        raise ModelError(f'link_kinds: expected one kind per link ({n_links}), got {len(kinds)}')
+    stray = sorted(set(kinds.tolist()) - set(lp.kinds))
+    if stray:
+        raise ModelError(f"link_kinds: {stray[0]!r} is not one of the potentials' kinds {lp.kinds!r}")
+    which = np.array([lp.kinds.index(k) for k in kinds.tolist()], dtype=np.int64)
+    return lp.prior, [t**strength for t in lp.tables], which
 
 
 def environment_model(
@@ -122,6 +151,8 @@ def environment_model(
     detections: Mapping[str, Iterable[str]] | None = None,
     pairwise: str = "ratio",
     strength: float = 1.0,
+    potentials=None,
+    link_kinds: Sequence[str] | None = None,
 ) -> ChainGraph:
     """Build the environment model for these viewpoints (see the module docstring).
 
@@ -141,7 +172,12 @@ def environment_model(
         becomes a likelihood potential on its room variable (see the module docstring), and the
         model needs no evidence.
     pairwise, strength
-        The link potential (see :func:`pairwise_table`).
+        The link potential (see :func:`pairwise_table`), or ``"learned"``: the learned tables of
+        ``potentials``, one per kind of link, with its unary table in place of ``P(V)``.
+    potentials : LinkPotentials, optional
+        For ``pairwise="learned"`` (:func:`~chainsearch.learning.fit_link_potentials`).
+    link_kinds : sequence of str, optional
+        For ``pairwise="learned"``: each link's kind (:meth:`~chainsearch.maps.Viewpoints.link_kinds`).
 
     Returns
     -------
@@ -171,10 +207,16 @@ def environment_model(
     >>> bool(np.allclose(a, b))
     True
     """
-    _check_links(links, len(viewpoint_ids))
+    pairs = _check_links(links, len(viewpoint_ids))
     index, tables = environment_inputs(viewpoint_ids, links, params, target=target, observed=observed,
-                                       detections=detections, pairwise=pairwise, strength=strength)
-    return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
+                                       detections=detections, pairwise=pairwise, strength=strength,
+                                       potentials=potentials, link_kinds=link_kinds)
+    if pairwise != "learned":
+        return build_model(ENVIRONMENT_TEMPLATE, index=index, tables=tables)
+    _, kind_tables, which = _learned(params, potentials, link_kinds, len(pairs), strength)
+    for (a, b), k in zip(index["links"], which.tolist()):
+        tables[f"link[{a},{b}]"] = kind_tables[k]
+    return build_model(_PER_LINK_TEMPLATE, index=index, tables=tables)
 
 
 def _check_links(links, n: int) -> np.ndarray:
@@ -205,6 +247,8 @@ def compiled_environment(
     detections: Mapping[str, Iterable[str]],
     pairwise: str = "ratio",
     strength: float = 1.0,
+    potentials=None,
+    link_kinds: Sequence[str] | None = None,
 ) -> CompiledModel:
     """``compile_model(environment_model(..., detections=detections))``, made from arrays.
 
@@ -214,7 +258,7 @@ def compiled_environment(
 
     Parameters
     ----------
-    viewpoint_ids, links, params, target, detections, pairwise, strength
+    viewpoint_ids, links, params, target, detections, pairwise, strength, potentials, link_kinds
         As for :func:`environment_model` (the looks given as ``detections``).
 
     Returns
@@ -244,7 +288,10 @@ def compiled_environment(
     pairs = _check_links(links, len(viewpoint_ids))
     # the links go to the compiler as indices: the index sets' names of them are not needed
     index, tables = environment_inputs(viewpoint_ids, (), params, target=target, detections=detections,
-                                       pairwise=pairwise, strength=strength)
+                                       pairwise=pairwise, strength=strength, potentials=potentials, link_kinds=())
+    pair_tables, which = [tables.get("room_pair")], None
+    if pairwise == "learned":
+        _, pair_tables, which = _learned(params, potentials, link_kinds, len(pairs), strength)
     ids = index["viewpoints"]
     at = {v: i for i, v in enumerate(ids)}
     looked = [at[v] for v in index["looked"]]
@@ -254,7 +301,7 @@ def compiled_environment(
         [f"V[{v}]" for v in ids], np.full(len(ids), R, dtype=np.int64),
         unary=[(np.arange(len(ids)), tables["room_prior"]),
                (looked, np.array([tables[f"look[{v}]"] for v in index["looked"]]).reshape(-1, R))],
-        pairs=pairs, pair_tables=[tables["room_pair"]],
+        pairs=pairs, pair_tables=pair_tables, pair_table=which,
         leaves=[f"E[{target},{v}]" for v in index["unobserved"]], leaf_parents=unseen,
         leaf_cpds=tables[f"E|V[{target}]"])
 
@@ -269,6 +316,8 @@ def environment_inputs(
     detections: Mapping[str, Iterable[str]] | None = None,
     pairwise: str = "ratio",
     strength: float = 1.0,
+    potentials=None,
+    link_kinds: Sequence[str] | None = None,
 ) -> tuple[dict, dict]:
     """The index sets and tables that fill :data:`ENVIRONMENT_TEMPLATE` (arguments as for
     :func:`environment_model`)."""
@@ -288,8 +337,13 @@ def environment_inputs(
         looked = [v for v in ids if v in detections]
     observed_set = set(observed)
     seen = observed_set | set(looked)
-    tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, kind=pairwise, strength=strength),
-              "O|E": params.detection}
+    if pairwise == "learned":
+        n_links = len(np.asarray(links, dtype=np.int64).reshape(-1, 2))
+        prior, _, _ = _learned(params, potentials, link_kinds, n_links, strength)
+        tables = {"room_prior": prior, "O|E": params.detection}
+    else:
+        tables = {"room_prior": params.room_prior, "room_pair": pairwise_table(params, kind=pairwise, strength=strength),
+                  "O|E": params.detection}
     p = params.object_given_room
     for c, cat in enumerate(params.categories):
         tables[f"E|V[{cat}]"] = np.stack([1 - p[:, c], p[:, c]], axis=1)

@@ -14,7 +14,7 @@ import time as _time
 import numpy as np
 
 from chainsearch import aco
-from chainsearch.exceptions import MapError
+from chainsearch.exceptions import ChainsearchError, MapError, OptionError
 from chainsearch.inference.sampling import sample
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
@@ -95,6 +95,19 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
 
 
 
+def load_link_potentials(path: str, params):
+    """The learned link potentials of option ``link_potentials`` (empty: the shipped ones), over
+    ``params``' rooms; an unreadable file or another set of rooms is an :class:`OptionError`."""
+    from chainsearch._datasets import dataset_path
+    from chainsearch.learning.link_potentials import LinkPotentials
+
+    try:
+        lp = LinkPotentials.load(path or dataset_path("params", "links.json"))
+        return lp.for_rooms(params.rooms)
+    except ChainsearchError as exc:
+        raise OptionError(f"option link_potentials: {exc}") from None
+
+
 #: The turn between neighbouring viewpoints of a node (45 degrees).
 HEADING_STEP = 2 * math.pi / HEADINGS
 
@@ -127,6 +140,9 @@ class ChainGraphSearcher(Searcher):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
+        self._potentials = None
+        if self.options.pairwise == "learned":
+            self._potentials = load_link_potentials(self.options.link_potentials, self.params)
         cam = self.camera
         self._near = cam.height / math.tan(-cam.vertical[0]) if cam.vertical[0] < 0 else 0.0
         self._plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
@@ -158,6 +174,8 @@ class ChainGraphSearcher(Searcher):
         nm, here = robot_component(nm, pose[:2])
         vp = viewpoints(nm, n=HEADINGS)
         links = vp.links(o.links)
+        learned = dict(potentials=self._potentials, link_kinds=vp.link_kinds(grid, o.links)) \
+            if self._potentials is not None else {}
         obs = self._observed(vp)
         t = self.lap(timings, "map", t)
         # each look enters as the likelihood of what it saw (the same posterior as E/O variables
@@ -167,11 +185,11 @@ class ChainGraphSearcher(Searcher):
         target = self.targets[0] if len(self.targets) == 1 else self.targets
         if as_variables:
             g = environment_model(vp.ids, links, self.params, target=self.targets[0], observed=list(obs),
-                                  pairwise=o.pairwise, strength=o.strength)
+                                  pairwise=o.pairwise, strength=o.strength, **learned)
             ev = detection_evidence(obs, self.params.categories)
         else:  # the same compiled model as compile_model(environment_model(...)), from arrays
             g = compiled_environment(vp.ids, links, self.params, target=self.targets[0], detections=obs,
-                                     pairwise=o.pairwise, strength=o.strength)
+                                     pairwise=o.pairwise, strength=o.strength, **learned)
             ev = None
         t = self.lap(timings, "model", t)
         # with ``persist``, the chains go on from the last replan's final states (by variable

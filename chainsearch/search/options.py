@@ -32,7 +32,7 @@ CHOICES = {
     "evidence": ("likelihood", "variables"),
     "unknown": ("count", "skip", "block"),
     "links": ("aligned", "all"),
-    "pairwise": ("ratio", "joint"),
+    "pairwise": ("ratio", "joint", "learned"),
     "objective": ("ratio", "best-prefix", "expected-time"),
     "explored": ("continue", "stop"),
 }
@@ -57,10 +57,15 @@ class SearchOptions:
         Each replan's chains go on from the last replan's final states.
     links : {'aligned', 'all'}
         Which viewpoints the model links (:meth:`~chainsearch.maps.Viewpoints.links`).
-    pairwise : {'ratio', 'joint'}
-        The link potential (:func:`~chainsearch.search.pairwise_table`).
+    pairwise : {'ratio', 'joint', 'learned'}
+        The link potential: counted (:func:`~chainsearch.search.pairwise_table`), or learned on
+        whole viewpoint graphs, one table per kind of link
+        (:func:`~chainsearch.learning.fit_link_potentials`).
     strength : float
         The link potential's exponent (> 0).
+    link_potentials : str
+        With ``pairwise="learned"``: a file of :class:`~chainsearch.learning.LinkPotentials`
+        (empty: the shipped ``datasets/params/links.json``, learned on the training houses).
     evidence : {'likelihood', 'variables'}
         Each look as one likelihood potential on its room, or as ``E``/``O`` variables with the
         detections as evidence (the same posterior).
@@ -121,6 +126,7 @@ class SearchOptions:
     links: str = "aligned"
     pairwise: str = "ratio"
     strength: float = 1.0
+    link_potentials: str = ""
     evidence: str = "likelihood"
     novelty: bool = True
     unknown: str = "block"
@@ -153,6 +159,8 @@ class SearchOptions:
                 raise OptionError(f"option {f.name}: expected an int, got {v!r}")
             if kind == "float" and not _is_number(v):
                 raise OptionError(f"option {f.name}: expected a finite number, got {v!r}")
+        if not isinstance(self.link_potentials, str):
+            raise OptionError(f"option link_potentials: expected a file name (a str), got {self.link_potentials!r}")
         for name, allowed in CHOICES.items():
             if getattr(self, name) not in allowed:
                 raise OptionError(f"option {name}: expected one of {allowed}, got {getattr(self, name)!r}")
