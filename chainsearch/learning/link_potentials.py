@@ -80,7 +80,7 @@ class LabelledViewpoints:
         object.__setattr__(self, "kinds", kinds)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinkPotentials:
     """Learned room links of the search model: a unary table and one symmetric table per kind.
 
@@ -139,6 +139,15 @@ class LinkPotentials:
         object.__setattr__(self, "prior", prior)
         object.__setattr__(self, "tables", tables)
         object.__setattr__(self, "info", dict(self.info))
+
+    def __eq__(self, other: object) -> bool:
+        """Equal rooms, kinds and tables, entry for entry (how they were fitted aside)."""
+        if not isinstance(other, LinkPotentials):
+            return NotImplemented
+        return (self.rooms, self.kinds) == (other.rooms, other.kinds) and np.array_equal(self.prior, other.prior) \
+            and np.array_equal(self.tables, other.tables)
+
+    __hash__ = None
 
     def table(self, kind: str) -> np.ndarray:
         """The potential of links of ``kind`` (R, R)."""
@@ -210,7 +219,9 @@ def fit_link_potentials(
     *,
     kinds: Sequence[str] | None = None,
     l2: float = 1.0,
+    method: str = "pseudo-likelihood",
     max_iter: int = 500,
+    **likelihood,
 ) -> LinkPotentials:
     """Fit the unary and per-kind link potentials on labelled viewpoint graphs (module docstring).
 
@@ -296,7 +307,8 @@ def fit_link_potentials(
             return "prior"
         return kind_of[frozenset(factor.variables)]
 
-    fitted = fit_potentials(model, pd.DataFrame([row]), tie=tie, l2=float(l2), max_iter=max_iter)
+    fitted = fit_potentials(model, pd.DataFrame([row]), tie=tie, l2=float(l2), method=method, max_iter=max_iter,
+                            **likelihood)
     tables = {}
     prior = None
     for f in fitted.potentials:
@@ -311,6 +323,6 @@ def fit_link_potentials(
     for i, k in enumerate(kinds):
         if k in tables:
             out[i] = tables[k] / tables[k].max()  # t[i, j] t[j, i]: exactly symmetric in floating point
-    info = {"method": "pseudo-likelihood", "l2": float(l2), "graphs": len(graphs), "viewpoints": n_vp,
+    info = {"method": method, "l2": float(l2), "graphs": len(graphs), "viewpoints": n_vp,
             "links": n_links}
     return LinkPotentials(rooms, kinds, prior / prior.max(), out, info)

@@ -4,7 +4,8 @@ from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from chainsearch.maps.nodemap import build_node_map, node_id, safe_space
 from chainsearch.maps.plot import plot_grid, plot_node_map
 from chainsearch.maps.ros import pose_from_msg, pose_to_msg, quaternion_from_yaw, yaw_from_quaternion
-from chainsearch.maps.views import HEADINGS, LINK_KINDS, PASSAGE_WIDTH, Viewpoints, heading_index, viewpoint_id, viewpoints
+from chainsearch.maps.views import (HEADINGS, LINK_KINDS, PASSAGE_WIDTH, Viewpoints, heading_index, room_segments,
+                                    viewpoint_id, viewpoints)
 
 __all__ = [
     "OccupancyGrid",
@@ -23,6 +24,7 @@ __all__ = [
     "HEADINGS",
     "LINK_KINDS",
     "PASSAGE_WIDTH",
+    "room_segments",
     "pose_from_msg",
     "pose_to_msg",
     "yaw_from_quaternion",

@@ -60,17 +60,69 @@ def heading_index(yaw: float, *, n: int = HEADINGS) -> int:
     """
     return int(round(yaw / (2 * math.pi / n))) % n
 
-__all__ = ["Viewpoints", "viewpoints", "LINK_KINDS", "PASSAGE_WIDTH"]
+__all__ = ["Viewpoints", "viewpoints", "room_segments", "LINK_KINDS", "PASSAGE_WIDTH"]
 
 #: The kinds of link :meth:`Viewpoints.link_kinds` tells apart: two headings of one node; two
-#: viewpoints of connected nodes whose connection stays in open space; and two whose connection
-#: squeezes through a passage narrower than :data:`PASSAGE_WIDTH` (a door, a gap between furniture).
-LINK_KINDS = ("heading", "open", "passage")
+#: viewpoints of connected nodes in one room of :func:`room_segments`; and two in different ones
+#: (the connection passes a door or a narrow passage).
+LINK_KINDS = ("heading", "open", "door")
 
-#: Metres: a connection between nodes whose free width falls below this somewhere passes a door
-#: or a narrow passage. Interior doors are 0.7 to 1 m wide; the 0.05 m over 1 m is a grid cell of
-#: rounding at their frames.
+#: Metres: free space narrower than this separates rooms (:func:`room_segments`). Interior doors
+#: are 0.7 to 1 m wide; the 0.05 m over 1 m is a grid cell of rounding at their frames.
 PASSAGE_WIDTH = 1.05
+
+
+def room_segments(grid, *, passage_width: float = PASSAGE_WIDTH, min_area: float = 0.5) -> np.ndarray:
+    """Split a grid's free space into rooms at its doors and narrow passages.
+
+    The morphological room segmentation (Bormann et al., "Room segmentation: survey,
+    implementation, and analysis", ICRA 2016): the free space is eroded until passages narrower
+    than ``passage_width`` close (the cells farther than half of it from every occupied cell);
+    each connected piece of at least ``min_area`` is a room's core, and every free cell joins
+    the core it reaches first uphill along the distance to the obstacles (a watershed). Unknown
+    cells count as free (a frontier is not a wall).
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    passage_width : float
+        Metres.
+    min_area : float
+        Square metres; smaller cores (the space between two pieces of furniture) join a
+        neighbour.
+
+    Returns
+    -------
+    ndarray of int, the grid's shape
+        A room number per cell (1, 2, ...), 0 for occupied cells and free space no core reaches.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> d = np.full((60, 140), 100, dtype=np.int8)
+    >>> d[5:55, 5:65] = 0; d[5:55, 75:135] = 0   # two 3 m x 2.5 m rooms ...
+    >>> d[25:41, 65:75] = 0                       # ... joined by a door 0.8 m wide
+    >>> seg = room_segments(cs.OccupancyGrid(d, 0.05))
+    >>> int(seg[30, 30]), int(seg[30, 100]), int(seg[0, 0])
+    (1, 2, 0)
+    """
+    from scipy.ndimage import distance_transform_edt, label
+    from skimage.segmentation import watershed
+
+    if not (passage_width > 0 and math.isfinite(passage_width)):
+        raise MapError(f"passage_width: expected metres > 0, got {passage_width!r}")
+    if not (min_area >= 0 and math.isfinite(min_area)):
+        raise MapError(f"min_area: expected square metres >= 0, got {min_area!r}")
+    free = ~grid.occupied()
+    clear = distance_transform_edt(free) * grid.resolution
+    cores, _ = label(clear > passage_width / 2)
+    big = np.bincount(cores.ravel()) * grid.resolution**2 >= min_area
+    big[0] = False
+    cores[~big[cores]] = 0
+    _, cores = np.unique(cores, return_inverse=True)  # numbered 1, 2, ... in raster order
+    cores = cores.reshape(free.shape) if big.any() else np.zeros(free.shape, dtype=np.int64)
+    return watershed(-clear, cores, mask=free).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -152,11 +204,9 @@ class Viewpoints:
     def link_kinds(self, grid, mode: str = "all", *, passage_width: float = PASSAGE_WIDTH) -> np.ndarray:
         """The kind of each link of :meth:`links` (same ``mode``), one of :data:`LINK_KINDS`.
 
-        ``"heading"`` for two headings of one node; for viewpoints of connected nodes,
-        ``"passage"`` when the free width along the node map's connection between them (twice
-        the distance from its polyline to the nearest occupied cell of ``grid``) falls below
-        ``passage_width`` somewhere, else ``"open"``. Unknown cells count as free: a frontier is
-        not a wall.
+        ``"heading"`` for two headings of one node; for viewpoints of connected nodes, ``"door"``
+        when the two nodes stand in different rooms of :func:`room_segments` (the connection
+        passes a door or a passage narrower than ``passage_width``), else ``"open"``.
 
         Parameters
         ----------
@@ -180,32 +230,22 @@ class Viewpoints:
         >>> grid = cs.OccupancyGrid(d, 0.05)
         >>> vp = cs.viewpoints(cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0), n=4)
         >>> kinds = vp.link_kinds(grid, "aligned")
-        >>> sorted(set(kinds.tolist())), int((kinds == "passage").sum()) > 0
-        (['heading', 'open', 'passage'], True)
+        >>> sorted(set(kinds.tolist())), int((kinds == "door").sum())  # one connection, 4 x 3 headings
+        (['door', 'heading', 'open'], 12)
         """
-        from scipy.ndimage import distance_transform_edt
-
-        if not (passage_width > 0 and math.isfinite(passage_width)):
-            raise MapError(f"passage_width: expected metres > 0, got {passage_width!r}")
         pairs = np.asarray(self.links(mode), dtype=np.int64).reshape(-1, 2)
-        node_of = np.array(self.nodes, dtype=object)
-        clear = distance_transform_edt(~grid.occupied()) * grid.resolution
-        narrow: dict[frozenset, bool] = {}
-        for u, v, d in self.node_map.edges(data=True):
-            line = np.asarray(d.get("polyline", [self.node_map.nodes[u]["xy"], self.node_map.nodes[v]["xy"]]),
-                              dtype=np.float64).reshape(-1, 2)
-            # every segment sampled at the grid's resolution, so that no cell of a straight edge is skipped
-            steps = [np.linspace(a, b, max(2, int(math.ceil(np.hypot(*(b - a)) / grid.resolution)) + 1))
-                     for a, b in zip(line[:-1], line[1:])] or [line]
-            cells = grid.world_to_cell(np.concatenate(steps))
-            cells = cells[grid.contains(cells)]
-            width = 2 * float(clear[cells[:, 0], cells[:, 1]].min()) if len(cells) else math.inf
-            narrow[frozenset((u, v))] = width < passage_width
-        out = np.empty(len(pairs), dtype=object)
-        a, b = node_of[pairs[:, 0]], node_of[pairs[:, 1]]
-        for k, (u, v) in enumerate(zip(a, b)):
-            out[k] = "heading" if u == v else "passage" if narrow.get(frozenset((u, v)), False) else "open"
-        return out.astype(str)
+        seg = room_segments(grid, passage_width=passage_width)
+        nodes = list(dict.fromkeys(self.nodes))
+        cells = np.array([self.node_map.nodes[n]["cell"] for n in nodes], dtype=np.int64).reshape(-1, 2)
+        inside = grid.contains(cells)
+        room = np.zeros(len(nodes), dtype=np.int64)
+        room[inside] = seg[cells[inside, 0], cells[inside, 1]]
+        at = {n: i for i, n in enumerate(nodes)}
+        which = np.array([at[n] for n in self.nodes], dtype=np.int64)
+        ra, rb = room[which[pairs[:, 0]]], room[which[pairs[:, 1]]]
+        same_node = which[pairs[:, 0]] == which[pairs[:, 1]]
+        kinds = np.where(same_node, "heading", np.where((ra != rb) & (ra > 0) & (rb > 0), "door", "open"))
+        return kinds.astype(str)
 
     def neighbours(self, mode: str = "all") -> list[np.ndarray]:
         """Adjacency lists over viewpoints, from :meth:`links`."""

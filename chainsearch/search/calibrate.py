@@ -57,6 +57,7 @@ def link_strength_scores(
     burn_in: int = 20,
     seed=0,
     progress: bool = False,
+    potentials=None,
 ) -> pd.DataFrame:
     """Held-out scores of the environment model at each link strength (see the module docstring).
 
@@ -80,12 +81,15 @@ def link_strength_scores(
     seed : int, Generator or None
     progress : bool
         A tqdm bar over houses.
+    potentials : LinkPotentials, optional
+        Learned links (:func:`~chainsearch.learning.fit_link_potentials`) to score as well, on
+        the same looks, as the model with ``pairwise="learned"`` (their strength 1).
 
     Returns
     -------
     pandas.DataFrame
-        One row per house, pattern, strength and region (``"near"``, ``"all"``): ``object_score``,
-        ``room_score`` and ``n_viewpoints``.
+        One row per house, pattern, links (``"counted"``, ``"learned"``), strength and region
+        (``"near"``, ``"all"``): ``object_score``, ``room_score`` and ``n_viewpoints``.
 
     Examples
     --------
@@ -93,7 +97,7 @@ def link_strength_scores(
     >>> house = cs.world.generate_house(0, seed=1)
     >>> df = link_strength_scores([house], cs.search.default_parameters(), [0.1, 1.0], n_patterns=1)
     >>> sorted(df.columns)
-    ['house', 'n_viewpoints', 'object_score', 'pattern', 'region', 'room_score', 'strength']
+    ['house', 'links', 'n_viewpoints', 'object_score', 'pattern', 'region', 'room_score', 'strength']
     """
     from tqdm.auto import tqdm
 
@@ -115,8 +119,12 @@ def link_strength_scores(
     rows = []
     for house in tqdm(houses, desc="houses", disable=not progress):
         world = house.world
-        _, nm, vp, room_of, present = _house_truth(house, rooms, cats, rng)
+        grid, nm, vp, room_of, present = _house_truth(house, rooms, cats, rng)
         pairs = vp.links(links)
+        models = [("counted", s, {}) for s in strengths]
+        if potentials is not None:
+            models.append(("learned", 1.0, dict(pairwise="learned", potentials=potentials,
+                                                link_kinds=vp.link_kinds(grid, links))))
         vocab = sorted(house.categories)
         nodes = list(nm.nodes)
         for pattern in range(n_patterns):
@@ -129,9 +137,9 @@ def link_strength_scores(
             if rest.size == 0:
                 continue
             near = np.array([dist.get(vp.nodes[i], np.inf) <= ring for i in rest])
-            for s in strengths:
+            for kind, s, learned in models:
                 # the looks as likelihoods on their rooms, as the search has them
-                g = environment_model(vp.ids, pairs, params, target=cats[0], detections=obs, strength=s)
+                g = environment_model(vp.ids, pairs, params, target=cats[0], detections=obs, strength=s, **learned)
                 res = sample(g, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
                 names = [f"V[{vp.ids[i]}]" for i in rest]
                 marg = res.marginals(names)
@@ -145,12 +153,13 @@ def link_strength_scores(
                 for region, sel in (("near", near), ("all", np.ones(rest.size, dtype=bool))):
                     if not sel.any():
                         continue
-                    rows.append({"house": house.name, "pattern": pattern, "strength": s, "region": region,
+                    rows.append({"house": house.name, "pattern": pattern, "links": kind, "strength": s,
+                                 "region": region,
                                  "object_score": float(obj[sel].mean()),
                                  "room_score": float(np.nanmean(room[sel])) if known[sel].any() else np.nan,
                                  "n_viewpoints": int(sel.sum())})
-    return pd.DataFrame(rows, columns=["house", "pattern", "strength", "region", "object_score", "room_score",
-                                       "n_viewpoints"])
+    return pd.DataFrame(rows, columns=["house", "pattern", "links", "strength", "region", "object_score",
+                                       "room_score", "n_viewpoints"])
 
 
 def _house_truth(house, rooms: Sequence[str], cats: Sequence[str], rng):
@@ -204,7 +213,7 @@ def labelled_viewpoints(house, rooms: Sequence[str], *, links: str = "aligned") 
     >>> house = cs.world.generate_house(0, seed=1)
     >>> lv = labelled_viewpoints(house, cs.search.default_parameters().rooms)
     >>> len(lv.links) == len(lv.kinds), sorted(set(lv.kinds.tolist()))
-    (True, ['heading', 'open', 'passage'])
+    (True, ['door', 'heading', 'open'])
     """
     rooms = list(rooms)
     grid, _, vp, room_of, _ = _house_truth(house, rooms, (), None)
@@ -225,6 +234,10 @@ def fit_link_strength(scores: pd.DataFrame) -> float:
     if not isinstance(scores, pd.DataFrame) or not need <= set(scores.columns) or scores.empty:
         raise DataError(f"scores: expected a non-empty table with columns {sorted(need)}, as link_strength_scores "
                         "returns")
+    if "links" in scores.columns:  # the counted links' strengths only
+        scores = scores[scores["links"] == "counted"]
+        if scores.empty:
+            raise DataError("scores: expected rows of counted links, got only learned ones")
     by = scores.groupby(["strength", "region"])["object_score"].mean().unstack("region")
     return float(by.mean(axis=1).idxmax())
 

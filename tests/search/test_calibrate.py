@@ -54,3 +54,17 @@ def test_bad_inputs_are_named(kwargs, match):
         link_strength_scores([house], default_parameters(), **kwargs)
     with pytest.raises(ChainsearchError, match="houses"):
         link_strength_scores([], default_parameters())
+
+
+def test_learned_links_are_scored_on_the_same_looks_beside_the_counted_ones():
+    from chainsearch.datasets import path
+    from chainsearch.learning import LinkPotentials
+
+    house = generate_house(0, seed=21)
+    lp = LinkPotentials.load(path("params", "links.json"))
+    plain = link_strength_scores([house], default_parameters(), [0.1], n_patterns=1, seed=5)
+    both = link_strength_scores([house], default_parameters(), [0.1], n_patterns=1, seed=5, potentials=lp)
+    assert set(both["links"]) == {"counted", "learned"} and set(plain["links"]) == {"counted"}
+    counted = both[both["links"] == "counted"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(counted, plain)  # the counted rows do not change
+    assert fit_link_strength(both) == 0.1

@@ -93,3 +93,54 @@ def test_the_searchers_compiled_model_is_compile_models_at_every_decision_of_a_s
         g = environment_model(*args, **kwargs)
         assert_same_compiled(cs.inference.compile_model(g), compiled_environment(*args, **kwargs))
     assert result.found or result.time_s >= 120
+
+
+def _learned_inputs():
+    from chainsearch.learning import LinkPotentials
+
+    lp = LinkPotentials.load(cs.datasets.path("params", "links.json"))
+    kinds = ["heading", "heading", "heading", "open", "door", "open", "door"]
+    return lp, kinds
+
+
+def test_the_learned_links_compile_from_arrays_as_from_the_chain_graph():
+    from chainsearch.search.model import compiled_environment
+    from tests.inference.test_pairwise import assert_same_compiled
+
+    lp, kinds = _learned_inputs()
+    looks = {IDS[0]: frozenset({"toilet"}), IDS[3]: frozenset()}
+    kw = dict(target="towel", detections=looks, pairwise="learned", potentials=lp, link_kinds=kinds)
+    g = environment_model(IDS, LINKS, PARAMS, **kw)
+    assert_same_compiled(cs.inference.compile_model(g), compiled_environment(IDS, LINKS, PARAMS, **kw))
+    # each link carries its kind's table, and the unary is the learned one
+    pots = {tuple(f.variables): f.table for f in g.potentials}
+    for (i, j), k in zip(LINKS, kinds):
+        np.testing.assert_array_equal(pots[(f"V[{IDS[i]}]", f"V[{IDS[j]}]")], lp.for_rooms(PARAMS.rooms).table(k))
+    np.testing.assert_array_equal(pots[(f"V[{IDS[1]}]",)], lp.for_rooms(PARAMS.rooms).prior)
+
+
+def test_learned_links_without_their_tables_or_kinds_are_named():
+    lp, kinds = _learned_inputs()
+    base = dict(target="towel", detections={}, pairwise="learned")
+    with pytest.raises(cs.ModelError, match="expected potentials, a LinkPotentials"):
+        environment_model(IDS, LINKS, PARAMS, **base, link_kinds=kinds)
+    with pytest.raises(cs.ModelError, match=r"expected one kind per link \(7\), got 2"):
+        environment_model(IDS, LINKS, PARAMS, **base, potentials=lp, link_kinds=kinds[:2])
+    with pytest.raises(cs.ModelError, match="'stairs' is not one of the potentials' kinds"):
+        environment_model(IDS, LINKS, PARAMS, **base, potentials=lp, link_kinds=kinds[:-1] + ["stairs"])
+    with pytest.raises(cs.ModelError, match='pairwise kind "learned"'):
+        cs.search.pairwise_table(PARAMS, kind="learned")
+
+
+def test_a_searcher_with_learned_links_searches_and_a_bad_file_is_an_option_error(tmp_path):
+    house = generate_house(0, seed=21)
+    r = cs.search.run_trial(house, target="toothbrush", method="chain-graph", seed=3, time_limit=40,
+                            pairwise="learned")
+    assert r.replans > 3
+    bad = tmp_path / "links.json"
+    bad.write_text("{}")
+    with pytest.raises(cs.OptionError, match="option link_potentials"):
+        cs.search.Searcher(target="mug", method="chain-graph", options={"pairwise": "learned",
+                                                                        "link_potentials": str(bad)})
+    with pytest.raises(cs.OptionError, match="option link_potentials: expected a file name"):
+        cs.search.SearchOptions(link_potentials=3)
