@@ -4,6 +4,7 @@ chain-graph searches in evaluation houses of every size.
 
     .venv/bin/python benchmarks/searcher.py                 # 6 houses x 2 searches, 300 s each
     .venv/bin/python benchmarks/searcher.py --houses 12 --searches 3 --time-limit 600
+    .venv/bin/python benchmarks/searcher.py --option pairwise=learned    # a method option, as a Python literal
 
 Only the updates that replan count (a frame that confirms a sighting costs next to nothing).
 Each line gives the house's size, so the cost can be read against the map's growth; the
@@ -13,6 +14,7 @@ searches are run_trial's (the same seeds give the same searches).
 from __future__ import annotations
 
 import argparse
+import ast
 import sys
 import time
 from pathlib import Path
@@ -58,16 +60,25 @@ def main() -> None:
     ap.add_argument("--houses", type=int, default=6)
     ap.add_argument("--searches", type=int, default=2)
     ap.add_argument("--time-limit", type=float, default=300.0)
+    ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                    help="a searcher option (SearchOptions); VALUE a Python literal or a bare string")
     args = ap.parse_args()
+    options = {}
+    for item in args.option:
+        name, _, text = item.partition("=")
+        try:
+            options[name] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            options[name] = text
     names = cs.datasets.house_names()
     evals = [n for n in names if n.startswith("eval-")]
     step = max(1, len(evals) // args.houses)
     chosen = evals[::step][: args.houses]
     t0 = time.perf_counter()
-    df = searches(chosen, args.searches, args.time_limit)
+    df = searches(chosen, args.searches, args.time_limit, **options)
     print(f"{len(df)} replanning updates over {len(chosen)} houses x {args.searches} searches "
           f"({args.time_limit:.0f} s limit), {time.perf_counter() - t0:.0f} s wall; ray casting "
-          f"{cs.world.geometry.default_backend()}")
+          f"{cs.world.geometry.default_backend()}; options {options or 'the defaults'}")
     cols = ["total", *PHASES]
     q = df[cols].quantile([0.5, 0.9]).mul(1000).round(1)
     q.index = ["median ms", "p90 ms"]
