@@ -1,7 +1,8 @@
-"""Helpers for the benchmark scripts: median timings of repeated runs."""
+"""Helpers for the benchmark scripts: median timings of repeated runs, method options from the command line."""
 
 from __future__ import annotations
 
+import ast
 import statistics
 import time
 from collections.abc import Callable
@@ -24,3 +25,16 @@ def timed(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) -> tup
 def median_time(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) -> float:
     """Median wall time (seconds) of ``repeats`` calls of ``fn`` after ``warmup`` calls."""
     return timed(fn, repeats=repeats, warmup=warmup)[0]
+
+
+def parse_options(items) -> dict:
+    """``["strength=0.5", "pairwise=learned"]`` as ``{"strength": 0.5, "pairwise": "learned"}``:
+    each value a Python literal, or else the bare string."""
+    options = {}
+    for item in items:
+        key, _, text = item.partition("=")
+        try:
+            options[key] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            options[key] = text
+    return options

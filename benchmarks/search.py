@@ -14,7 +14,6 @@ coverage's and random's, and the compute per replan by phase.
 from __future__ import annotations
 
 import argparse
-import ast
 import sys
 import time
 from pathlib import Path
@@ -23,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import median_time  # noqa: E402
+from _common import median_time, parse_options  # noqa: E402
 
 import chainsearch as cs  # noqa: E402
 from chainsearch._datasets import dataset_path  # noqa: E402
@@ -143,13 +142,7 @@ def main() -> None:
                     help="a method option, e.g. strength=0.5 (repeatable)")
     ap.add_argument("--skip-replan", action="store_true", help="only the reduced experiment")
     args = ap.parse_args()
-    options = {}
-    for item in args.option:
-        key, _, text = item.partition("=")
-        try:
-            options[key] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            options[key] = text
+    options = parse_options(args.option)
     if not args.skip_replan:
         replan_cost(args.repeats)
     if not args.replan:

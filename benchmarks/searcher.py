@@ -14,7 +14,6 @@ searches are run_trial's (the same seeds give the same searches).
 from __future__ import annotations
 
 import argparse
-import ast
 import sys
 import time
 from pathlib import Path
@@ -23,6 +22,8 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import parse_options  # noqa: E402
 
 import chainsearch as cs  # noqa: E402
 from chainsearch.search.simulation import simulate  # noqa: E402
@@ -63,13 +64,7 @@ def main() -> None:
     ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                     help="a searcher option (SearchOptions); VALUE a Python literal or a bare string")
     args = ap.parse_args()
-    options = {}
-    for item in args.option:
-        name, _, text = item.partition("=")
-        try:
-            options[name] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            options[name] = text
+    options = parse_options(args.option)
     names = cs.datasets.house_names()
     evals = [n for n in names if n.startswith("eval-")]
     step = max(1, len(evals) // args.houses)
