@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["spl", "summary", "plot_times"]
+__all__ = ["spl", "summary", "paired", "plot_times"]
 
 
 def spl(df: pd.DataFrame) -> np.ndarray:
@@ -76,6 +76,72 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
     if (df["method"] == "oracle").any():
         out["x oracle"] = out["time mean (s)"] / out.loc["oracle", "time mean (s)"]
     return out
+
+
+def paired(df: pd.DataFrame, against: str, *, column: str = "time_s", level: float = 0.95) -> pd.DataFrame:
+    """Each method against ``against`` on the trials both ran: the mean paired difference of
+    ``column`` with its confidence interval (Student's t over the per-trial differences).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run` (``house``, ``trial``, ``method`` and ``column``), one per method and
+        trial.
+    against : str
+        The method every other is compared with.
+    column : str
+        What is compared (``"time_s"``: the search time, a trial cut off at the time limit
+        counting at the limit).
+    level : float
+        The interval's confidence, in (0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per other method: ``trials`` (paired), ``mean`` and ``against mean``, the mean
+        difference ``diff`` (method minus ``against``) with ``low`` and ``high``, and ``faster``,
+        the share of trials where the method's value is below ``against``'s.
+
+    Raises
+    ------
+    DataError
+        For a missing column, an ``against`` that did not run, a trial run twice by one method,
+        or a ``level`` outside (0, 1).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"house": ["h"] * 6, "trial": [0, 1, 2] * 2, "method": ["a"] * 3 + ["b"] * 3,
+    ...                    "time_s": [10.0, 20.0, 30.0, 12.0, 21.0, 35.0]})
+    >>> paired(df, "a").round(2).to_dict("records")
+    [{'method': 'b', 'trials': 3, 'mean': 22.67, 'against mean': 20.0, 'diff': 2.67, 'low': -2.5, 'high': 7.84, 'faster': 0.0}]
+    """
+    from scipy import stats
+
+    from chainsearch.exceptions import DataError
+
+    need = {"house", "trial", "method", column}
+    if not isinstance(df, pd.DataFrame) or not need <= set(df.columns):
+        raise DataError(f"paired: expected a table of trials with columns {sorted(need)}, got "
+                        f"{sorted(df.columns) if isinstance(df, pd.DataFrame) else type(df).__name__}")
+    if not (isinstance(level, float) and 0 < level < 1):
+        raise DataError(f"paired: level: expected a confidence in (0, 1), got {level!r}")
+    if not (df["method"] == against).any():
+        raise DataError(f"paired: against: method {against!r} is not in the table "
+                        f"(methods {sorted(df['method'].unique())})")
+    if df.duplicated(["house", "trial", "method"]).any():
+        raise DataError("paired: expected one row per method and trial, got repeats")
+    wide = df.pivot(index=["house", "trial"], columns="method", values=column)
+    rows = []
+    for m in [m for m in dict.fromkeys(df["method"]) if m != against]:
+        both = wide[[m, against]].dropna()
+        d = (both[m] - both[against]).to_numpy(dtype=float)
+        n = len(d)
+        half = float(stats.t.ppf(0.5 + level / 2, n - 1) * d.std(ddof=1) / np.sqrt(n)) if n > 1 else np.nan
+        rows.append({"method": m, "trials": n, "mean": float(both[m].mean()), "against mean": float(both[against].mean()),
+                     "diff": float(d.mean()) if n else np.nan, "low": float(d.mean()) - half if n else np.nan,
+                     "high": float(d.mean()) + half if n else np.nan, "faster": float((d < 0).mean()) if n else np.nan})
+    return pd.DataFrame(rows, columns=["method", "trials", "mean", "against mean", "diff", "low", "high", "faster"])
 
 
 def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = None, time_limit: float | None = None):
