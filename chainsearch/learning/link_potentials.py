@@ -60,6 +60,12 @@ class LabelledViewpoints:
         Each link's kind.
     name : str
         What the graph is (a house's name), for messages.
+
+    Examples
+    --------
+    >>> lv = LabelledViewpoints(["kitchen", "kitchen", None], [(0, 1), (1, 2)], ["heading", "open"])
+    >>> lv.links.shape, lv.kinds.tolist()
+    ((2, 2), ['heading', 'open'])
     """
 
     rooms: tuple
@@ -238,8 +244,14 @@ def fit_link_potentials(
         The L2 penalty's weight (see :func:`~chainsearch.learning.fit_potentials`); it also sets
         the unidentified parts (a constant moved between the unary and the links, the
         antisymmetric part of each table) to zero. At least 0.
+    method : {"pseudo-likelihood", "likelihood"}
+        The objective (see :func:`~chainsearch.learning.fit_potentials`); likelihood needs
+        ``inference="sampling"`` on graphs this large.
     max_iter : int
         The optimiser's limit.
+    **likelihood
+        Passed to :func:`~chainsearch.learning.fit_potentials` (``inference``, ``n_iter``,
+        ``n_chains``, ``seed``, ...).
 
     Returns
     -------

@@ -96,6 +96,11 @@ def room_segments(grid, *, passage_width: float = PASSAGE_WIDTH, min_area: float
     ndarray of int, the grid's shape
         A room number per cell (1, 2, ...), 0 for occupied cells and free space no core reaches.
 
+    Raises
+    ------
+    MapError
+        For a passage width that is not a positive number of metres, or a negative area.
+
     Examples
     --------
     >>> import numpy as np
@@ -219,6 +224,11 @@ class Viewpoints:
         Returns
         -------
         ndarray of str, shape (len(links(mode)),)
+
+        Raises
+        ------
+        MapError
+            For an unknown ``mode`` or a bad ``passage_width``.
 
         Examples
         --------
