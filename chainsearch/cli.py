@@ -54,6 +54,19 @@ _jobs = _number_arg(int, low=1, strict=False, also=(-1,), what="a positive integ
 _positive_float = _number_arg(float, low=0.0, strict=True, what="a finite positive number")
 
 
+def _option(text: str) -> tuple[str, object]:
+    """``NAME=VALUE``: a method option (``SearchOptions``), its value a Python literal or a bare string."""
+    import ast
+
+    name, eq, value = text.partition("=")
+    if not eq or not name.strip().isidentifier():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE (a method option, e.g. pairwise=learned), got {text!r}")
+    try:
+        return name.strip(), ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return name.strip(), value
+
+
 def _methods(text: str) -> list[str]:
     from chainsearch.search.searcher import methods as known
 
@@ -364,15 +377,18 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     houses = [_house(f) for f in files]
     methods = args.methods
 
+    options = dict(args.option)
+
     def header(left: int) -> None:
         print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
-              f"{args.jobs} jobs, time limit {args.time_limit:.0f} s")
+              f"{args.jobs} jobs, time limit {args.time_limit:.0f} s"
+              + (f", options {', '.join(f'{k}={v!r}' for k, v in options.items())}" if options else ""))
         print(_backend_line(args.backend))
 
     t0 = time.perf_counter()
     df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
              time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params,
-             progress=sys.stderr.isatty(), on_start=header)
+             progress=sys.stderr.isatty(), on_start=header, **options)
     wall = time.perf_counter() - t0
     if args.output:
         import io
@@ -531,6 +547,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="append finished trials here and skip those already in it")
     p.add_argument("-o", "--output", default=None, metavar="FILE.parquet", help="write the table of trials here")
     p.add_argument("--figure", default=None, metavar="FILE.png", help="the search-time histograms (Fig. 4)")
+    p.add_argument("--option", type=_option, action="append", default=[], metavar="NAME=VALUE",
+                   help="a method option for every method that takes it, e.g. pairwise=learned (repeatable)")
     p.set_defaults(func=_cmd_experiment)
 
     p = _sub(sub, "demo", "the main job: a search in a shipped house, with a picture")

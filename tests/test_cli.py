@@ -79,6 +79,9 @@ def _bad_lines(tmp_path):
         ["experiment", "--houses", house, "--figure", str(tmp_path)],  # a folder, not a file
         ["experiment", "--houses", house, "--checkpoint", str(tmp_path / "no" / "c.jsonl")],
         ["experiment", "--houses", str(tmp_path / "missing.json")],
+        ["experiment", "--houses", house, "--option", "strength"],
+        ["experiment", "--houses", house, "--option", "pairwise=lots", "--methods", "chain-graph"],
+        ["experiment", "--houses", house, "--option", "colour=red", "--methods", "chain-graph"],
         ["demo", "--plot", str(tmp_path / "no" / "demo.png")],
     ]
 
@@ -198,3 +201,19 @@ def test_a_training_house_is_found_by_name(capsys):
     # (the name lookup used to try the evaluation folder only, and failed there)
     assert main(["search", "--house", "train-s1-03", "--target", "bed", "--method", "oracle", "--time-limit", "30"]) == 0
     assert "<House 'train-s1-03'" in capsys.readouterr().out
+
+
+def test_experiment_passes_method_options_and_records_them(capsys, tmp_path):
+    import pandas as pd
+
+    house = str(dataset_path("houses", "eval", "eval-s1-00.json"))
+    out = tmp_path / "t.parquet"
+    args = ["experiment", "--houses", house, "--trials", "1", "--methods", "chain-graph", "--time-limit", "20",
+            "-o", str(out)]
+    assert main(args + ["--option", "pairwise=learned", "--option", "strength=0.5"]) == 0
+    assert "options pairwise='learned', strength=0.5" in capsys.readouterr().out
+    learned = pd.read_parquet(out)
+    assert main(args) == 0
+    plain = pd.read_parquet(out)
+    # the options enter the trial's settings, and so its digest
+    assert learned["settings"].iloc[0] != plain["settings"].iloc[0]
