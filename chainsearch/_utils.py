@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 __all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
-           "name_list", "check_number"]
+           "name_list", "check_number", "document_checksum", "write_checksummed", "read_checksummed"]
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:
@@ -165,6 +165,45 @@ def check_output_path(path: str | os.PathLike, *, what: str = "output", append: 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def document_checksum(payload: dict) -> str:
+    """SHA-256 hex digest of a JSON document's canonical form (sorted keys, no spaces).
+
+    >>> document_checksum({"b": 1, "a": [1.5]}) == document_checksum({"a": [1.5], "b": 1})
+    True
+    """
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, separators=(",", ":")).encode("utf-8")).hexdigest()
+
+
+def write_checksummed(path: str | os.PathLike, payload: dict) -> Path:
+    """Write ``payload`` as indented JSON with its :func:`document_checksum` under ``"checksum"``,
+    atomically."""
+    import json
+
+    return atomic_write_text(path, json.dumps({**payload, "checksum": document_checksum(payload)}, indent=1))
+
+
+def read_checksummed(path: str | os.PathLike, what: str, format_name: str, version: int, *, fix: str) -> dict:
+    """A document written by :func:`write_checksummed`, its format, version and checksum checked
+    (the checksum removed); errors are ``FormatError`` naming the file. ``fix`` says what to do
+    about a changed file."""
+    from chainsearch.exceptions import FormatError
+
+    path = Path(path)
+    doc = read_document(path, what)
+    if not isinstance(doc, dict) or doc.get("format") != format_name:
+        got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        raise FormatError(f"{path}: expected a {format_name!r} file, got format {got!r}")
+    if doc.get("version") != version:
+        raise FormatError(f"{path}: expected format version {version}, got {doc.get('version')!r}")
+    stored = doc.pop("checksum", None)
+    if stored != document_checksum(doc):
+        raise FormatError(f"{path}: checksum mismatch: the file was changed after it was written; {fix}")
+    return doc
 
 
 def read_document(path: str | os.PathLike, what: str, *, yaml: bool = False):

@@ -23,8 +23,6 @@ the table of each kind to the search model (``SearchOptions(pairwise="learned")`
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -34,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import atomic_write_text, read_document
+from chainsearch._utils import read_checksummed, write_checksummed
 from chainsearch.exceptions import DataError, FormatError
 
 __all__ = ["LinkPotentials", "LabelledViewpoints", "fit_link_potentials", "LINKS_FORMAT_NAME",
@@ -183,15 +181,9 @@ class LinkPotentials:
                 "kinds": list(self.kinds), "prior": self.prior.tolist(), "tables": self.tables.tolist(),
                 "info": self.info}
 
-    @staticmethod
-    def _checksum(payload: dict) -> str:
-        return hashlib.sha256(json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-
     def save(self, path: str | os.PathLike) -> Path:
         """Write a JSON file (format version, tables, how they were fitted, checksum), atomically."""
-        payload = self._payload()
-        payload["checksum"] = self._checksum(payload)
-        return atomic_write_text(path, json.dumps(payload, indent=1))
+        return write_checksummed(path, self._payload())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "LinkPotentials":
@@ -204,15 +196,7 @@ class LinkPotentials:
             another format or another format version.
         """
         path = Path(path)
-        doc = read_document(path, "link potentials file")
-        if not isinstance(doc, dict) or doc.get("format") != LINKS_FORMAT_NAME:
-            got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
-            raise FormatError(f"{path}: expected a {LINKS_FORMAT_NAME!r} file, got format {got!r}")
-        if doc.get("version") != LINKS_FORMAT_VERSION:
-            raise FormatError(f"{path}: expected format version {LINKS_FORMAT_VERSION}, got {doc.get('version')!r}")
-        stored = doc.pop("checksum", None)
-        if stored != cls._checksum(doc):
-            raise FormatError(f"{path}: checksum mismatch: the file was changed after it was written; refit it")
+        doc = read_checksummed(path, "link potentials file", LINKS_FORMAT_NAME, LINKS_FORMAT_VERSION, fix="refit it")
         try:
             return cls(doc["rooms"], doc["kinds"], doc["prior"], doc["tables"], doc.get("info", {}))
         except (KeyError, TypeError, ValueError, DataError) as exc:

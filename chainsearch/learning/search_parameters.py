@@ -14,9 +14,7 @@ kept, so fits of several files merge exactly by adding counts.
 
 from __future__ import annotations
 
-import hashlib
 import itertools
-import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -25,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import atomic_write_text, name_list, read_document
+from chainsearch._utils import document_checksum, name_list, read_checksummed, write_checksummed
 from chainsearch.exceptions import DataError, FormatError
 from chainsearch.learning.pairs import read_pairs, validate_pairs
 
@@ -250,21 +248,14 @@ class SearchParameters:
             },
         }
 
-    @staticmethod
-    def _checksum(payload: dict) -> str:
-        canonical = json.dumps(payload, sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
-
     def digest(self) -> str:
         """A SHA-256 hex digest of the parameters' content (the checksum :meth:`save` writes):
         equal parameters, equal digests, whatever object or file they came from."""
-        return self._checksum(self._payload())
+        return document_checksum(self._payload())
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write a JSON file (format version, counts, probabilities, checksum), atomically."""
-        payload = self._payload()
-        payload["checksum"] = self._checksum(payload)
-        return atomic_write_text(path, json.dumps(payload, indent=1))
+        return write_checksummed(path, self._payload())
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "SearchParameters":
@@ -277,18 +268,8 @@ class SearchParameters:
             matches), another format, or another format version. Nothing is returned half-read.
         """
         path = Path(path)
-        doc = read_document(path, "parameter file")
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
-            got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
-            raise FormatError(f"{path}: expected a {FORMAT_NAME!r} file, got format {got!r}")
-        if doc.get("version") != FORMAT_VERSION:
-            raise FormatError(f"{path}: expected format version {FORMAT_VERSION}, got {doc.get('version')!r}")
-        stored = doc.pop("checksum", None)
-        if stored != cls._checksum(doc):
-            raise FormatError(
-                f"{path}: checksum mismatch: the file was changed after it was written; refit it, or "
-                "build new parameters with SearchParameters.from_counts"
-            )
+        doc = read_checksummed(path, "parameter file", FORMAT_NAME, FORMAT_VERSION,
+                               fix="refit it, or build new parameters with SearchParameters.from_counts")
         try:
             params = cls.from_counts(doc["rooms"], doc["categories"], doc["counts"], pseudocount=doc["pseudocount"])
         except (KeyError, TypeError, DataError) as exc:
