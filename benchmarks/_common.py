@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ast
 import statistics
 import time
 from collections.abc import Callable
@@ -28,13 +27,8 @@ def median_time(fn: Callable[[], object], *, repeats: int = 5, warmup: int = 1) 
 
 
 def parse_options(items) -> dict:
-    """``["strength=0.5", "pairwise=learned"]`` as ``{"strength": 0.5, "pairwise": "learned"}``:
-    each value a Python literal, or else the bare string."""
-    options = {}
-    for item in items:
-        key, _, text = item.partition("=")
-        try:
-            options[key] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            options[key] = text
-    return options
+    """``["strength=0.5", "pairwise=learned"]`` as ``{"strength": 0.5, "pairwise": "learned"}``
+    (:func:`chainsearch.search.options.option_from_text` on each)."""
+    from chainsearch.search.options import option_from_text
+
+    return dict(map(option_from_text, items))

@@ -55,16 +55,13 @@ _positive_float = _number_arg(float, low=0.0, strict=True, what="a finite positi
 
 
 def _option(text: str) -> tuple[str, object]:
-    """``NAME=VALUE``: a method option (``SearchOptions``), its value a Python literal or a bare string."""
-    import ast
+    from chainsearch.exceptions import OptionError
+    from chainsearch.search.options import option_from_text
 
-    name, eq, value = text.partition("=")
-    if not eq or not name.strip().isidentifier():
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE (a method option, e.g. pairwise=learned), got {text!r}")
     try:
-        return name.strip(), ast.literal_eval(value)
-    except (ValueError, SyntaxError):
-        return name.strip(), value
+        return option_from_text(text)
+    except OptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _methods(text: str) -> list[str]:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from chainsearch._utils import read_checksummed, write_checksummed
+from chainsearch._utils import check_number, read_checksummed, write_checksummed
 from chainsearch.exceptions import DataError, FormatError
 
 __all__ = ["LinkPotentials", "LabelledViewpoints", "fit_link_potentials", "LINKS_FORMAT_NAME",
@@ -162,6 +162,8 @@ class LinkPotentials:
     def for_rooms(self, rooms: Sequence[str]) -> "LinkPotentials":
         """The same potentials with the rooms in the order of ``rooms`` (the same set of names)."""
         rooms = tuple(rooms)
+        if rooms == self.rooms:
+            return self
         if sorted(rooms) != sorted(self.rooms):
             raise DataError(f"rooms: the link potentials are over {list(self.rooms)!r}, got {list(rooms)!r}")
         order = [self.rooms.index(r) for r in rooms]
@@ -262,8 +264,7 @@ def fit_link_potentials(
     rooms = tuple(rooms)
     if not len(graphs):
         raise DataError("graphs: expected at least one labelled viewpoint graph, got none")
-    if not (isinstance(l2, (int, float)) and not isinstance(l2, bool) and np.isfinite(l2) and l2 >= 0):
-        raise DataError(f"l2: expected a number >= 0, got {l2!r}")
+    l2 = check_number(l2, "l2", DataError)
     found = sorted({str(k) for g in graphs for k in g.kinds})
     kinds = tuple(found if kinds is None else kinds)
     code = {r: i for i, r in enumerate(rooms)}
@@ -303,22 +304,16 @@ def fit_link_potentials(
             return "prior"
         return kind_of[frozenset(factor.variables)]
 
-    fitted = fit_potentials(model, pd.DataFrame([row]), tie=tie, l2=float(l2), method=method, max_iter=max_iter,
+    fitted = fit_potentials(model, pd.DataFrame([row]), tie=tie, l2=l2, method=method, max_iter=max_iter,
                             **likelihood)
-    tables = {}
-    prior = None
+    table = {}  # the tied table of each group, from its first member
     for f in fitted.potentials:
-        key = tie(f)
-        if key == "prior":
-            prior = np.asarray(f.table, dtype=np.float64) if prior is None else prior
-        elif key not in tables:
-            t = np.asarray(f.table, dtype=np.float64)
-            tables[key] = t * t.T
+        table.setdefault(tie(f), np.asarray(f.table, dtype=np.float64))
     R = len(rooms)
     out = np.ones((len(kinds), R, R))
     for i, k in enumerate(kinds):
-        if k in tables:
-            out[i] = tables[k] / tables[k].max()  # t[i, j] t[j, i]: exactly symmetric in floating point
-    info = {"method": method, "l2": float(l2), "graphs": len(graphs), "viewpoints": n_vp,
-            "links": n_links}
-    return LinkPotentials(rooms, kinds, prior / prior.max(), out, info)
+        if k in table:
+            both = table[k] * table[k].T  # t[i, j] t[j, i]: exactly symmetric in floating point
+            out[i] = both / both.max()
+    info = {"method": method, "l2": l2, "graphs": len(graphs), "viewpoints": n_vp, "links": n_links}
+    return LinkPotentials(rooms, kinds, table["prior"] / table["prior"].max(), out, info)

@@ -9,6 +9,7 @@ import networkx as nx
 import numpy as np
 
 from chainsearch.exceptions import MapError
+from chainsearch.maps.grid import OccupancyGrid
 
 #: Viewpoints per node: the paper's one every 45 degrees.
 HEADINGS = 8
@@ -99,7 +100,8 @@ def room_segments(grid, *, passage_width: float = PASSAGE_WIDTH, min_area: float
     Raises
     ------
     MapError
-        For a passage width that is not a positive number of metres, or a negative area.
+        For something other than an OccupancyGrid, a passage width that is not a positive number
+        of metres, or a negative area.
 
     Examples
     --------
@@ -115,6 +117,8 @@ def room_segments(grid, *, passage_width: float = PASSAGE_WIDTH, min_area: float
     from scipy.ndimage import distance_transform_edt, label
     from skimage.segmentation import watershed
 
+    if not isinstance(grid, OccupancyGrid):
+        raise MapError(f"room_segments: expected an OccupancyGrid, got {type(grid).__name__}")
     if not (passage_width > 0 and math.isfinite(passage_width)):
         raise MapError(f"passage_width: expected metres > 0, got {passage_width!r}")
     if not (min_area >= 0 and math.isfinite(min_area)):

@@ -137,7 +137,8 @@ def _learned(params: SearchParameters, potentials, link_kinds, n_links: int, str
     stray = sorted(set(kinds.tolist()) - set(lp.kinds))
     if stray:
         raise ModelError(f"link_kinds: {stray[0]!r} is not one of the potentials' kinds {lp.kinds!r}")
-    which = np.array([lp.kinds.index(k) for k in kinds.tolist()], dtype=np.int64)
+    code = {k: i for i, k in enumerate(lp.kinds)}
+    which = np.fromiter(map(code.__getitem__, kinds.tolist()), dtype=np.int64, count=len(kinds))
     return lp.prior, [t**strength for t in lp.tables], which
 
 

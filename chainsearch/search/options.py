@@ -12,7 +12,7 @@ import numpy as np
 
 from chainsearch.exceptions import OptionError
 
-__all__ = ["SearchOptions", "RobotModel", "options_from"]
+__all__ = ["SearchOptions", "RobotModel", "options_from", "option_from_text"]
 
 
 def _is_bool(v) -> bool:
@@ -202,6 +202,32 @@ class SearchOptions:
         ('sampler', 'n_samples', 'chains')
         """
         return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def option_from_text(text: str) -> tuple[str, object]:
+    """A method option written ``NAME=VALUE`` (on a command line): the name, and the value as a
+    Python literal, or else as the bare string. The option itself is checked where it is used.
+
+    Raises
+    ------
+    OptionError
+        Without ``=`` or with a name that is not an identifier.
+
+    Examples
+    --------
+    >>> option_from_text("strength=0.5"), option_from_text("pairwise=learned")
+    (('strength', 0.5), ('pairwise', 'learned'))
+    """
+    import ast
+
+    name, eq, value = text.partition("=")
+    name = name.strip()
+    if not eq or not name.isidentifier():
+        raise OptionError(f"expected NAME=VALUE (a method option, e.g. pairwise=learned), got {text!r}")
+    try:
+        return name, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return name, value
 
 
 def options_from(cls: type, options, *, method: str):

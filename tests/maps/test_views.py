@@ -65,3 +65,12 @@ def test_link_kinds_follow_the_links_and_their_nodes():
 def test_bad_settings_are_named(kwargs, match):
     with pytest.raises(cs.MapError, match=match):
         room_segments(two_rooms(16), **kwargs)
+
+
+def test_something_other_than_a_grid_and_an_unknown_link_mode_are_named():
+    with pytest.raises(cs.MapError, match="room_segments: expected an OccupancyGrid, got ndarray"):
+        room_segments(np.zeros((10, 10)))
+    grid = two_rooms(16)
+    vp = viewpoints(build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.0), n=4)
+    with pytest.raises(cs.MapError, match="links mode"):
+        vp.link_kinds(grid, "near")
