@@ -31,6 +31,7 @@ def main() -> None:
                     help="learned link potentials to score beside the counted ones ('' for none)")
     ap.add_argument("--samples", type=int, default=60, help="draws per chain (the search's: 60)")
     ap.add_argument("--burn-in", type=int, default=20, help="sweeps before them (the search's: 20)")
+    ap.add_argument("--chains", type=int, default=2, help="independent chains (the search's: 2)")
     ap.add_argument("-o", "--output", help="write every score to this CSV")
     args = ap.parse_args()
     houses = [House.load(f) for f in sorted(glob.glob(args.houses))]
@@ -38,7 +39,8 @@ def main() -> None:
     learned = LinkPotentials.load(args.learned) if args.learned else None
     scores = link_strength_scores(houses, cs.search.default_parameters(), strengths, n_patterns=args.patterns,
                                   seed=args.seed, progress=True, potentials=learned,
-                                  n_samples=args.samples, burn_in=args.burn_in)
+                                  n_samples=args.samples, burn_in=args.burn_in,
+                                  n_chains=args.chains)
     table = scores.groupby(["links", "strength", "region"])[["object_score", "room_score"]].mean().unstack("region")
     print(f"{len(houses)} houses x {args.patterns} places; mean held-out log scores per unobserved viewpoint "
           "(higher is better; a uniform guess of the room scores log(1/7) = -1.946)")

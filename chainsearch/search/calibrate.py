@@ -55,6 +55,7 @@ def link_strength_scores(
     links: str = "aligned",
     n_samples: int = 60,
     burn_in: int = 20,
+    n_chains: int = 2,
     seed=0,
     progress: bool = False,
     potentials=None,
@@ -76,8 +77,9 @@ def link_strength_scores(
     ring : float
         Unobserved viewpoints within this many metres of the place count as ``near``.
     links : {"aligned", "all"}
-    n_samples, burn_in
-        The sampler's settings (two chains), as the search uses them.
+    n_samples, burn_in, n_chains
+        The sampler's settings; the defaults (60 draws after 20 sweeps, two chains) are the
+        search's.
     seed : int, Generator or None
     progress : bool
         A tqdm bar over houses.
@@ -110,6 +112,9 @@ def link_strength_scores(
         raise DataError("houses: expected at least one house, got none")
     if isinstance(n_patterns, bool) or not isinstance(n_patterns, (int, np.integer)) or n_patterns < 1:
         raise DataError(f"n_patterns: expected an integer of at least 1, got {n_patterns!r}")
+    for name, value in (("n_samples", n_samples), ("n_chains", n_chains)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise DataError(f"{name}: expected an integer of at least 1, got {value!r}")
     if not radius > 0 or not ring > radius:
         raise DataError(f"radius, ring: expected 0 < radius < ring metres, got {radius!r} and {ring!r}")
     rng = check_random_state(seed)
@@ -140,26 +145,37 @@ def link_strength_scores(
             for kind, s, learned in models:
                 # the looks as likelihoods on their rooms, as the search has them
                 g = environment_model(vp.ids, pairs, params, target=cats[0], detections=obs, strength=s, **learned)
-                res = sample(g, n_samples=n_samples, n_chains=2, burn_in=burn_in, seed=rng)
-                names = [f"V[{vp.ids[i]}]" for i in rest]
-                marg = res.marginals(names)
-                m = np.array([marg[name] for name in names])  # (U, R)
-                p_obj = np.clip(m @ pe, FLOOR, 1 - FLOOR)
-                t = present[rest]
-                obj = (np.where(t, np.log(p_obj), np.log1p(-p_obj))).sum(axis=1)
-                known = room_of[rest] >= 0
-                room = np.full(rest.size, np.nan)
-                room[known] = np.log(np.clip(m[known, room_of[rest][known]], FLOOR, 1.0))
-                for region, sel in (("near", near), ("all", np.ones(rest.size, dtype=bool))):
-                    if not sel.any():
-                        continue
-                    rows.append({"house": house.name, "pattern": pattern, "links": kind, "strength": s,
-                                 "region": region,
-                                 "object_score": float(obj[sel].mean()),
-                                 "room_score": float(np.nanmean(room[sel])) if known[sel].any() else np.nan,
-                                 "n_viewpoints": int(sel.sum())})
+                res = sample(g, n_samples=n_samples, n_chains=n_chains, burn_in=burn_in, seed=rng)
+                for row in _held_out_scores(res, vp.ids, rest, near, room_of, present, pe):
+                    rows.append({"house": house.name, "pattern": pattern, "links": kind, "strength": s, **row})
     return pd.DataFrame(rows, columns=["house", "pattern", "links", "strength", "region", "object_score",
                                        "room_score", "n_viewpoints"])
+
+
+def _held_out_scores(res, ids, rest, near, room_of, present, object_given_room) -> list[dict]:
+    """The held-out scores of one sampled model at the viewpoints not looked from.
+
+    ``res`` is the :class:`~chainsearch.inference.SampleResult` of the environment model;
+    ``rest`` the indices (into ``ids``) of the viewpoints not looked from, ``near`` which of
+    them are within the ring; ``room_of`` each viewpoint's true room (-1 for none) and
+    ``present`` the categories truly in its view (V, C). Returns a row per region (``"near"``,
+    ``"all"``) with ``object_score``, ``room_score`` and ``n_viewpoints``.
+    """
+    names = [f"V[{ids[i]}]" for i in rest]
+    marg = res.marginals(names)
+    m = np.array([marg[name] for name in names])  # (U, R)
+    p_obj = np.clip(m @ object_given_room, FLOOR, 1 - FLOOR)
+    obj = (np.where(present[rest], np.log(p_obj), np.log1p(-p_obj))).sum(axis=1)
+    known = room_of[rest] >= 0
+    room = np.full(rest.size, np.nan)
+    room[known] = np.log(np.clip(m[known, room_of[rest][known]], FLOOR, 1.0))
+    rows = []
+    for region, sel in (("near", near), ("all", np.ones(rest.size, dtype=bool))):
+        if sel.any():
+            rows.append({"region": region, "object_score": float(obj[sel].mean()),
+                         "room_score": float(np.nanmean(room[sel])) if known[sel].any() else np.nan,
+                         "n_viewpoints": int(sel.sum())})
+    return rows
 
 
 def _house_truth(house, rooms: Sequence[str], cats: Sequence[str], rng):

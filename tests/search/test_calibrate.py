@@ -46,6 +46,8 @@ def test_fit_picks_the_best_mean_object_score_over_both_regions():
     (dict(strengths=["x"]), "strengths"),
     (dict(strengths=[]), "strengths"),
     (dict(n_patterns=0), "n_patterns"),
+    (dict(n_chains=0), "n_chains"),
+    (dict(n_samples=1.5), "n_samples"),
     (dict(radius=3.0, ring=2.0), "radius"),
 ])
 def test_bad_inputs_are_named(kwargs, match):
