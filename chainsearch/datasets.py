@@ -41,6 +41,7 @@ __all__ = [
     "houses",
     "pairs",
     "default_parameters",
+    "floor_parameters",
     "model",
     "commonsense",
     "aws_small_house_map",
@@ -50,8 +51,11 @@ __all__ = [
     "AWS_SMALL_HOUSE_ROOMS",
 ]
 
-HOUSE_KINDS = ("eval", "train")
-PAIR_FILES = {"training": "training-pairs.csv", "example": "example-pairs.csv"}
+HOUSE_KINDS = ("eval", "train", "eval-floors", "train-floors")
+#: Where each kind of shipped house is kept, under the data folder.
+_HOUSE_FOLDERS = {"eval": ("houses", "eval"), "train": ("houses", "train"),
+                  "eval-floors": ("floors", "eval"), "train-floors": ("floors", "train")}
+PAIR_FILES = {"training": "training-pairs.csv", "floors": "floor-pairs.csv", "example": "example-pairs.csv"}
 
 #: The AWS small house's model names that are object categories of the default parameters.
 AWS_SMALL_HOUSE_CATEGORIES = {
@@ -84,7 +88,7 @@ def root() -> Path:
     --------
     >>> import chainsearch as cs
     >>> sorted(p.name for p in cs.datasets.root().iterdir() if p.is_dir())
-    ['commonsense', 'houses', 'models', 'pairs', 'params', 'real']
+    ['commonsense', 'floors', 'houses', 'models', 'pairs', 'params', 'real']
     """
     folder = datasets_dir()
     if not folder.is_dir():
@@ -132,13 +136,15 @@ def house_names(kind: str = "eval") -> list[str]:
 
     Parameters
     ----------
-    kind : {"eval", "train"}
-        The 60 evaluation houses (5 structures x 12 arrangements) or the 20 training houses.
+    kind : {"eval", "train", "eval-floors", "train-floors"}
+        The 60 evaluation houses (5 structures x 12 arrangements), the 20 training houses, or
+        the large floors (:func:`~chainsearch.world.generate_floor`): 10 for evaluation (576 to
+        1,000 m²), 6 for training.
 
     Returns
     -------
     list of str
-        Names such as ``"eval-s3-05"`` (structure 3, arrangement 5).
+        Names such as ``"eval-s3-05"`` (structure 3, arrangement 5) or ``"eval-floor-02"``.
 
     Raises
     ------
@@ -150,8 +156,10 @@ def house_names(kind: str = "eval") -> list[str]:
     >>> import chainsearch as cs
     >>> len(cs.datasets.house_names("eval")), len(cs.datasets.house_names("train"))
     (60, 20)
+    >>> cs.datasets.house_names("eval-floors")[:2]
+    ['eval-floor-00', 'eval-floor-01']
     """
-    return sorted(p.stem for p in path("houses", _kind(kind)).glob("*.json"))
+    return sorted(p.stem for p in path(*_HOUSE_FOLDERS[_kind(kind)]).glob("*.json"))
 
 
 def house(name: str) -> "House":
@@ -181,11 +189,11 @@ def house(name: str) -> "House":
     from chainsearch.world import House
 
     for kind in HOUSE_KINDS:
-        spec = root() / "houses" / kind / f"{name}.json"
+        spec = root().joinpath(*_HOUSE_FOLDERS[kind], f"{name}.json")
         if spec.exists():
             return House.load(spec)
-    raise DataError(f"house {name!r}: not a shipped house (names look like 'eval-s0-00' or "
-                    f"'train-s0-00'; see cs.datasets.house_names())")
+    raise DataError(f"house {name!r}: not a shipped house (names look like 'eval-s0-00', "
+                    f"'train-s0-00' or 'eval-floor-00'; see cs.datasets.house_names())")
 
 
 def houses(kind: str = "eval") -> list["House"]:
@@ -193,8 +201,8 @@ def houses(kind: str = "eval") -> list["House"]:
 
     Parameters
     ----------
-    kind : {"eval", "train"}
-        Evaluation or training houses.
+    kind : {"eval", "train", "eval-floors", "train-floors"}
+        Evaluation or training houses, or floors (:func:`house_names`).
 
     Returns
     -------
@@ -220,9 +228,11 @@ def pairs(name: str = "training") -> "pd.DataFrame":
 
     Parameters
     ----------
-    name : {"training", "example"}
+    name : {"training", "floors", "example"}
         ``"training"``: 6,000 pairs collected in the training houses, from which the default
-        parameters are fitted; ``"example"``: 150 pairs from a small synthetic model.
+        parameters are fitted; ``"floors"``: 1,000 pairs in each training floor (with the
+        training pairs, the floors' parameters); ``"example"``: 150 pairs from a small synthetic
+        model.
 
     Returns
     -------
@@ -266,6 +276,26 @@ def default_parameters() -> "SearchParameters":
     from chainsearch.learning import SearchParameters
 
     return SearchParameters.load(path("params", "default.json"))
+
+
+def floor_parameters() -> "SearchParameters":
+    """The search parameters of the large floors: the eight rooms of
+    :data:`~chainsearch.world.FLOOR_ROOMS` (the houses' seven and the corridor), fitted on the
+    training houses' pairs and the training floors' together (``python training/fit.py --floors``).
+
+    Returns
+    -------
+    chainsearch.SearchParameters
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.datasets.floor_parameters().rooms[-1]
+    'corridor'
+    """
+    from chainsearch.learning import SearchParameters
+
+    return SearchParameters.load(path("params", "floors.json"))
 
 
 def model(name: str = "two-viewpoints") -> "ChainGraph":

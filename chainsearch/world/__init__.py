@@ -1,7 +1,7 @@
 """A lightweight ray-cast world: houses, lidar, an occluding logical camera, robot motion."""
 
 from chainsearch.world.geometry import World
-from chainsearch.world.generate import STRUCTURES, generate_house, object_table
+from chainsearch.world.generate import FLOOR_ROOMS, STRUCTURES, generate_floor, generate_house, object_table
 from chainsearch.world.house import ROOMS, Door, House, Room, WorldObject
 from chainsearch.world.poses import is_free, sample_free_pose
 from chainsearch.world.robot import SPEEDS, Robot
@@ -13,6 +13,8 @@ __all__ = [
     "Door",
     "WorldObject",
     "generate_house",
+    "generate_floor",
+    "FLOOR_ROOMS",
     "object_table",
     "ROOMS",
     "STRUCTURES",

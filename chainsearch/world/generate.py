@@ -18,7 +18,22 @@ from chainsearch._utils import check_random_state
 from chainsearch.exceptions import MapError
 from chainsearch.world.house import DOOR_WIDTH, WALL_THICKNESS, Door, House, Room, WorldObject
 
-__all__ = ["STRUCTURES", "generate_house", "object_table"]
+__all__ = ["STRUCTURES", "FLOOR_ROOMS", "generate_house", "generate_floor", "object_table"]
+
+#: The room categories of the generated floors: the houses' seven and the corridor that joins
+#: their units.
+FLOOR_ROOMS = ("kitchen", "dining room", "living room", "dressing room", "bedroom", "study", "bathroom", "corridor")
+
+# The units a floor is made of: the room by the corridor (its door to the corridor), then the rooms
+# behind it, side by side (each with a door to the front room). Widths are shares of the unit's.
+_UNITS = (
+    ("living room", ("kitchen", "bedroom", "bathroom")),
+    ("living room", ("bedroom", "bathroom")),
+    ("dining room", ("kitchen", "living room")),
+    ("study", ("study", "bathroom")),
+    ("living room", ("dining room", "kitchen", "bedroom", "dressing room")),
+    ("study", ("bedroom", "dressing room", "bathroom")),
+)
 
 
 # Structures: rooms as axis-aligned rectangles (category, x0, y0, x1, y1) tiling the footprint,
@@ -132,6 +147,8 @@ def _place_furniture(rooms, doors, table, rng) -> list[WorldObject]:
                     side = int(rng.integers(4))
                     yaw = 0.0 if side in (0, 2) else math.pi / 2
                     ex, ey = (sx, sy) if yaw == 0 else (sy, sx)
+                    if ex > xmax - xmin or ey > ymax - ymin:  # not this way round in this room
+                        continue
                     if side == 0:  # against the south wall
                         x, y = rng.uniform(xmin + ex / 2, xmax - ex / 2), ymin + ey / 2
                     elif side == 2:
@@ -246,3 +263,94 @@ def generate_house(structure: int, *, seed=None, n_objects: int | None = None, n
     n = n_objects if n_objects is not None else (110 if structure == 4 else 60)
     objects = furniture + _place_objects(rooms, furniture, table, rng, n)
     return House(name or f"structure{structure}", rooms, walls, doors, objects, structure)
+
+
+def generate_floor(seed=None, *, size: tuple[float, float] = (40.0, 22.0), corridor: float = 2.0,
+                   unit_width: tuple[float, float] = (6.0, 9.0), n_objects: int | None = None,
+                   name: str | None = None) -> House:
+    """A large floor: units of two to five rooms on both sides of one corridor.
+
+    The corridor runs the floor's length in its middle; the rest is cut into units across its
+    width (each ``unit_width`` metres wide, drawn), and every unit into a room by the corridor,
+    with the floor's only door to the corridor, and the rooms behind it side by side, each with
+    a door to the front room (the unit types are in ``_UNITS``). Furniture and objects follow
+    the commonsense table as in :func:`generate_house`; the corridor's column is written by hand.
+
+    Parameters
+    ----------
+    seed : int, Generator or None
+        Decides units, doors and placement: the same seed gives the same floor.
+    size : (float, float)
+        Length and width in metres (default 40 m x 22 m = 880 m²).
+    corridor : float
+        The corridor's width in metres.
+    unit_width : (float, float)
+        The range units' widths are drawn from.
+    n_objects : int, optional
+        Small objects placed besides the furniture (default one per 8 m²).
+    name : str, optional
+        The floor's name (default ``"floor"``).
+
+    Returns
+    -------
+    House
+        With room categories from :data:`FLOOR_ROOMS` and ``structure`` None.
+
+    Raises
+    ------
+    MapError
+        For a size, corridor or unit width that leaves no room for units.
+
+    Examples
+    --------
+    >>> f = generate_floor(seed=1)
+    >>> f.floor_area() >= 800, 20 <= len(f.rooms) <= 40, f.rooms[0].category
+    (True, True, 'corridor')
+    >>> generate_floor(seed=1) == f
+    True
+    """
+    length, width = (float(v) for v in size)
+    lo, hi = (float(v) for v in unit_width)
+    depth = (width - corridor) / 2
+    if not (corridor >= 1.2 and depth >= 5.0 and 3.0 <= lo <= hi <= length):
+        raise MapError(f"size, corridor, unit_width: expected a corridor of at least 1.2 m, units at least "
+                       f"5 m deep and 3 m <= unit_width <= the length, got size {size!r}, corridor "
+                       f"{corridor!r}, unit_width {unit_width!r}")
+    rng = check_random_state(seed)
+    y0 = depth
+    rooms = [Room("corridor", ((0.0, y0), (length, y0), (length, y0 + corridor), (0.0, y0 + corridor)))]
+    doors = []
+    front = 0.45
+    for side in (0, 1):  # below the corridor, then above it
+        x = 0.0
+        while x < length - 1e-9:
+            w = round(float(rng.uniform(lo, hi)) * 20) / 20  # on a 5 cm grid
+            if length - (x + w) < lo:  # the last unit takes what is left
+                w = length - x
+            kind = _UNITS[int(rng.integers(len(_UNITS)))]
+            cut = round(depth * float(rng.uniform(front - 0.1, front + 0.1)) * 20) / 20
+            if side == 0:  # the front room touches the corridor at y = depth
+                fy0, fy1, by0, by1 = depth - cut, depth, 0.0, depth - cut
+            else:
+                fy0, fy1, by0, by1 = y0 + corridor, y0 + corridor + cut, y0 + corridor + cut, width
+            fi = len(rooms)
+            rooms.append(Room(kind[0], ((x, fy0), (x + w, fy0), (x + w, fy1), (x, fy1))))
+            doors.append((0, fi))
+            back = kind[1]
+            while len(back) > 1 and w / len(back) < 2.0:  # every back room at least 2 m wide
+                back = back[:-1]
+            spare = w - 2.0 * len(back)  # every back room 2 m wide, and a drawn share of the rest
+            widths = 2.0 + spare * rng.dirichlet(np.full(len(back), 4.0))
+            edges = np.round((x + np.concatenate([[0.0], np.cumsum(widths)])) * 20) / 20
+            edges[0], edges[-1] = x, x + w
+            for k, category in enumerate(back):
+                a, b = float(edges[k]), float(edges[k + 1])
+                doors.append((fi, len(rooms)))
+                rooms.append(Room(category, ((a, by0), (b, by0), (b, by1), (a, by1))))
+            x += w
+    walls, door_list = _walls_and_doors(rooms, doors, rng)
+    table = object_table()
+    furniture = _place_furniture(rooms, door_list, table, rng)
+    n = n_objects if n_objects is not None else int(round(length * width / 8))
+    objects = furniture + _place_objects(rooms, furniture, table, rng, n)
+    return House(name or "floor", rooms, walls, door_list, objects, None)

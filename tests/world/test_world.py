@@ -13,6 +13,7 @@ from chainsearch.maps import OccupancyGrid
 from chainsearch.world import Camera, House, Lidar, Robot, Room, WorldObject, empty_grid, generate_house, render_labels
 from chainsearch.world.geometry import World
 from chainsearch.world.generate import object_table
+from chainsearch.exceptions import MapError
 
 HOUSE_DIR = dataset_path("real", "aws-small-house")   # a copy of ../shared/data/real/aws_small_house
 
@@ -174,6 +175,60 @@ def test_generated_houses_are_valid(structure):
     xmin, ymin, xmax, ymax = house.bounds()
     size = (xmax - xmin, ymax - ymin)
     assert size == ((22.0, 14.5) if structure == 4 else (13.5, 9.0))
+
+
+@pytest.mark.parametrize("seed, size", [(3, (40.0, 25.0)), (4, (30.0, 18.0)), (5, (24.0, 12.0))])
+def test_generated_floors_are_valid(seed, size):
+    from chainsearch.world import FLOOR_ROOMS, generate_floor
+
+    floor = generate_floor(seed, size=size)
+    graph = floor.room_graph()
+    assert nx.is_connected(graph)
+    assert floor.rooms[0].category == "corridor" and {r.category for r in floor.rooms} <= set(FLOOR_ROOMS)
+    # the corridor is the only way between units: without it, one component per door it has
+    assert nx.is_tree(graph)
+    units = graph.copy()
+    units.remove_node(0)
+    assert nx.number_connected_components(units) == graph.degree(0) >= 6
+    assert 20 <= len(floor.rooms) <= 40 or size[0] * size[1] < 500
+    assert floor.floor_area() == pytest.approx(size[0] * size[1])
+    union = __import__("shapely.ops", fromlist=["unary_union"]).unary_union([r.shape for r in floor.rooms])
+    assert union.area == pytest.approx(size[0] * size[1])  # the rooms tile the floor
+    wall_polys = [Polygon(w) for w in floor.walls]
+    for o in floor.objects:
+        fp = o.footprint()
+        assert floor.rooms[o.room].shape.contains(fp), o
+        assert not any(fp.intersects(w) for w in wall_polys), o
+    for r in floor.rooms[1:]:
+        xs = [x for x, _ in r.polygon]
+        assert max(xs) - min(xs) >= 2.0 - 1e-9  # every room at least 2 m wide
+    assert generate_floor(seed, size=size) == floor
+
+
+def test_bad_floor_sizes_are_map_errors_naming_them():
+    from chainsearch.world import generate_floor
+
+    with pytest.raises(MapError, match="corridor"):
+        generate_floor(0, size=(40.0, 10.0), corridor=2.0)  # units 4 m deep
+    with pytest.raises(MapError, match="unit_width"):
+        generate_floor(0, size=(40.0, 22.0), unit_width=(9.0, 6.0))
+
+
+def test_shipped_floors_are_large_and_follow_their_script():
+    import importlib.util
+
+    names = cs.datasets.house_names("eval-floors")
+    assert len(names) == 10 and len(cs.datasets.house_names("train-floors")) == 6
+    areas = [cs.datasets.house(n).floor_area() for n in names]
+    assert min(areas) >= 500 and max(areas) >= 1000 - 1e-6
+    spec = importlib.util.spec_from_file_location("make_floors", Path(__file__).parents[2] / "training" / "make_floors.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    from chainsearch.world import generate_floor
+
+    assert generate_floor(mod.EVAL_SEED + 3, size=mod.EVAL_SIZES[3], name=names[3]) == cs.datasets.house(names[3])
+    params = cs.datasets.floor_parameters()
+    assert params.rooms[-1] == "corridor" and params.categories == cs.datasets.default_parameters().categories
 
 
 def test_same_seed_same_house_detections_and_images(tmp_path):
