@@ -32,7 +32,8 @@ from chainsearch.world.poses import sample_free_pose  # noqa: E402
 PHASES = ("map", "model", "inference", "value", "plan")
 
 
-def searches(names, n: int, time_limit: float, **options) -> pd.DataFrame:
+def searches(names, n: int, time_limit: float, *, params=None, **options) -> pd.DataFrame:
+    """One row per replanning update of ``n`` chain-graph searches in each named house."""
     rows = []
     for name in names:
         house = cs.datasets.house(name)
@@ -40,8 +41,8 @@ def searches(names, n: int, time_limit: float, **options) -> pd.DataFrame:
             rng = np.random.default_rng(1000 + k)
             target = sorted(house.categories)[k % len(house.categories)]
             robot = cs.world.Robot(sample_free_pose(house, rng), odometry_noise=0.05, seed=rng)
-            searcher = cs.search.Searcher(target, method="chain-graph", seed=rng, time_limit=time_limit,
-                                          options=options or None)
+            searcher = cs.search.Searcher(target, params=params, method="chain-graph", seed=rng,
+                                          time_limit=time_limit, options=options or None)
 
             def update(grid, pose, detections, time_s, floor, searcher=searcher):
                 t0 = time.perf_counter()
@@ -49,7 +50,9 @@ def searches(names, n: int, time_limit: float, **options) -> pd.DataFrame:
                 wall = time.perf_counter() - t0
                 if d.timings:
                     rows.append({"house": name, "search": k, "time_s": time_s, "total": wall,
-                                 "viewpoints": len(d.viewpoint_ids), **{p: d.timings.get(p, 0.0) for p in PHASES}})
+                                 "viewpoints": len(d.viewpoint_ids),
+                                 "known_m2": float((grid.data >= 0).sum()) * grid.resolution ** 2,
+                                 **{p: d.timings.get(p, 0.0) for p in PHASES}})
                 return d
 
             simulate(house, searcher, robot, seed=rng, update=update)

@@ -6,13 +6,14 @@ Run ``chainsearch COMMAND --help`` for one command's options.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError
+from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError, OptionError
 
 __all__ = ["main"]
 
@@ -370,7 +371,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         if path:
             check_output_path(path, what=what)
     patterns = args.houses or [str(datasets.path("houses", "eval") / "*.json")]
-    files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
+    files = sorted({f for p in patterns
+                    for f in (datasets.house_names(p) if p in datasets.HOUSE_KINDS else glob.glob(p) or [p])})
     houses = [_house(f) for f in files]
     methods = args.methods
 
@@ -383,9 +385,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         print(_backend_line(args.backend))
 
     t0 = time.perf_counter()
-    df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=args.jobs,
-             time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params,
-             progress=sys.stderr.isatty(), on_start=header, **options)
+    with _scheduler(args.scheduler) as jobs:
+        df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=jobs or args.jobs,
+                 time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params,
+                 progress=sys.stderr.isatty(), on_start=header, **options)
     wall = time.perf_counter() - t0
     if args.output:
         import io
@@ -402,6 +405,46 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         print(f"wrote {args.figure}")
     print(f"wall time {wall / 60:.1f} min")
     return 0
+
+
+@contextlib.contextmanager
+def _scheduler(address: str | None):
+    """Where ``chainsearch experiment --scheduler`` runs the trials: a dask cluster through
+    joblib's dask backend (yields the ``n_jobs`` to use: every worker), or here (yields None)."""
+    if not address:
+        yield None
+        return
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise OptionError('--scheduler: needs dask.distributed (pip install "chainsearch[cluster]")') from None
+    from joblib import parallel_config
+
+    with contextlib.ExitStack() as stack:
+        if address.startswith("local:"):
+            n = int(address.split(":", 1)[1])
+            cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                       dashboard_address=None))
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(address, timeout=10))
+            except OSError as exc:
+                raise OptionError(f"--scheduler: no dask scheduler at {address!r} ({exc})") from None
+        print(f"dask scheduler {client.scheduler_info().get('address', address)}, "
+              f"{len(client.scheduler_info().get('workers', {}))} workers")
+        stack.enter_context(parallel_config(backend="dask"))
+        yield -1
+
+
+def _scheduler_address(text: str) -> str:
+    if text.startswith("local:"):
+        n = text.split(":", 1)[1]
+        if not n.isdigit() or int(n) < 1:
+            raise argparse.ArgumentTypeError(f"expected local:N with N workers >= 1, got {text!r}")
+    elif "://" not in text:
+        raise argparse.ArgumentTypeError(f"expected a scheduler address such as tcp://host:8786, or local:N, got {text!r}")
+    return text
 
 
 def _wide_tables():
@@ -529,7 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _sub(sub, "experiment", "many trials over houses and methods: Tables 1-2 and Fig. 4")
     p.add_argument("--houses", nargs="*", default=None, metavar="HOUSE",
-                   help="house specs, glob patterns or shipped house names (default: the 60 shipped evaluation houses)")
+                   help="house specs, glob patterns, shipped house names or kinds (eval, train, eval-floors, train-floors; default: the 60 shipped evaluation houses)")
     p.add_argument("--trials", type=_positive_int, default=10, help="trials per house")
     p.add_argument("--methods", type=_methods, default="chain-graph,coverage,random,oracle",
                    help=f"comma-separated, from: {method_names}")
@@ -546,6 +589,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--figure", default=None, metavar="FILE.png", help="the search-time histograms (Fig. 4)")
     p.add_argument("--option", type=_option, action="append", default=[], metavar="NAME=VALUE",
                    help="a method option for every method that takes it, e.g. pairwise=learned (repeatable)")
+    p.add_argument("--scheduler", type=_scheduler_address, default=None, metavar="ADDRESS",
+                   help="run the trials on a dask cluster: its scheduler's address (tcp://host:8786), "
+                        "or local:N for a local cluster of N worker processes")
     p.set_defaults(func=_cmd_experiment)
 
     p = _sub(sub, "demo", "the main job: a search in a shipped house, with a picture")

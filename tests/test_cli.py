@@ -82,6 +82,9 @@ def _bad_lines(tmp_path):
         ["experiment", "--houses", house, "--option", "strength"],
         ["experiment", "--houses", house, "--option", "pairwise=lots", "--methods", "chain-graph"],
         ["experiment", "--houses", house, "--option", "colour=red", "--methods", "chain-graph"],
+        ["experiment", "--houses", house, "--scheduler", "local:0"],
+        ["experiment", "--houses", house, "--scheduler", "somewhere"],
+        ["experiment", "--houses", house, "--methods", "oracle", "--scheduler", "tcp://127.0.0.1:1"],
         ["demo", "--plot", str(tmp_path / "no" / "demo.png")],
     ]
 
@@ -217,3 +220,20 @@ def test_experiment_passes_method_options_and_records_them(capsys, tmp_path):
     plain = pd.read_parquet(out)
     # the options enter the trial's settings, and so its digest
     assert learned["settings"].iloc[0] != plain["settings"].iloc[0]
+
+
+def test_experiment_runs_on_a_local_dask_cluster_with_a_checkpoint(capsys, tmp_path):
+    import pandas as pd
+
+    ck, out = tmp_path / "ck.jsonl", tmp_path / "t.parquet"
+    args = ["experiment", "--houses", "eval-floors", "--trials", "1", "--methods", "oracle", "--time-limit", "60",
+            "--params", str(dataset_path("params", "floors.json")), "--checkpoint", str(ck), "-o", str(out)]
+    assert main(args + ["--scheduler", "local:2"]) == 0
+    printed = capsys.readouterr().out
+    assert "2 workers" in printed and "10 houses x 1 trials" in printed
+    on_cluster = pd.read_parquet(out)
+    assert len(ck.read_text().splitlines()) == 10
+    assert main(args) == 0  # here, from the checkpoint: nothing is run again, the same rows
+    here = pd.read_parquet(out)
+    cols = ["house", "trial", "method", "found", "time_s", "path_length_m"]
+    pd.testing.assert_frame_equal(on_cluster[cols], here[cols])

@@ -127,6 +127,35 @@ class OccupancyGrid:
             p = p @ np.array([[c, -s], [s, c]])
         return np.floor(p[:, ::-1] / self.resolution).astype(np.int64)
 
+    def crop(self, r0: int, c0: int, h: int, w: int) -> "OccupancyGrid":
+        """The sub-grid of rows ``r0:r0+h`` and columns ``c0:c0+w``, in the same map frame (a
+        cell keeps its place in the world); the grid itself when that is all of it.
+
+        Raises
+        ------
+        MapError
+            For a box that is empty or not inside the grid.
+
+        Examples
+        --------
+        >>> g = OccupancyGrid(np.zeros((4, 6), dtype=np.int8), resolution=0.5, origin=(-1.0, 2.0, 0.0))
+        >>> sub = g.crop(1, 2, 2, 3)
+        >>> sub.shape, sub.cell_to_world([[0, 0]]).tolist() == g.cell_to_world([[1, 2]]).tolist()
+        ((2, 3), True)
+        """
+        H, W = self.shape
+        r0, c0, h, w = (int(v) for v in (r0, c0, h, w))
+        if not (0 <= r0 and 0 <= c0 and h > 0 and w > 0 and r0 + h <= H and c0 + w <= W):
+            raise MapError(f"crop: expected a non-empty box inside the grid's {H} x {W} cells, got rows "
+                           f"{r0}..{r0 + h}, columns {c0}..{c0 + w}")
+        if (r0, c0, h, w) == (0, 0, H, W):
+            return self
+        ox, oy, yaw = self.origin
+        dx, dy = c0 * self.resolution, r0 * self.resolution
+        c, s = math.cos(yaw), math.sin(yaw)
+        origin = (ox + c * dx - s * dy, oy + s * dx + c * dy, yaw)
+        return OccupancyGrid(self.data[r0: r0 + h, c0: c0 + w], self.resolution, origin)
+
     def contains(self, cells) -> np.ndarray:
         rc = np.asarray(cells).reshape(-1, 2)
         h, w = self.shape

@@ -352,13 +352,7 @@ def _known_box(grid: OccupancyGrid, margin: int) -> tuple[int, int, int, int]:
 
 def _crop(grid: OccupancyGrid, r0: int, c0: int, h: int, w: int) -> OccupancyGrid:
     """The sub-grid of rows ``r0:r0+h`` and columns ``c0:c0+w``, in the same map frame."""
-    if (r0, c0, h, w) == (0, 0, *grid.shape):
-        return grid
-    ox, oy, yaw = grid.origin
-    dx, dy = c0 * grid.resolution, r0 * grid.resolution
-    c, s = math.cos(yaw), math.sin(yaw)
-    origin = (ox + c * dx - s * dy, oy + s * dx + c * dy, yaw)
-    return OccupancyGrid(grid.data[r0 : r0 + h, c0 : c0 + w], grid.resolution, origin)
+    return grid.crop(r0, c0, h, w)
 
 
 def _ensure_coverage(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, radius: float, add_node) -> None:

@@ -25,7 +25,7 @@ from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
 from chainsearch.search.value import view_novelty, viewpoint_values
 
-__all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "keep_to_plan", "HEADING_STEP", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",
+__all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "keep_to_plan", "region_box", "HEADING_STEP", "DEFAULT_COMMIT", "DEFAULT_STRENGTH", "DEFAULT_LEFTOVER", "DEFAULT_PERSIST", "DEFAULT_WANDER",
            "DEFAULT_UNKNOWN", "DEFAULT_RECOUNT", "RECOUNT_BELOW"]
 
 
@@ -108,6 +108,26 @@ def load_link_potentials(path: str, params):
         raise OptionError(f"option link_potentials: {exc}") from None
 
 
+def region_box(grid, pose, side: float) -> tuple[int, int, int, int] | None:
+    """``(row, col, height, width)`` of the square of ``side`` metres centred on ``pose``, cut
+    to the grid; None when that is the whole grid (option ``region``).
+
+    >>> import numpy as np
+    >>> import chainsearch as cs
+    >>> grid = cs.OccupancyGrid(np.zeros((400, 600), dtype=np.int8), 0.05)
+    >>> region_box(grid, (2.0, 10.0, 0.0), 8.0), region_box(grid, (15.0, 10.0, 0.0), 40.0)
+    ((120, 0, 160, 120), None)
+    """
+    (r, c), = grid.world_to_cell([pose[:2]])
+    half = int(math.ceil(side / 2 / grid.resolution))
+    H, W = grid.shape
+    r0, c0 = max(0, int(r) - half), max(0, int(c) - half)
+    r1, c1 = min(H, int(r) + half), min(W, int(c) + half)
+    if (r0, c0, r1, c1) == (0, 0, H, W):
+        return None
+    return r0, c0, r1 - r0, c1 - c0
+
+
 #: The turn between neighbouring viewpoints of a node (45 degrees).
 HEADING_STEP = 2 * math.pi / HEADINGS
 
@@ -163,12 +183,29 @@ class ChainGraphSearcher(Searcher):
         return out
 
     def decide(self, grid, pose) -> Decision:
-        o = self.options
         timings: dict[str, float] = {}
+        if self.options.region > 0:
+            # the square around the robot first (option ``region``); the whole map only if
+            # nothing in it is worth a move
+            box = region_box(grid, pose, self.options.region)
+            if box is not None:
+                r0, c0, h, w = box
+                local = self._decide(grid.crop(r0, c0, h, w), self.seen[r0:r0 + h, c0:c0 + w], pose, timings,
+                                     local=True)
+                if local is not None:
+                    return local
+        return self._decide(grid, self.seen, pose, timings)
+
+    def _decide(self, grid, seen, pose, timings, *, local: bool = False) -> Decision | None:
+        """The decision on ``grid`` (the whole map, or with ``local`` the square of option
+        ``region``, when it returns None for nothing worth a move there)."""
+        o = self.options
         t = _time.perf_counter()
         try:
             nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5)
         except MapError as exc:
+            if local:
+                return None
             # the robot's own map leaves it no node map (boxed in by odometry noise)
             return Decision("exhausted", None, (), f"boxed in: {exc}", timings=timings)
         nm, here = robot_component(nm, pose[:2])
@@ -205,7 +242,7 @@ class ChainGraphSearcher(Searcher):
             # what a look would add: the share of its view no look has covered yet
             # (with ``recount``, once every known cell in reach has been seen, the unknown counts
             # as floor: the camera may see what the lidar did not, behind a bed)
-            novelty = view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
+            novelty = view_novelty(vp.poses, grid, seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
                                    unknown=o.unknown, recount_below=RECOUNT_BELOW if o.recount else 0.0)
         # a look that would add nothing is worth nothing whatever its information: not computed
         value, p_target, _ = viewpoint_values(r, vp.ids, links, self.params, target, observed=list(obs),
@@ -213,8 +250,8 @@ class ChainGraphSearcher(Searcher):
                                               skip=None if novelty is None else novelty == 0)
         if novelty is not None:
             value = value * novelty
-        if o.explored == "stop" and not any(f for _, f in nm.nodes(data="frontier")):
-            known = view_novelty(vp.poses, grid, self.seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
+        if o.explored == "stop" and not local and not any(f for _, f in nm.nodes(data="frontier")):
+            known = view_novelty(vp.poses, grid, seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
                                  unknown="block")
             if known.max(initial=0.0) < RECOUNT_BELOW:
                 self.node_map = nm
@@ -268,6 +305,8 @@ class ChainGraphSearcher(Searcher):
                      timings=timings,
                      plan=tuple(tuple(float(v) for v in vp.poses[i]) for i in (path[1:] if path is not None else [nxt])
                                 if i != start))
+        if local and (nxt == start or value.max() <= 0):
+            return None
         if nxt == start or value.max() <= 0:
             # nothing worth a move here: out of a pocket by the way the robot came, if it is
             # in one, else across free cells to another part, else to the part's place farthest

@@ -101,6 +101,11 @@ class SearchOptions:
         ``"exhausted"`` (``"stop"``, what a robot that must give up wants).
     step : float
         Metres per forward move of the ``"random"`` method.
+    region : float
+        Metres: the side of the square around the robot that a model-based decision's node map,
+        model, values and plan cover, so that its work does not grow with the map (0, the
+        default: the whole map). With nothing worth a move inside it, the decision is taken
+        again on the whole map. At least 4 m when set.
 
     Raises
     ------
@@ -146,6 +151,7 @@ class SearchOptions:
     wander: bool = True
     explored: str = "continue"
     step: float = 0.5
+    region: float = 0.0
 
     def __post_init__(self) -> None:
         from chainsearch.inference.sampling import samplers
@@ -174,6 +180,8 @@ class SearchOptions:
         for name in ("strength", "step"):
             if getattr(self, name) <= 0:
                 raise OptionError(f"option {name}: expected a number > 0, got {getattr(self, name)!r}")
+        if self.region != 0 and not self.region >= 4:
+            raise OptionError(f"option region: expected 0 (the whole map) or at least 4 metres, got {self.region!r}")
         if self.commit < 0:
             raise OptionError(f"option commit: expected a number of at least 0, got {self.commit!r}")
         # the planner's own checks (leftover only with "expected-time", and so on), on a problem

@@ -259,3 +259,51 @@ def test_the_grid_floor_agrees_with_the_worlds_ray_cast(house):
         mine = cs.search.camera_floor(grid, pose, camera)
         overlap.append((world & mine).sum() / max((world | mine).sum(), 1))
     assert np.median(overlap) > 0.75 and np.mean(overlap) > 0.7
+
+
+def corridor(length=30.0, width=2.0, res=0.05):
+    """A walled corridor, fully mapped."""
+    d = np.zeros((int(round(width / res)), int(round(length / res))), dtype=np.int8)
+    d[[0, -1], :] = d[:, [0, -1]] = 100
+    return cs.OccupancyGrid(d, res)
+
+
+def test_a_bounded_decision_models_only_the_square_around_the_robot():
+    grid = corridor()
+    pose = (2.0, 1.0, 0.0)
+    s = Searcher(target="mug", method="chain-graph", seed=0, options=dict(region=8.0))
+    d = s.update(grid, pose, set(), time_s=0.0, floor=np.zeros(grid.shape, dtype=bool))
+    assert d.status == "searching" and len(d.viewpoint_ids)
+    x = np.asarray(d.viewpoint_poses)[:, 0]
+    assert x.max() <= pose[0] + 4.0 + 1e-9 and x.min() >= 0.0
+    whole = Searcher(target="mug", method="chain-graph", seed=0)
+    w = whole.update(grid, pose, set(), time_s=0.0, floor=np.zeros(grid.shape, dtype=bool))
+    assert np.asarray(w.viewpoint_poses)[:, 0].max() > 20.0  # the whole corridor otherwise
+
+
+def test_with_nothing_worth_a_move_in_the_square_the_decision_takes_the_whole_map():
+    grid = corridor()
+    pose = (2.0, 1.0, 0.0)
+    box = cs.search.model_based.region_box(grid, pose, 8.0)
+    seen = np.zeros(grid.shape, dtype=bool)
+    r0, c0, h, w = box
+    seen[r0:r0 + h, c0:c0 + w] = True  # the square is seen through: nothing new to look at there
+    s = Searcher(target="mug", method="chain-graph", seed=0, options=dict(region=8.0))
+    d = s.update(grid, pose, set(), time_s=0.0, floor=seen)
+    assert d.status == "searching" and d.reason == "plan"
+    assert np.asarray(d.viewpoint_poses)[:, 0].max() > 20.0
+    # what is worth a look now lies past the square (the looks toward it from inside it count too)
+    assert np.asarray(d.value).max() > 0
+
+
+def test_a_square_larger_than_the_map_gives_the_whole_maps_search(house):
+    kw = dict(target=sorted(house.categories)[3], method="chain-graph", seed=4, time_limit=40.0)
+    a = run_trial(house, **kw)
+    b = run_trial(house, **kw, region=60.0)
+    assert (a.found, a.time_s, a.path) == (b.found, b.time_s, b.path)
+
+
+@pytest.mark.parametrize("region", [2.0, -1.0, float("nan")])
+def test_a_region_under_4_m_is_refused(region):
+    with pytest.raises(cs.exceptions.OptionError, match="region"):
+        cs.search.SearchOptions(region=region)

@@ -1,0 +1,85 @@
+"""Per-decision compute as the map grows: the seconds one ``Searcher.update`` takes, in total and
+by phase (map, model, inference, value, plan), against the known area and the model's viewpoints,
+in the 13.5 m x 9 m houses, the 22 m x 14.5 m house and the large floors (576-1,000 m²), with the
+decision on the whole map (option ``region=0``, the default) and on the square around the robot
+(``region``), the same searches side by side in one run.
+
+    .venv/bin/python benchmarks/scale.py                       # 2 searches per house, 300 s each
+    .venv/bin/python benchmarks/scale.py --region 12 --searches 3 --time-limit 600
+
+Only the updates that replan count. The first search of the run (a short one, not counted)
+compiles the kernels. "late / early" is the median of the updates in the last third of each
+search's time over that of the first third.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from searcher import PHASES, searches  # noqa: E402
+
+import chainsearch as cs  # noqa: E402
+
+SETS = (
+    ("houses 13.5 x 9 m", ("eval-s0-00", "eval-s1-00", "eval-s2-00", "eval-s3-00"), "default"),
+    ("house 22 x 14.5 m", ("eval-s4-00", "eval-s4-01"), "default"),
+    ("floors 720-1,000 m2", ("eval-floor-00", "eval-floor-01", "eval-floor-02"), "floors"),
+)
+
+
+def late_over_early(df: pd.DataFrame) -> float:
+    ratios = []
+    for _, s in df.groupby(["house", "search"]):
+        end = s["time_s"].max()
+        early = s.loc[s["time_s"] <= end / 3, "total"]
+        late = s.loc[s["time_s"] >= 2 * end / 3, "total"]
+        if len(early) and len(late):
+            ratios.append(late.median() / early.median())
+    return float(np.median(ratios)) if ratios else float("nan")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--searches", type=int, default=2, help="searches per house")
+    ap.add_argument("--time-limit", type=float, default=300.0)
+    ap.add_argument("--region", type=float, default=16.0, help="the bounded decisions' square, metres")
+    ap.add_argument("--sets", default="all", help="comma-separated indices into the house sets (0, 1, 2)")
+    args = ap.parse_args()
+    chosen = SETS if args.sets == "all" else [SETS[int(i)] for i in args.sets.split(",")]
+    params = {"default": cs.datasets.default_parameters(), "floors": cs.datasets.floor_parameters()}
+    t0 = time.perf_counter()
+    searches(["eval-s0-01"], 1, 10.0)  # compiles the kernels; not counted
+    frames = []
+    for label, names, which in chosen:
+        for mode, region in (("whole map", 0.0), (f"region {args.region:g} m", args.region)):
+            df = searches(names, args.searches, args.time_limit, params=params[which], region=region)
+            frames.append(df.assign(set=label, mode=mode))
+    df = pd.concat(frames, ignore_index=True)
+    print(f"{len(df)} replanning updates, {args.searches} chain-graph searches per house, "
+          f"{args.time_limit:.0f} s limit, {time.perf_counter() - t0:.0f} s wall; ray casting "
+          f"{cs.world.geometry.default_backend()}; chainsearch {cs.__version__}")
+    rows = []
+    for (label, mode), g in df.groupby(["set", "mode"], sort=False):
+        rows.append({"set": label, "mode": mode, "updates": len(g), "viewpoints": int(g["viewpoints"].median()),
+                     "median ms": 1000 * g["total"].median(), "p90 ms": 1000 * g["total"].quantile(0.9),
+                     **{f"{p} ms": 1000 * g[p].median() for p in PHASES}, "late / early": late_over_early(g)})
+    print(pd.DataFrame(rows).round(2).to_string(index=False))
+    edges = [0, 100, 200, 400, 700, 10_000]
+    df["known m2"] = pd.cut(df["known_m2"], edges, labels=["<=100", "101-200", "201-400", "401-700", ">700"])
+    by = df.groupby(["known m2", "mode"], observed=True, sort=False).agg(
+        updates=("total", "size"), viewpoints=("viewpoints", "median"),
+        median_ms=("total", lambda s: 1000 * s.median()), p90_ms=("total", lambda s: 1000 * s.quantile(0.9)))
+    print("\nby the known area of the map (all sets):")
+    print(by.sort_index().round(1).to_string())
+
+
+if __name__ == "__main__":
+    main()
