@@ -95,9 +95,13 @@ def _start(text: str) -> tuple[float, float, float]:
 
 
 def _params(text: str):
-    """A search-parameter file (``chainsearch fit`` writes one)."""
+    """A search-parameter file (``chainsearch fit`` writes one), or a shipped set by name:
+    ``default`` (the houses') or ``floors`` (the large floors', with the corridor)."""
+    from chainsearch import datasets
     from chainsearch.learning.search_parameters import SearchParameters
 
+    if text in ("default", "floors") and not Path(text).exists():
+        return datasets.default_parameters() if text == "default" else datasets.floor_parameters()
     try:
         return SearchParameters.load(text)
     except (ChainsearchError, OSError) as exc:
@@ -379,8 +383,9 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     options = dict(args.option)
 
     def header(left: int) -> None:
+        where = "on the dask cluster" if args.scheduler else f"{args.jobs} jobs"
         print(f"{len(houses)} houses x {args.trials} trials x {len(methods)} methods ({', '.join(methods)}), "
-              f"{args.jobs} jobs, time limit {args.time_limit:.0f} s"
+              f"{where}, time limit {args.time_limit:.0f} s"
               + (f", options {', '.join(f'{k}={v!r}' for k, v in options.items())}" if options else ""))
         print(_backend_line(args.backend))
 
@@ -424,7 +429,7 @@ def _scheduler(address: str | None):
         if address.startswith("local:"):
             n = int(address.split(":", 1)[1])
             cluster = stack.enter_context(LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                       dashboard_address=None))
+                                                       dashboard_address=":0"))
             client = stack.enter_context(Client(cluster))
         else:
             try:
@@ -525,7 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
     def trial_options(p, *, start: bool) -> None:
         p.add_argument("--method", type=_method, default="chain-graph", help=f"one of: {method_names}")
         p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                       help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+                       help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
         if start:
             p.add_argument("--start", type=_start, default=None, metavar="X,Y,YAW",
                            help="start pose in metres and radians (default: a free pose drawn from the seed)")
@@ -564,7 +569,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", type=_method, default=None, help=f"one of: {method_names} (default: the recorded one)")
     p.add_argument("--seed", type=_non_negative_int, default=None, help="the searcher's seed (default: the recorded one)")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
     p.add_argument("-o", "--output", default=None, metavar="DIR", help="write the frames and decisions as a new bag")
     p.add_argument("--table", default=None, metavar="FILE.csv", help="write one row per frame")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the searcher's view at the end")
@@ -579,7 +584,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
     p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds per trial")
     p.add_argument("--backend", choices=backends, default=None,
                    help="ray casting, one of: embree, numpy (default: embree if installed)")
@@ -597,7 +602,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _sub(sub, "demo", "the main job: a search in a shipped house, with a picture")
     p.add_argument("--plot", default="demo-search.png", metavar="FILE.png", help="draw the search here")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit' (default: the shipped ones)")
+                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
     p.set_defaults(func=_cmd_demo)
     return parser
 

@@ -227,7 +227,7 @@ def test_experiment_runs_on_a_local_dask_cluster_with_a_checkpoint(capsys, tmp_p
 
     ck, out = tmp_path / "ck.jsonl", tmp_path / "t.parquet"
     args = ["experiment", "--houses", "eval-floors", "--trials", "1", "--methods", "oracle", "--time-limit", "60",
-            "--params", str(dataset_path("params", "floors.json")), "--checkpoint", str(ck), "-o", str(out)]
+            "--params", "floors", "--checkpoint", str(ck), "-o", str(out)]
     assert main(args + ["--scheduler", "local:2"]) == 0
     printed = capsys.readouterr().out
     assert "2 workers" in printed and "10 houses x 1 trials" in printed
