@@ -6,6 +6,7 @@ decision on the whole map (option ``region=0``, the default) and on the square a
 
     .venv/bin/python benchmarks/scale.py                       # 2 searches per house, 300 s each
     .venv/bin/python benchmarks/scale.py --region 12 --searches 3 --time-limit 600
+    .venv/bin/python benchmarks/scale.py --plot docs/images/scale.png     # and the picture
 
 Only the updates that replan count. The first search of the run (a short one, not counted)
 compiles the kernels. "late / early" is the median of the updates in the last third of each
@@ -52,6 +53,7 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=300.0)
     ap.add_argument("--region", type=float, default=16.0, help="the bounded decisions' square, metres")
     ap.add_argument("--sets", default="all", help="comma-separated indices into the house sets (0, 1, 2)")
+    ap.add_argument("--plot", default=None, metavar="FILE.png", help="draw the cost against the known area")
     args = ap.parse_args()
     chosen = SETS if args.sets == "all" else [SETS[int(i)] for i in args.sets.split(",")]
     params = {"default": cs.datasets.default_parameters(), "floors": cs.datasets.floor_parameters()}
@@ -79,6 +81,42 @@ def main() -> None:
         median_ms=("total", lambda s: 1000 * s.median()), p90_ms=("total", lambda s: 1000 * s.quantile(0.9)))
     print("\nby the known area of the map (all sets):")
     print(by.sort_index().round(1).to_string())
+    if args.plot:
+        plot(df, args.plot, args.region)
+        print(f"wrote {args.plot}")
+
+
+def plot(df: pd.DataFrame, path: str, region: float) -> None:
+    """Per-decision cost against the known area (medians and 90th percentiles in bins of the
+    area), whole map against the square, and the floors' phases."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 2]})
+    edges = np.arange(0, df["known_m2"].max() + 50, 50.0)
+    for (mode, g), colour in zip(df.groupby("mode", sort=False), ("tab:red", "tab:blue")):
+        b = pd.cut(g["known_m2"], edges)
+        q = g.groupby(b, observed=True)["total"].quantile([0.5, 0.9]).unstack() * 1000
+        mid = [i.mid for i in q.index]
+        ax.plot(mid, q[0.5], "-o", ms=3, color=colour, label=f"{mode}: median")
+        ax.plot(mid, q[0.9], "--", color=colour, alpha=0.7, label=f"{mode}: 90th percentile")
+    ax.axhline(100, color="grey", lw=0.8, ls=":")
+    ax.axhline(200, color="grey", lw=0.8, ls=":")
+    ax.set(xlabel="known area of the map (m²)", ylabel="ms per decision", title="Per-decision compute as the map grows")
+    ax.legend(fontsize=8)
+    floors = df[df["set"].str.startswith("floors")]
+    med = floors.groupby("mode", sort=False)[list(PHASES)].median() * 1000
+    bottom = np.zeros(len(med))
+    for p in PHASES:
+        bx.bar(med.index, med[p], bottom=bottom, label=p)
+        bottom += med[p].to_numpy()
+    bx.set(ylabel="median ms", title=f"Large floors, by phase (square {region:g} m)")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

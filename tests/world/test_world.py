@@ -331,3 +331,25 @@ def test_training_scripts_reproduce_the_shipped_tables_shape_and_vocabulary(tmp_
     assert shipped.n_pairs == 6000
     pairs = cs.read_pairs(out)
     assert pairs["image"].map(lambda p: Path(p).exists()).all()
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), length=st.floats(12.0, 48.0), depth=st.floats(5.0, 12.0),
+       corridor=st.floats(1.2, 3.0))
+def test_any_floor_is_a_tree_of_rooms_that_tiles_its_footprint(seed, length, depth, corridor):
+    from shapely.ops import unary_union
+
+    from chainsearch.world import FLOOR_ROOMS, generate_floor
+
+    width = corridor + 2 * depth
+
+    floor = generate_floor(seed, size=(length, width), corridor=corridor, n_objects=10)
+    graph = floor.room_graph()
+    assert nx.is_tree(graph) and len(floor.doors) == len(floor.rooms) - 1
+    assert unary_union([r.shape for r in floor.rooms]).area == pytest.approx(length * width)
+    assert sum(r.shape.area for r in floor.rooms) == pytest.approx(length * width)  # no overlaps
+    assert {r.category for r in floor.rooms} <= set(FLOOR_ROOMS)
+    assert all(floor.rooms[o.room].shape.contains(o.footprint()) for o in floor.objects)
