@@ -7,9 +7,10 @@ from chainsearch.exceptions import DataError
 
 
 def test_every_shipped_house_loads_under_its_name():
-    for kind in ("eval", "train"):
+    for kind in ("eval", "train", "eval-floors", "train-floors"):
         names = cs.datasets.house_names(kind)
-        assert names == sorted(names) and len(names) == {"eval": 60, "train": 20}[kind]
+        assert names == sorted(names) and len(names) == {"eval": 60, "train": 20, "eval-floors": 10,
+                                                         "train-floors": 6}[kind]
     assert [h.name for h in cs.datasets.houses("train")] == cs.datasets.house_names("train")
 
 
@@ -40,3 +41,20 @@ def test_the_data_does_not_depend_on_the_working_directory(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     assert cs.datasets.default_parameters() == cs.search.default_parameters()
     assert cs.datasets.pairs("example").shape == (300, 6)
+
+
+def test_the_floor_pairs_refit_to_the_shipped_floor_parameters():
+    import pandas as pd
+
+    from chainsearch.world import FLOOR_ROOMS, object_table
+
+    houses, floors = cs.datasets.pairs("training"), cs.datasets.pairs("floors")
+    assert floors["pair"].nunique() == 6000 and set(floors["room"]) <= set(FLOOR_ROOMS)
+    both = pd.concat([houses.assign(pair=pd.factorize(houses["pair"])[0]),
+                      floors.assign(pair=pd.factorize(floors["pair"])[0] + houses["pair"].nunique())],
+                     ignore_index=True)
+    params = cs.fit_search_parameters(both, rooms=list(FLOOR_ROOMS), categories=sorted(object_table()["category"]))
+    shipped = cs.datasets.floor_parameters()
+    assert params.rooms == shipped.rooms and params.categories == shipped.categories
+    for name in ("room_prior", "room_pair", "object_given_room", "detection"):
+        assert (getattr(params, name) == getattr(shipped, name)).all(), name
