@@ -12,7 +12,7 @@ from chainsearch.exceptions import MapError
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.model_based import HEADING_STEP
-from chainsearch.search.moves import robot_component, route
+from chainsearch.search.moves import cross, retrace, robot_component, route
 from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
 from chainsearch.world.robot import move_time
@@ -49,7 +49,10 @@ class CoverageSearcher(Searcher):
     ``"coverage"``.
 
     Eight looks a node, a turn of 45 degrees after each; then to the nearest frontier node not
-    visited yet (or any node not visited); once every node has been visited, it starts over.
+    visited yet (or any node not visited); once every node of the robot's part of the node map
+    has been visited, out to another part if there is one (back along its track,
+    :func:`~chainsearch.search.moves.retrace`, or across free cells,
+    :func:`~chainsearch.search.moves.cross`), else it starts over.
 
     Examples
     --------
@@ -86,7 +89,16 @@ class CoverageSearcher(Searcher):
         self.lap({}, "plan", t0)
         self.replans += 1
         self.node_map = nm
-        if not pool:  # all covered: once more from here
+        if not pool:
+            # all of the robot's part covered: if there are other parts of the node map (a
+            # pocket that odometry noise or furniture closed behind it, a half-seen doorway),
+            # back out along its track, or across free cells to one; else once more from here
+            back = retrace(self.track, nm)
+            if back is not None:
+                return Decision("searching", back.end(pose), (spin, back), "retrace")
+            over = cross(nm, here, grid)
+            if over is not None:
+                return Decision("searching", over[-1].end(pose), (spin, *over), "cross")
             self._visited.clear()
             return Decision("searching", spin.end(pose), (spin,), "turn")
         goal = min(pool, key=lambda n: (dist.get(n, np.inf), n))

@@ -230,3 +230,11 @@ def test_a_registered_method_may_declare_its_own_options(house):
         assert "a function" not in cs.search.methods()
     finally:
         searcher._METHODS.pop("stand-still")
+
+
+def test_coverage_backs_out_of_a_pocket_of_the_node_map():
+    # eval-s0-06 trial 8: the robot drives into a pocket that the map then closes (a part of the
+    # node map of its own); coverage used to turn there until the time ran out, 17.6 m driven
+    house = cs.datasets.house("eval-s0-06")
+    r = cs.experiments.rerun(house, 8, method="coverage", time_limit=600)
+    assert r.found and r.path_length_m > 30
