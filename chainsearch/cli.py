@@ -56,13 +56,16 @@ _positive_float = _number_arg(float, low=0.0, strict=True, what="a finite positi
 
 
 def _option(text: str) -> tuple[str, object]:
-    from chainsearch.exceptions import OptionError
     from chainsearch.search.options import option_from_text
 
     try:
         return option_from_text(text)
     except OptionError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: The help line of every command's ``--params``.
+_PARAMS_HELP = "search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)"
 
 
 def _methods(text: str) -> list[str]:
@@ -530,7 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
     def trial_options(p, *, start: bool) -> None:
         p.add_argument("--method", type=_method, default="chain-graph", help=f"one of: {method_names}")
         p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                       help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
+                       help=_PARAMS_HELP)
         if start:
             p.add_argument("--start", type=_start, default=None, metavar="X,Y,YAW",
                            help="start pose in metres and radians (default: a free pose drawn from the seed)")
@@ -569,7 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", type=_method, default=None, help=f"one of: {method_names} (default: the recorded one)")
     p.add_argument("--seed", type=_non_negative_int, default=None, help="the searcher's seed (default: the recorded one)")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
+                   help=_PARAMS_HELP)
     p.add_argument("-o", "--output", default=None, metavar="DIR", help="write the frames and decisions as a new bag")
     p.add_argument("--table", default=None, metavar="FILE.csv", help="write one row per frame")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the searcher's view at the end")
@@ -584,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
+                   help=_PARAMS_HELP)
     p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds per trial")
     p.add_argument("--backend", choices=backends, default=None,
                    help="ray casting, one of: embree, numpy (default: embree if installed)")
@@ -602,7 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _sub(sub, "demo", "the main job: a search in a shipped house, with a picture")
     p.add_argument("--plot", default="demo-search.png", metavar="FILE.png", help="draw the search here")
     p.add_argument("--params", type=_params, default=None, metavar="FILE.json",
-                   help="search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)")
+                   help=_PARAMS_HELP)
     p.set_defaults(func=_cmd_demo)
     return parser
 

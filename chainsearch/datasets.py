@@ -51,10 +51,10 @@ __all__ = [
     "AWS_SMALL_HOUSE_ROOMS",
 ]
 
-HOUSE_KINDS = ("eval", "train", "eval-floors", "train-floors")
 #: Where each kind of shipped house is kept, under the data folder.
 _HOUSE_FOLDERS = {"eval": ("houses", "eval"), "train": ("houses", "train"),
                   "eval-floors": ("floors", "eval"), "train-floors": ("floors", "train")}
+HOUSE_KINDS = tuple(_HOUSE_FOLDERS)
 PAIR_FILES = {"training": "training-pairs.csv", "floors": "floor-pairs.csv", "example": "example-pairs.csv"}
 
 #: The AWS small house's model names that are object categories of the default parameters.

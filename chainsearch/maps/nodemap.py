@@ -261,7 +261,7 @@ def build_node_map(
         raise MapError("build_node_map: the grid has no free cell (all occupied or unknown)")
     # Work on the bounding box of the known cells only (SLAM maps are mostly unknown).
     r0, c0, h, w = _known_box(grid, margin=int(math.ceil(max(robot_radius, frontier_distance) / res)) + 2)
-    grid = _crop(grid, r0, c0, h, w)
+    grid = grid.crop(r0, c0, h, w)
     safe = safe_space(grid, robot_radius, free_threshold=free_threshold, occupied_threshold=occupied_threshold)
     regions = label(safe, connectivity=2)
     areas = np.bincount(regions.ravel())[1:] * res * res
@@ -348,11 +348,6 @@ def _known_box(grid: OccupancyGrid, margin: int) -> tuple[int, int, int, int]:
     h, w = grid.shape
     r0, c0 = max(0, int(rows.min()) - margin), max(0, int(cols.min()) - margin)
     return r0, c0, min(h, int(rows.max()) + margin + 1) - r0, min(w, int(cols.max()) + margin + 1) - c0
-
-
-def _crop(grid: OccupancyGrid, r0: int, c0: int, h: int, w: int) -> OccupancyGrid:
-    """The sub-grid of rows ``r0:r0+h`` and columns ``c0:c0+w``, in the same map frame."""
-    return grid.crop(r0, c0, h, w)
 
 
 def _ensure_coverage(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, radius: float, add_node) -> None:

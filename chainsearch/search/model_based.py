@@ -292,21 +292,23 @@ class ChainGraphSearcher(Searcher):
                     rest.append(vp.index[v])
                 path = keep_to_plan(rest, path, value, times, commit=o.commit, objective=o.objective)
             nxt = int(path[1]) if len(path) > 1 else start
-            self._plan_ids = [vp.ids[i] for i in path[1:]]
+            plan_rest = [vp.ids[i] for i in path[1:]]
         else:
             with np.errstate(divide="ignore", invalid="ignore"):
                 score = np.where(times[start] > 0, value / times[start], 0.0)
             score[start] = -1
             nxt = int(np.argmax(score))
         self.lap(timings, "plan", t)
+        if local and (nxt == start or value.max() <= 0):
+            return None  # nothing worth a move in the square: the whole map decides, and counts
+        if self.use_aco:
+            self._plan_ids = plan_rest
         self.replans += 1
         self.node_map = nm
         shown = dict(viewpoint_ids=tuple(vp.ids), viewpoint_poses=vp.poses, probability=p_target, value=value,
                      timings=timings,
                      plan=tuple(tuple(float(v) for v in vp.poses[i]) for i in (path[1:] if path is not None else [nxt])
                                 if i != start))
-        if local and (nxt == start or value.max() <= 0):
-            return None
         if nxt == start or value.max() <= 0:
             # nothing worth a move here: out of a pocket by the way the robot came, if it is
             # in one, else across free cells to another part, else to the part's place farthest

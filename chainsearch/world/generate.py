@@ -317,8 +317,8 @@ def generate_floor(seed=None, *, size: tuple[float, float] = (40.0, 22.0), corri
                        f"5 m deep and 3 m <= unit_width <= the length, got size {size!r}, corridor "
                        f"{corridor!r}, unit_width {unit_width!r}")
     rng = check_random_state(seed)
-    y0 = depth
-    rooms = [Room("corridor", ((0.0, y0), (length, y0), (length, y0 + corridor), (0.0, y0 + corridor)))]
+    top = depth + corridor  # the corridor runs from y = depth to y = top
+    rooms = [Room("corridor", ((0.0, depth), (length, depth), (length, top), (0.0, top)))]
     doors = []
     front = 0.45
     for side in (0, 1):  # below the corridor, then above it
@@ -332,7 +332,7 @@ def generate_floor(seed=None, *, size: tuple[float, float] = (40.0, 22.0), corri
             if side == 0:  # the front room touches the corridor at y = depth
                 fy0, fy1, by0, by1 = depth - cut, depth, 0.0, depth - cut
             else:
-                fy0, fy1, by0, by1 = y0 + corridor, y0 + corridor + cut, y0 + corridor + cut, width
+                fy0, fy1, by0, by1 = top, top + cut, top + cut, width
             fi = len(rooms)
             rooms.append(Room(kind[0], ((x, fy0), (x + w, fy0), (x + w, fy1), (x, fy1))))
             doors.append((0, fi))

@@ -5,6 +5,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import chainsearch as cs
+from chainsearch.exceptions import MapError
 from chainsearch.maps import OccupancyGrid
 
 
@@ -141,3 +142,20 @@ def test_one_bit_and_sixteen_bit_images(tmp_path):
     (tmp_path / "grey16.yaml").write_text("image: grey16.png\nresolution: 0.1\norigin: [0, 0, 0]\n"
                                          "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
     assert (OccupancyGrid.from_ros(tmp_path / "grey16.yaml").data == -1).all()
+
+
+@pytest.mark.parametrize("box", [(-1, 0, 2, 2), (0, 0, 0, 3), (3, 0, 2, 2), (0, 5, 2, 2)])
+def test_a_crop_outside_the_grid_is_a_map_error_naming_the_box(box):
+    g = OccupancyGrid(np.zeros((4, 6), dtype=np.int8), resolution=0.5, origin=(-1.0, 2.0, 0.3))
+    before = g.data.copy()
+    with pytest.raises(MapError, match="crop"):
+        g.crop(*box)
+    assert (g.data == before).all()
+
+
+def test_a_crop_keeps_every_cell_in_its_place_in_a_rotated_frame():
+    g = OccupancyGrid(np.arange(24, dtype=np.int8).reshape(4, 6), resolution=0.5, origin=(-1.0, 2.0, 0.3))
+    sub = g.crop(1, 2, 3, 4)
+    cells = np.array([[i, j] for i in range(3) for j in range(4)])
+    np.testing.assert_allclose(sub.cell_to_world(cells), g.cell_to_world(cells + [1, 2]), atol=1e-12)
+    assert (sub.data == g.data[1:4, 2:6]).all() and g.crop(0, 0, 4, 6) is g

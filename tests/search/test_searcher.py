@@ -307,3 +307,15 @@ def test_a_square_larger_than_the_map_gives_the_whole_maps_search(house):
 def test_a_region_under_4_m_is_refused(region):
     with pytest.raises(cs.exceptions.OptionError, match="region"):
         cs.search.SearchOptions(region=region)
+
+
+def test_a_decision_taken_again_on_the_whole_map_counts_as_one_replan():
+    grid = corridor()
+    pose = (2.0, 1.0, 0.0)
+    r0, c0, h, w = cs.search.model_based.region_box(grid, pose, 8.0)
+    seen = np.zeros(grid.shape, dtype=bool)
+    seen[r0:r0 + h, c0:c0 + w] = True
+    s = Searcher(target="mug", method="chain-graph", seed=0, options=dict(region=8.0))
+    d = s.update(grid, pose, set(), time_s=0.0, floor=seen)
+    assert d.reason == "plan" and s.replans == 1
+    assert set(d.timings) == {"map", "model", "inference", "value", "plan"}  # both attempts' work charged
