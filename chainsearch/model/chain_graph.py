@@ -17,6 +17,7 @@ Every ``add_*`` call is checked before anything changes: a rejected call raises
 from __future__ import annotations
 
 import heapq
+from collections import Counter
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from types import MappingProxyType
@@ -243,6 +244,119 @@ class ChainGraph:
                     self._graph.add_edge(b, a, undirected=True)
                     self._components.union(a, b)
         self._version += 1
+
+    # ------------------------------------------------------------------ removing
+    def remove_variables(self, names: Iterable[str]) -> None:
+        """Remove variables and every CPD and potential over any of them, in place.
+
+        A CPD one of whose parents goes is removed too; its child stays, with no CPD. The other
+        variables keep their order, the other factors theirs. Removing can break no rule of
+        the model, so the only error is an unknown or repeated name, and then nothing changes.
+
+        Parameters
+        ----------
+        names : iterable of str
+            Known, distinct variables.
+
+        Raises
+        ------
+        ModelError
+            On an unknown or repeated name (the model is unchanged).
+
+        Examples
+        --------
+        >>> g = ChainGraph()
+        >>> for v in "abc":
+        ...     g.add_variable(v, [0, 1])
+        >>> g.add_potential(["a", "b"], [[2.0, 1.0], [1.0, 2.0]])
+        >>> g.add_cpd("c", parents=["b"], table=[[0.9, 0.1], [0.2, 0.8]])
+        >>> g.remove_variables(["b"])
+        >>> g.variables, g.cpd("c"), len(g.potentials), len(g.chain_components())
+        (('a', 'c'), None, 0, 2)
+        """
+        doomed = set(self._check_names(list(names) if not isinstance(names, str) else names, "remove_variables"))
+        if not doomed:
+            return
+        for v in doomed:
+            del self._states[v]
+        self._rebuild([f for f in self._factors if doomed.isdisjoint(f.variables)])
+
+    def remove_factors(self, factors: Iterable[Factor]) -> None:
+        """Remove these CPDs and potentials (the objects :meth:`factors`, :meth:`cpd` and
+        :attr:`potentials` give), in place; the variables stay.
+
+        Parameters
+        ----------
+        factors : iterable of Factor
+            Factors of this model, each once.
+
+        Raises
+        ------
+        ModelError
+            For a factor that is not one of this model's (the model is unchanged).
+
+        Examples
+        --------
+        >>> g = ChainGraph()
+        >>> g.add_variable("a", [0, 1]); g.add_variable("b", [0, 1])
+        >>> g.add_potential(["a"], [1.0, 3.0]); g.add_potential(["a", "b"], [[2.0, 1.0], [1.0, 2.0]])
+        >>> g.remove_factors([g.potentials[1]])
+        >>> [f.variables for f in g.potentials], g.neighbours("a")
+        ([('a',)], ())
+        """
+        doomed = {id(f): f for f in factors}
+        mine = {id(f) for f in self._factors}
+        stray = [f for k, f in doomed.items() if k not in mine]
+        if stray:
+            raise ModelError(f"remove_factors: {stray[0]!r} is not a factor of this model")
+        if doomed:
+            self._rebuild([f for f in self._factors if id(f) not in doomed])
+
+    def _rebuild(self, factors: list[Factor]) -> None:
+        # after a removal: the factors, positions and components from what is left (the
+        # networkx graph is made again on first use)
+        self._factors = factors
+        self._cpd_of = {f.child: i for i, f in enumerate(factors) if f.kind == "cpd"}  # type: ignore[misc]
+        self._position = {v: i for i, v in enumerate(self._states)}
+        comps = Components()
+        for v in self._states:
+            comps.add(v)
+        for f in factors:
+            if f.kind == "potential":
+                vs = f.variables
+                for b in vs[1:]:
+                    comps.union(vs[0], b)
+        for f in factors:
+            if f.kind == "cpd":
+                for p in f.variables[:-1]:
+                    comps.emits.add(comps.find(p))
+        self._components = comps
+        self._lazy = True
+        self._version += 1
+
+    def equivalent(self, other: "ChainGraph") -> bool:
+        """Whether ``other`` is the same model, whatever the order its parts were added in.
+
+        The same variables with the same states, the same CPD (parents in the same order) for
+        every child, and the same potentials counted with their repeats, each up to the order
+        of its variables (its table transposed to match): the product of the factors is the
+        same function. Tables compare exactly. ``==`` asks more: the potentials in one order.
+
+        Examples
+        --------
+        >>> a, b = ChainGraph(), ChainGraph()
+        >>> for g in (a, b):
+        ...     g.add_variable("x", [0, 1]); g.add_variable("y", [0, 1])
+        >>> a.add_potential(["x"], [1.0, 2.0]); a.add_potential(["x", "y"], [[1.0, 2.0], [3.0, 4.0]])
+        >>> b.add_potential(["y", "x"], [[1.0, 3.0], [2.0, 4.0]]); b.add_potential(["x"], [1.0, 2.0])
+        >>> a.equivalent(b), a == b
+        (True, False)
+        """
+        if not isinstance(other, ChainGraph):
+            raise ModelError(f"equivalent: expected a ChainGraph, got {type(other).__name__}")
+        if self._states != other._states or self.cpd_map != other.cpd_map:
+            return False
+        return _potential_counts(self.potentials) == _potential_counts(other.potentials)
 
     # ------------------------------------------------------------------ checks
     def _check_names(self, names: Any, what: str) -> tuple[str, ...]:
@@ -540,3 +654,14 @@ class ChainGraph:
             pa = self.component_parents(c)
             lines.append(f"  {{{', '.join(members)}}}" + (f" <- {{{', '.join(pa)}}}" if pa else ""))
         return "\n".join(lines)
+
+
+def _potential_counts(potentials: Sequence[Factor]) -> Counter:
+    """Each potential as (sorted variables, its table's shape and bytes laid out in that order),
+    counted: what :meth:`ChainGraph.equivalent` compares."""
+    out: Counter = Counter()
+    for f in potentials:
+        order = sorted(range(len(f.variables)), key=f.variables.__getitem__)
+        t = np.ascontiguousarray(np.transpose(f.table, order))
+        out[(tuple(f.variables[i] for i in order), t.shape, t.tobytes())] += 1
+    return out

@@ -18,6 +18,7 @@ from chainsearch.exceptions import ChainsearchError, MapError, OptionError
 from chainsearch.inference.sampling import sample
 from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
+from chainsearch.search.incremental import IncrementalModel
 from chainsearch.search.model import compiled_environment, detection_evidence, environment_model
 from chainsearch.search.moves import cross, retrace, robot_component, route, wander
 from chainsearch.search.options import SearchOptions
@@ -168,6 +169,10 @@ class ChainGraphSearcher(Searcher):
         self._plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
         self._last_sample = None  # with ``persist``, the last replan's sample
         self._turns = 0  # turns in place in a row with nothing worth a move
+        self._models: dict[bool, IncrementalModel] = {}  # option ``incremental``: by ``local``
+        #: with option ``incremental``, the environment model of the last decision (its square's
+        #: or the whole map's), an :class:`~chainsearch.search.incremental.IncrementalModel`
+        self.model: IncrementalModel | None = None
 
     def _observed(self, vp) -> dict[str, frozenset]:
         """Each look, attached to the viewpoint of the nearest node with the nearest heading."""
@@ -224,6 +229,14 @@ class ChainGraphSearcher(Searcher):
             g = environment_model(vp.ids, links, self.params, target=self.targets[0], observed=list(obs),
                                   pairwise=o.pairwise, strength=o.strength, **learned)
             ev = detection_evidence(obs, self.params.categories)
+        elif o.incremental:  # the last decision's model (of the square or of the whole map), updated
+            model = self._models.get(local)
+            if model is None:
+                model = self._models[local] = IncrementalModel(
+                    self.params, target=self.targets[0], pairwise=o.pairwise, strength=o.strength,
+                    potentials=self._potentials, graph=False)
+            model.update(vp.ids, links, obs, link_kinds=learned.get("link_kinds"))
+            g, ev, self.model = model.compiled(), None, model
         else:  # the same compiled model as compile_model(environment_model(...)), from arrays
             g = compiled_environment(vp.ids, links, self.params, target=self.targets[0], detections=obs,
                                      pairwise=o.pairwise, strength=o.strength, **learned)

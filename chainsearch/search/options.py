@@ -55,6 +55,10 @@ class SearchOptions:
         Draws per chain, chains, and burn-in sweeps per replan.
     persist : bool
         Each replan's chains go on from the last replan's final states.
+    incremental : bool
+        Keep the environment model from one decision to the next and change only what changed
+        (:class:`~chainsearch.search.incremental.IncrementalModel`): the same model, array for
+        array, so the same decisions as without it.
     links : {'aligned', 'all'}
         Which viewpoints the model links (:meth:`~chainsearch.maps.Viewpoints.links`).
     pairwise : {'ratio', 'joint', 'learned'}
@@ -128,6 +132,7 @@ class SearchOptions:
     chains: int = 2
     burn_in: int = 20
     persist: bool = False
+    incremental: bool = False
     links: str = "aligned"
     pairwise: str = "ratio"
     strength: float = 1.0
