@@ -169,3 +169,82 @@ def test_with_tables_and_copy():
     c = g.copy()
     c.add_variable("z", [0])
     assert "z" not in g and c != g and g.copy() == g
+
+
+def rebuilt_without(g: cs.ChainGraph, gone: set) -> cs.ChainGraph:
+    """The model ``g`` built again from nothing without the variables ``gone`` and their factors."""
+    new = cs.ChainGraph()
+    for v in g.variables:
+        if v not in gone:
+            new.add_variable(v, g.states(v))
+    for f in g.factors():
+        if gone.isdisjoint(f.variables):
+            if f.kind == "cpd":
+                new.add_cpd(f.child, f.parents, f.table)
+            else:
+                new.add_potential(f.variables, f.table)
+    return new
+
+
+@settings(max_examples=60, deadline=None)
+@given(g=chain_graphs(), data=st.data())
+def test_removing_variables_gives_the_model_built_without_them(g, data):
+    gone = set(data.draw(st.lists(st.sampled_from(g.variables), unique=True)))
+    expected = rebuilt_without(g, gone)
+    g.remove_variables(sorted(gone))
+    assert g == expected and g.variables == expected.variables
+    assert g.chain_components() == expected.chain_components()
+    assert dict(g.positions) == {v: i for i, v in enumerate(g.variables)}
+    assert sorted(g.graph.edges(data=True)) == sorted(expected.graph.edges(data=True))
+    g.validate()
+    # and it goes on as a model: a new variable joins like any other
+    g.add_variable("new", [0, 1])
+    if len(g.variables) > 1:
+        g.add_potential([g.variables[0], "new"], np.ones((g.cardinality(g.variables[0]), 2)))
+    g.validate()
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=chain_graphs(), data=st.data())
+def test_removing_factors_and_adding_them_back_in_another_order_is_the_same_model(g, data):
+    factors = g.factors()
+    gone = data.draw(st.lists(st.sampled_from(factors), unique_by=id)) if factors else []
+    before = g.copy()
+    g.remove_factors(gone)
+    assert len(g.factors()) == len(factors) - len(gone)
+    for f in reversed(gone):  # back, in the reverse order, potentials with their axes reversed
+        if f.kind == "cpd":
+            g.add_cpd(f.child, f.parents, f.table)
+        else:
+            g.add_potential(f.variables[::-1], np.transpose(f.table))
+    assert g.equivalent(before) and before.equivalent(g)
+    g.validate()
+
+
+def test_bad_removals_are_named_and_change_nothing():
+    g = base()
+    before = snapshot(g)
+    with pytest.raises(cs.ModelError, match="unknown variable"):
+        g.remove_variables(["a", "ghost"])
+    with pytest.raises(cs.ModelError, match="distinct"):
+        g.remove_variables(["a", "a"])
+    with pytest.raises(cs.ModelError, match="sequence of variable names"):
+        g.remove_variables("a")
+    other = base()
+    with pytest.raises(cs.ModelError, match="not a factor of this model"):
+        g.remove_factors([other.potentials[0]])
+    with pytest.raises(cs.ModelError, match="expected a ChainGraph"):
+        g.equivalent("a")
+    assert snapshot(g) == before
+
+
+def test_equivalent_tells_different_models_apart():
+    g = base()
+    other = base()
+    assert g.equivalent(other)
+    other.add_potential(["c"], [1.0, 1.0])  # a repeat counts, even of ones
+    assert not g.equivalent(other)
+    third = base()
+    third.remove_factors([third.potentials[0]])
+    third.add_potential(["b", "c"], np.full((3, 2), 2.0))
+    assert not g.equivalent(third)
