@@ -2,7 +2,8 @@
 by phase (map, model, inference, value, plan), against the known area and the model's viewpoints,
 in the 13.5 m x 9 m houses, the 22 m x 14.5 m house and the large floors (576-1,000 m²), with the
 decision on the whole map (option ``region=0``, the default) and on the square around the robot
-(``region``), the same searches side by side in one run.
+(``region``), and each with the environment model built from scratch at every decision or kept
+and updated (option ``incremental``: the same decisions), side by side in one run.
 
     .venv/bin/python benchmarks/scale.py                       # 2 searches per house, 300 s each
     .venv/bin/python benchmarks/scale.py --region 12 --searches 3 --time-limit 600
@@ -62,18 +63,39 @@ def main() -> None:
     frames = []
     for label, names, which in chosen:
         for mode, region in (("whole map", 0.0), (f"region {args.region:g} m", args.region)):
-            df = searches(names, args.searches, args.time_limit, params=params[which], region=region)
-            frames.append(df.assign(set=label, mode=mode))
+            # the same searches from scratch and with the model kept (option incremental): the
+            # same decisions, so their costs compare decision by decision
+            pair = [searches(names, args.searches, args.time_limit, params=params[which], region=region,
+                             incremental=inc) for inc in (False, True)]
+            same = len(pair[0]) == len(pair[1]) and (pair[0]["viewpoints"].to_numpy() == pair[1]["viewpoints"].to_numpy()).all()
+            if not same:
+                raise SystemExit(f"{label}, {mode}: the incremental searches took other decisions than from scratch")
+            for build, d in zip(("scratch", "incremental"), pair):
+                frames.append(d.assign(set=label, mode=mode, build=build))
     df = pd.concat(frames, ignore_index=True)
     print(f"{len(df)} replanning updates, {args.searches} chain-graph searches per house, "
           f"{args.time_limit:.0f} s limit, {time.perf_counter() - t0:.0f} s wall; ray casting "
           f"{cs.world.geometry.default_backend()}; chainsearch {cs.__version__}")
     rows = []
-    for (label, mode), g in df.groupby(["set", "mode"], sort=False):
-        rows.append({"set": label, "mode": mode, "updates": len(g), "viewpoints": int(g["viewpoints"].median()),
+    for (label, mode, build), g in df.groupby(["set", "mode", "build"], sort=False):
+        rows.append({"set": label, "mode": mode, "model": build, "updates": len(g),
+                     "viewpoints": int(g["viewpoints"].median()),
                      "median ms": 1000 * g["total"].median(), "p90 ms": 1000 * g["total"].quantile(0.9),
                      **{f"{p} ms": 1000 * g[p].median() for p in PHASES}, "late / early": late_over_early(g)})
     print(pd.DataFrame(rows).round(2).to_string(index=False))
+    inc = df[df["build"] == "incremental"]
+    changed = inc.groupby(["set", "mode"], sort=False).apply(lambda g: pd.Series({
+        "viewpoints": g["viewpoints"].median(),
+        "viewpoints added %": 100 * (g["added"] / g["viewpoints"]).iloc[1:].median(),
+        "links": g["links"].median(),
+        "links added %": 100 * (g["links_added"] / g["links"].clip(lower=1)).iloc[1:].median(),
+        "model ms, incremental / scratch": (df.loc[g.index, "model"].median()
+                                            / df[(df["build"] == "scratch") & (df["set"] == g.name[0])
+                                                 & (df["mode"] == g.name[1])]["model"].median())}),
+        include_groups=False)
+    print("\nwhat one decision changes in the model (medians over the decisions after the first):")
+    print(changed.round(2).to_string())
+    df = df[df["build"] == "scratch"]
     edges = [0, 100, 200, 400, 700, 10_000]
     df["known m2"] = pd.cut(df["known_m2"], edges, labels=["<=100", "101-200", "201-400", "401-700", ">700"])
     by = df.groupby(["known m2", "mode"], observed=True, sort=False).agg(

@@ -49,10 +49,15 @@ def searches(names, n: int, time_limit: float, *, params=None, **options) -> pd.
                 d = searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
                 wall = time.perf_counter() - t0
                 if d.timings:
+                    m = getattr(searcher, "model", None)  # option incremental: what changed
+                    change = {} if m is None else {
+                        "added": len(m.change.added), "removed": len(m.change.removed),
+                        "links": len(m.links), "links_added": m.change.links_added,
+                        "links_removed": m.change.links_removed}
                     rows.append({"house": name, "search": k, "time_s": time_s, "total": wall,
                                  "viewpoints": len(d.viewpoint_ids),
                                  "known_m2": float((grid.data >= 0).sum()) * grid.resolution ** 2,
-                                 **{p: d.timings.get(p, 0.0) for p in PHASES}})
+                                 **{p: d.timings.get(p, 0.0) for p in PHASES}, **change})
                 return d
 
             simulate(house, searcher, robot, seed=rng, update=update)

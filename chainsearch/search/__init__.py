@@ -10,6 +10,7 @@ from chainsearch.search.plot import plot_searcher, plot_trial
 from chainsearch.search.options import RobotModel, SearchOptions
 from chainsearch.search.decision import Decision, Leg, SearcherState
 from chainsearch.search.floor import camera_floor
+from chainsearch.search.incremental import IncrementalModel, ModelChange
 from chainsearch.search.searcher import Searcher, default_parameters, methods, register_method
 from chainsearch.search.simulation import TrialResult, run_trial
 from chainsearch.search.value import mutual_information_2x2, viewpoint_values
@@ -40,6 +41,8 @@ __all__ = [
     "OracleSearcher",
     "environment_model",
     "compiled_environment",
+    "IncrementalModel",
+    "ModelChange",
     "detection_evidence",
     "pairwise_table",
     "ENVIRONMENT_TEMPLATE",

@@ -121,6 +121,8 @@ class IncrementalModel:
         self._codes = np.zeros(0, dtype=np.int64)  # the links as integers (see update)
         self._looks: dict[str, tuple[frozenset, np.ndarray]] = {}  # id -> (detections, likelihood row)
         self._graph = ChainGraph() if graph else None
+        #: what the last update changed
+        self.change = ModelChange()
         self._factor_of: dict[tuple, object] = {}  # the graph's link and look potentials by key
         self._code = None
         if pairwise == "learned":
@@ -219,7 +221,8 @@ class IncrementalModel:
             self._looks[v] = (looks[v], row)
         self._ids, self._pairs, self._which, self._codes = ids, pairs, which, codes
         touched = set(came_looks) | {v for v in gone_looks if v in at}
-        return ModelChange(added, removed, len(came_links), len(gone_links), tuple(v for v in ids if v in touched))
+        self.change = ModelChange(added, removed, len(came_links), len(gone_links), tuple(v for v in ids if v in touched))
+        return self.change
 
     def _link(self, code: int) -> tuple[str, str, int]:
         """The viewpoints and kind of a link's code."""
