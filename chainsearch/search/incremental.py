@@ -85,8 +85,6 @@ class IncrementalModel:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> import chainsearch as cs
     >>> from chainsearch.search import default_parameters, environment_model
     >>> params = default_parameters()
     >>> m = IncrementalModel(params, target="towel")
@@ -272,12 +270,10 @@ class IncrementalModel:
         Examples
         --------
         >>> import numpy as np
-        >>> import chainsearch as cs
         >>> from chainsearch.search import default_parameters, compiled_environment
-        >>> params = default_parameters()
-        >>> m = IncrementalModel(params, target="towel", graph=False)
+        >>> m = IncrementalModel(default_parameters(), target="towel", graph=False)
         >>> _ = m.update(["a#0", "a#1", "b#0"], [(0, 1), (1, 2)], {"a#0": {"toilet"}})
-        >>> ref = compiled_environment(["a#0", "a#1", "b#0"], [(0, 1), (1, 2)], params, target="towel",
+        >>> ref = compiled_environment(["a#0", "a#1", "b#0"], [(0, 1), (1, 2)], m.params, target="towel",
         ...                            detections={"a#0": {"toilet"}})
         >>> bool(np.array_equal(m.compiled().unary, ref.unary)), m.compiled().variables == ref.variables
         (True, True)
