@@ -42,7 +42,7 @@ __all__ = ["IncrementalModel", "ModelChange"]
 class ModelChange:
     """What one :meth:`IncrementalModel.update` changed.
 
-    Attributes
+    Parameters
     ----------
     added, removed : tuple of str
         Viewpoints that came and went.
@@ -50,6 +50,11 @@ class ModelChange:
         Links (pairs of viewpoints, with their kind) that came and went.
     looks : tuple of str
         Viewpoints whose look is new, changed or gone (of the viewpoints that stayed or came).
+
+    Examples
+    --------
+    >>> ModelChange().empty, ModelChange(added=("a#0",)).empty
+    (True, False)
     """
 
     added: tuple[str, ...] = ()
