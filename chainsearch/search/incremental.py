@@ -203,12 +203,15 @@ class IncrementalModel:
         rows = look_likelihood([looks[v] for v in changed], self.params) if changed else np.zeros((0, 0))
         # each link as one integer: the two viewpoints' lasting keys and the kind
         key = self._key
-        keys = np.fromiter((key.setdefault(v, len(key)) for v in ids), dtype=np.int64, count=len(ids))
+        for v in ids:  # a lasting key for every id not seen before (no part of the model yet)
+            if v not in key:
+                key[v] = len(self._names)
+                self._names.append(v)
+        keys = np.fromiter(map(key.__getitem__, ids), dtype=np.int64, count=len(ids))
         codes = ((keys[pairs[:, 0]] << 28 | keys[pairs[:, 1]]) << 6 | which) if len(pairs) else np.zeros(0, np.int64)
         if len(np.unique(codes)) != len(codes):
             raise ModelError("links: expected each link once, got one twice")
         # every check has passed: from here on the model changes
-        self._names.extend(list(key)[len(self._names):])
         old = set(self._ids)
         added = tuple(v for v in ids if v not in old)
         removed = tuple(v for v in self._ids if v not in at)

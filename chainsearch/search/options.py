@@ -58,7 +58,7 @@ class SearchOptions:
     incremental : bool
         Keep the environment model from one decision to the next and change only what changed
         (:class:`~chainsearch.search.incremental.IncrementalModel`): the same model, array for
-        array, so the same decisions as without it.
+        array, so the same decisions as without it. Needs ``evidence="likelihood"``.
     links : {'aligned', 'all'}
         Which viewpoints the model links (:meth:`~chainsearch.maps.Viewpoints.links`).
     pairwise : {'ratio', 'joint', 'learned'}
@@ -187,6 +187,9 @@ class SearchOptions:
                 raise OptionError(f"option {name}: expected a number > 0, got {getattr(self, name)!r}")
         if self.region != 0 and not self.region >= 4:
             raise OptionError(f"option region: expected 0 (the whole map) or at least 4 metres, got {self.region!r}")
+        if self.incremental and self.evidence != "likelihood":
+            raise OptionError('option incremental: the kept model takes each look as a likelihood; expected '
+                              f'evidence="likelihood" with it, got evidence={self.evidence!r}')
         if self.commit < 0:
             raise OptionError(f"option commit: expected a number of at least 0, got {self.commit!r}")
         # the planner's own checks (leftover only with "expected-time", and so on), on a problem

@@ -117,6 +117,12 @@ def test_bad_input_is_named_and_leaves_the_model_as_it_was(args, match):
     assert m.update(["a", "b"], [(0, 1)], {}).removed == ("c",)  # and it goes on
 
 
+def test_the_option_needs_looks_as_likelihoods():
+    with pytest.raises(cs.OptionError, match='evidence="likelihood"'):
+        cs.search.SearchOptions(incremental=True, evidence="variables")
+    assert cs.search.SearchOptions(incremental=True).incremental
+
+
 def test_a_target_outside_the_parameters_and_a_graph_not_kept_are_named():
     with pytest.raises(cs.ModelError, match="unicorn"):
         IncrementalModel(PARAMS, target="unicorn")
