@@ -20,7 +20,7 @@ from chainsearch.maps.nodemap import build_node_map
 from chainsearch.maps.views import HEADINGS, heading_index, viewpoint_id, viewpoints
 from chainsearch.search.incremental import IncrementalModel
 from chainsearch.search.model import compiled_environment, detection_evidence, environment_model
-from chainsearch.search.moves import cross, retrace, robot_component, route, wander
+from chainsearch.search.moves import cross, nearest_part, retrace, robot_component, route, wander
 from chainsearch.search.options import SearchOptions
 from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
@@ -214,7 +214,9 @@ class ChainGraphSearcher(Searcher):
             # the robot's own map leaves it no node map (boxed in by odometry noise)
             return Decision("exhausted", None, (), f"boxed in: {exc}", timings=timings)
         nm, here = robot_component(nm, pose[:2])
-        vp = viewpoints(nm, n=HEADINGS)
+        # option ``max_viewpoints``: the square's decision on the nodes nearest the robot only
+        part = nearest_part(nm, here, o.max_viewpoints // HEADINGS) if local and o.max_viewpoints else nm
+        vp = viewpoints(part, n=HEADINGS)
         links = vp.links(o.links)
         learned = dict(potentials=self._potentials, link_kinds=vp.link_kinds(grid, o.links)) \
             if self._potentials is not None else {}

@@ -39,6 +39,30 @@ def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     return nm, near
 
 
+def nearest_part(nm: nx.Graph, start_node, n_nodes: int) -> nx.Graph:
+    """The ``n_nodes`` nodes of ``nm`` nearest ``start_node`` along its edges, and the edges
+    between them, as a new graph (option ``max_viewpoints``).
+
+    Nearest by path length (ties by the order of ``nm``), so the part is connected: each node's
+    predecessor on its shortest path is nearer. The nodes keep their order in ``nm``.
+
+    >>> nm = nx.Graph()
+    >>> for u, v in [("a", "b"), ("b", "c"), ("c", "d"), ("b", "e")]:
+    ...     nm.add_edge(u, v, length=1.0)
+    >>> list(nearest_part(nm, "b", 3)), list(nearest_part(nm, "b", 10))
+    (['a', 'b', 'c'], ['a', 'b', 'c', 'd', 'e'])
+    """
+    if n_nodes >= nm.number_of_nodes():
+        return nm
+    dist = nx.single_source_dijkstra_path_length(nm, start_node, weight="length")
+    order = {n: i for i, n in enumerate(nm.nodes)}
+    keep = set(sorted(dist, key=lambda n: (dist[n], order[n]))[:n_nodes])
+    part = nx.Graph(**nm.graph)
+    part.add_nodes_from((n, d) for n, d in nm.nodes(data=True) if n in keep)
+    part.add_edges_from((u, v, d) for u, v, d in nm.edges(data=True) if u in keep and v in keep)
+    return part
+
+
 def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
     """Along the node map's shortest path from ``start_node`` to ``node``, then facing ``yaw``.
 

@@ -110,6 +110,11 @@ class SearchOptions:
         model, values and plan cover, so that its work does not grow with the map (0, the
         default: the whole map). With nothing worth a move inside it, the decision is taken
         again on the whole map. At least 4 m when set.
+    max_viewpoints : int
+        With ``region``: the square's decision covers at most this many viewpoints, those of
+        the nodes nearest the robot along the node map (0, the default: all of the square's).
+        The decision taken again on the whole map is not capped. At least one node's
+        (``HEADINGS``, 8) when set.
 
     Raises
     ------
@@ -157,6 +162,7 @@ class SearchOptions:
     explored: str = "continue"
     step: float = 0.5
     region: float = 0.0
+    max_viewpoints: int = 0
 
     def __post_init__(self) -> None:
         from chainsearch.inference.sampling import samplers
@@ -187,6 +193,9 @@ class SearchOptions:
                 raise OptionError(f"option {name}: expected a number > 0, got {getattr(self, name)!r}")
         if self.region != 0 and not self.region >= 4:
             raise OptionError(f"option region: expected 0 (the whole map) or at least 4 metres, got {self.region!r}")
+        if self.max_viewpoints != 0 and not (self.region > 0 and self.max_viewpoints >= 8):
+            raise OptionError("option max_viewpoints: expected 0 (all), or at least 8 with option region set, "
+                              f"got {self.max_viewpoints!r} with region={self.region!r}")
         if self.incremental and self.evidence != "likelihood":
             raise OptionError('option incremental: the kept model takes each look as a likelihood; expected '
                               f'evidence="likelihood" with it, got evidence={self.evidence!r}')
