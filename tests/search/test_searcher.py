@@ -319,3 +319,34 @@ def test_a_decision_taken_again_on_the_whole_map_counts_as_one_replan():
     d = s.update(grid, pose, set(), time_s=0.0, floor=seen)
     assert d.reason == "plan" and s.replans == 1
     assert set(d.timings) == {"map", "model", "inference", "value", "plan"}  # both attempts' work charged
+
+
+def test_a_viewpoint_budget_keeps_the_squares_decision_to_the_nodes_nearest_the_robot():
+    grid = corridor()
+    pose = (6.0, 1.0, 0.0)
+    floor = np.zeros(grid.shape, dtype=bool)
+    full = Searcher(target="mug", method="chain-graph", seed=0, options=dict(region=12.0))
+    d = full.update(grid, pose, set(), time_s=0.0, floor=floor)
+    capped = Searcher(target="mug", method="chain-graph", seed=0, options=dict(region=12.0, max_viewpoints=24))
+    c = capped.update(grid, pose, set(), time_s=0.0, floor=floor)
+    assert len(d.viewpoint_ids) > 24 and len(c.viewpoint_ids) == 24
+    # the three nodes nearest the robot: the kept viewpoints lie closer than the dropped ones
+    kept = {v.split("#")[0] for v in c.viewpoint_ids}
+    xy = {v.split("#")[0]: p[:2] for v, p in zip(d.viewpoint_ids, d.viewpoint_poses)}
+    dist = {n: abs(p[0] - pose[0]) for n, p in xy.items()}
+    assert max(dist[n] for n in kept) <= min(dist[n] for n in set(xy) - kept)
+
+
+def test_a_budget_above_the_squares_viewpoints_gives_the_squares_search(house):
+    kw = dict(target=sorted(house.categories)[2], method="chain-graph", seed=5, time_limit=40.0, region=8.0)
+    a = run_trial(house, **kw)
+    b = run_trial(house, **kw, max_viewpoints=100_000)
+    assert (a.found, a.time_s, a.path) == (b.found, b.time_s, b.path)
+
+
+@pytest.mark.parametrize(("options", "match"), [(dict(max_viewpoints=40), "with option region set"),
+                                                 (dict(region=8.0, max_viewpoints=4), "at least 8"),
+                                                 (dict(region=8.0, max_viewpoints=-8), "at least 8")])
+def test_a_bad_viewpoint_budget_is_refused(options, match):
+    with pytest.raises(cs.exceptions.OptionError, match=match):
+        cs.search.SearchOptions(**options)
