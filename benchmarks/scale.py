@@ -8,6 +8,7 @@ and updated (option ``incremental``: the same decisions), side by side in one ru
     .venv/bin/python benchmarks/scale.py                       # 2 searches per house, 300 s each
     .venv/bin/python benchmarks/scale.py --region 12 --searches 3 --time-limit 600
     .venv/bin/python benchmarks/scale.py --plot docs/images/scale.png     # and the picture
+    .venv/bin/python benchmarks/scale.py --sets 2 --option max_viewpoints=400   # a viewpoint budget too
 
 Only the updates that replan count. The first search of the run (a short one, not counted)
 compiles the kernels. "late / early" is the median of the updates in the last third of each
@@ -26,6 +27,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _common import parse_options  # noqa: E402
 from searcher import PHASES, searches  # noqa: E402
 
 import chainsearch as cs  # noqa: E402
@@ -55,18 +57,23 @@ def main() -> None:
     ap.add_argument("--region", type=float, default=16.0, help="the bounded decisions' square, metres")
     ap.add_argument("--sets", default="all", help="comma-separated indices into the house sets (0, 1, 2)")
     ap.add_argument("--plot", default=None, metavar="FILE.png", help="draw the cost against the known area")
+    ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                    help="a searcher option for the bounded decisions (e.g. max_viewpoints=400)")
     args = ap.parse_args()
     chosen = SETS if args.sets == "all" else [SETS[int(i)] for i in args.sets.split(",")]
+    bounded = parse_options(args.option)
     params = {"default": cs.datasets.default_parameters(), "floors": cs.datasets.floor_parameters()}
     t0 = time.perf_counter()
     searches(["eval-s0-01"], 1, 10.0)  # compiles the kernels; not counted
     frames = []
     for label, names, which in chosen:
-        for mode, region in (("whole map", 0.0), (f"region {args.region:g} m", args.region)):
+        square = f"region {args.region:g} m" + "".join(f", {k}={v}" for k, v in bounded.items())
+        for mode, region in (("whole map", 0.0), (square, args.region)):
             # the same searches from scratch and with the model kept (option incremental): the
             # same decisions, so their costs compare decision by decision
+            more = bounded if region else {}
             pair = [searches(names, args.searches, args.time_limit, params=params[which], region=region,
-                             incremental=inc) for inc in (False, True)]
+                             incremental=inc, **more) for inc in (False, True)]
             same = len(pair[0]) == len(pair[1]) and (pair[0]["viewpoints"].to_numpy() == pair[1]["viewpoints"].to_numpy()).all()
             if not same:
                 raise SystemExit(f"{label}, {mode}: the incremental searches took other decisions than from scratch")
