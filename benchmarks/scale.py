@@ -95,11 +95,10 @@ def main() -> None:
         "viewpoints": g["viewpoints"].median(),
         "viewpoints added %": 100 * (g["added"] / g["viewpoints"]).iloc[1:].median(),
         "links": g["links"].median(),
-        "links added %": 100 * (g["links_added"] / g["links"].clip(lower=1)).iloc[1:].median(),
-        "model ms, incremental / scratch": (df.loc[g.index, "model"].median()
-                                            / df[(df["build"] == "scratch") & (df["set"] == g.name[0])
-                                                 & (df["mode"] == g.name[1])]["model"].median())}),
+        "links added %": 100 * (g["links_added"] / g["links"].clip(lower=1)).iloc[1:].median()}),
         include_groups=False)
+    model = df.groupby(["set", "mode", "build"], sort=False)["model"].median().unstack("build")
+    changed["model ms, incremental / scratch"] = model["incremental"] / model["scratch"]
     print("\nwhat one decision changes in the model (medians over the decisions after the first):")
     print(changed.round(2).to_string())
     df = df[df["build"] == "scratch"]

@@ -33,7 +33,7 @@ from chainsearch.inference.compile import CompiledModel
 from chainsearch.inference.pairwise import compile_pairwise
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.model.chain_graph import ChainGraph
-from chainsearch.search.model import _check_links, _learned, look_likelihood, pairwise_table
+from chainsearch.search.model import _check_links, _kind_index, _learned, look_likelihood, pairwise_table
 
 __all__ = ["IncrementalModel", "ModelChange"]
 
@@ -127,9 +127,7 @@ class IncrementalModel:
         #: what the last update changed
         self.change = ModelChange()
         self._factor_of: dict[tuple, object] = {}  # the graph's link and look potentials by key
-        self._code = None
-        if pairwise == "learned":
-            self._code = {k: i for i, k in enumerate(potentials.for_rooms(params.rooms).kinds)}
+        self._kinds = tuple(potentials.for_rooms(params.rooms).kinds) if pairwise == "learned" else None
 
     @property
     def viewpoint_ids(self) -> tuple[str, ...]:
@@ -144,10 +142,9 @@ class IncrementalModel:
     @property
     def link_kinds(self) -> tuple[str, ...] | None:
         """Each link's kind, with ``pairwise="learned"`` (else None)."""
-        if self._code is None:
+        if self._kinds is None:
             return None
-        kinds = list(self._code)
-        return tuple(kinds[k] for k in self._which.tolist())
+        return tuple(self._kinds[k] for k in self._which.tolist())
 
     @property
     def detections(self) -> dict[str, frozenset]:
@@ -193,7 +190,7 @@ class IncrementalModel:
         pairs = _check_links(links, len(ids))
         which = np.zeros(len(pairs), dtype=np.int64)
         if self.pairwise == "learned":
-            _, _, which = _learned(self.params, self.potentials, link_kinds, len(pairs), self.strength)
+            which = _kind_index(self._kinds, link_kinds, len(pairs))  # the tables were raised once, at init
         at = set(ids)
         stray = [v for v in detections if v not in at]
         if stray:

@@ -131,15 +131,19 @@ def _learned(params: SearchParameters, potentials, link_kinds, n_links: int, str
         lp = potentials.for_rooms(params.rooms)
     except DataError as exc:  # another set of rooms
         raise ModelError(f"potentials: {exc}") from None
+    return lp.prior, [t**strength for t in lp.tables], _kind_index(lp.kinds, link_kinds, n_links)
+
+
+def _kind_index(known: Sequence[str], link_kinds, n_links: int) -> np.ndarray:
+    """Each link's kind as its index into ``known`` (the potentials' kinds), checked."""
     kinds = np.asarray(link_kinds if link_kinds is not None else [], dtype=str).reshape(-1)
     if len(kinds) != n_links:
         raise ModelError(f'link_kinds: expected one kind per link ({n_links}), got {len(kinds)}')
-    stray = sorted(set(kinds.tolist()) - set(lp.kinds))
+    stray = sorted(set(kinds.tolist()) - set(known))
     if stray:
-        raise ModelError(f"link_kinds: {stray[0]!r} is not one of the potentials' kinds {lp.kinds!r}")
-    code = {k: i for i, k in enumerate(lp.kinds)}
-    which = np.fromiter(map(code.__getitem__, kinds.tolist()), dtype=np.int64, count=len(kinds))
-    return lp.prior, [t**strength for t in lp.tables], which
+        raise ModelError(f"link_kinds: {stray[0]!r} is not one of the potentials' kinds {tuple(known)!r}")
+    code = {k: i for i, k in enumerate(known)}
+    return np.fromiter(map(code.__getitem__, kinds.tolist()), dtype=np.int64, count=len(kinds))
 
 
 def environment_model(

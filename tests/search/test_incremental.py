@@ -152,3 +152,15 @@ def test_any_sequence_of_updates_gives_the_model_built_from_scratch(steps):
     for ids, links, looks in steps:
         m.update(ids, links, looks)
         assert_from_scratch(m, PARAMS, "mug")
+
+
+def test_bad_link_kinds_are_named_and_leave_the_model_as_it_was():
+    lp = cs.search.model_based.load_link_potentials("", PARAMS)
+    m = IncrementalModel(PARAMS, target="mug", pairwise="learned", potentials=lp)
+    kind = lp.kinds[0]
+    m.update(["a", "b", "c"], [(0, 1), (1, 2)], {}, link_kinds=[kind, kind])
+    for kinds, match in (([kind], "one kind per link"), ([kind, "sideways"], "sideways")):
+        with pytest.raises(cs.ModelError, match=match):
+            m.update(["a", "b", "c"], [(0, 1), (1, 2)], {}, link_kinds=kinds)
+    assert m.link_kinds == (kind, kind)
+    assert_from_scratch(m, PARAMS, "mug", pairwise="learned", potentials=lp)
