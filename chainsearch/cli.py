@@ -283,7 +283,7 @@ def _progress(robot, searcher, det) -> None:
 
 
 def _run_search(house, target, method, seed, time_limit, plot, quiet=False, start=None, backend=None, intro="",
-                params=None):
+                params=None, options=()):
     from chainsearch._utils import check_output_path
     from chainsearch.search import run_trial
     from chainsearch.search.plot import plot_trial
@@ -293,14 +293,21 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
     if plot:
         check_output_path(plot, what="figure")
     check_trial(house, target=target, method=method, start=start, params=params)   # before any output
+    options = dict(options)
+    if options:
+        from chainsearch.search.options import options_from
+        from chainsearch.search.searcher import method_class
+
+        options_from(method_class(method).Options, options, method=method)
     if intro:
         print(intro)
     print(f"{house!r}")
     print(_backend_line(backend))
-    print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s)")
+    print(f"searching for {target!r} with {method!r} (time limit {time_limit:.0f} s"
+          + "".join(f", {k}={v!r}" for k, v in options.items()) + ")")
     live = None if quiet or not sys.stdout.isatty() else True   # the live line only on a terminal
     r = run_trial(house, target=target, method=method, seed=seed, time_limit=time_limit, start=start,
-                  backend=backend, params=params, on_look=None if live is None else _progress)
+                  backend=backend, params=params, on_look=None if live is None else _progress, options=options)
     if live is not None:
         print()
     print(f"{'found' if r.found else 'not found'}: {r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m, "
@@ -314,7 +321,7 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
 def _cmd_search(args: argparse.Namespace) -> int:
     house = _house(args.house)
     return _run_search(house, args.target, args.method, args.seed, args.time_limit, args.plot, backend=args.backend,
-                       start=args.start, params=args.params)
+                       start=args.start, params=args.params, options=args.option)
 
 
 def _cmd_rerun(args: argparse.Namespace) -> int:
@@ -325,7 +332,8 @@ def _cmd_rerun(args: argparse.Namespace) -> int:
     print(f"trial {args.trial} of {house.name} (experiment seed {args.seed}): target {plan['target']!r}, "
           f"start ({plan['start'][0]:.3f}, {plan['start'][1]:.3f}, {plan['start'][2]:.3f}), seed {plan['seed']}")
     return _run_search(house, plan["target"], args.method, plan["seed"], args.time_limit, args.plot,
-                       quiet=args.quiet, start=plan["start"], backend=args.backend, params=args.params)
+                       quiet=args.quiet, start=plan["start"], backend=args.backend, params=args.params,
+                       options=args.option)
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
@@ -333,7 +341,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
     house = _house(args.house)
     info = record(house, args.bag, target=args.target, method=args.method, seed=args.seed,
-                  time_limit=args.time_limit, start=args.start, params=args.params, backend=args.backend)
+                  time_limit=args.time_limit, start=args.start, params=args.params, backend=args.backend,
+                  options=dict(args.option) or None)
     print(f"{house!r}")
     print(f"recorded {info['frames']} frames of a search for {args.target!r} with {args.method!r}: "
           f"{info['status']} at {info['time_s']:.1f} s")
@@ -540,6 +549,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--time-limit", type=_positive_float, default=600.0, help="simulated seconds")
         p.add_argument("--backend", choices=backends, default=None,
                        help="ray casting, one of: embree, numpy (default: embree if installed)")
+        p.add_argument("--option", type=_option, action="append", default=[], metavar="NAME=VALUE",
+                       help="a method option, e.g. region=16 (repeatable; the method must take it)")
 
     p = _sub(sub, "search", "run one search trial in a house")
     p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s0-00")

@@ -69,6 +69,9 @@ def _bad_lines(tmp_path):
         ["search", "--house", house, "--target", "sofa", "--method", "teleport"],
         ["search", "--house", "eval-s9-99", "--target", "sofa"],
         ["rerun", "--house", "eval-s1-00", "--trial", "-1"],
+        ["rerun", "--house", "eval-s1-00", "--trial", "1", "--option", "region=2"],
+        ["search", "--house", house, "--target", "sofa", "--option", "colour=red"],
+        ["record", house, str(tmp_path / "b"), "--target", "sofa", "--option", "colour=red"],
         ["experiment", "--houses", house, "--methods", ""],
         ["experiment", "--houses", house, "--methods", "random,random"],
         ["experiment", "--houses", house, "--methods", "random,,coverage"],
@@ -111,6 +114,21 @@ def test_rerun_replays_one_trial_of_the_experiment(capsys):
     r = rerun(house, 3, method="random", time_limit=30)
     assert f"{r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m" in out
     assert "ray casting: " in out and "trimesh" in out
+
+
+def test_rerun_takes_the_experiments_method_options(capsys):
+    from chainsearch.experiments import rerun
+
+    line = ["rerun", "--house", "eval-s1-00", "--trial", "2", "--time-limit", "40", "--option", "region=8",
+            "--option", "max_viewpoints=40", "-q"]
+    assert main(line) == 0
+    out = capsys.readouterr().out
+    assert "region=8, max_viewpoints=40" in out
+    house = cs.world.House.load(dataset_path("houses", "eval", "eval-s1-00.json"))
+    r = rerun(house, 2, time_limit=40, region=8, max_viewpoints=40)
+    plain = rerun(house, 2, time_limit=40)
+    assert f"{r.time_s:.1f} s simulated, path {r.path_length_m:.1f} m" in out
+    assert r.path != plain.path  # the options reached the searcher
 
 
 def test_version_and_python_dash_m(capsys):
