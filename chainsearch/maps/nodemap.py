@@ -2,8 +2,9 @@
 
 1. Inflate the occupied cells by the robot's radius (``skimage.morphology.isotropic_dilation``);
    what is left of the known free space is where the robot's centre can be.
-2. Skeletonize that space (``skimage.morphology.skeletonize``): thinning keeps its topology, so
-   it is never split and its loops stay loops.
+2. Skeletonize that space (Lee's thinning, pixel for pixel ``skimage.morphology.skeletonize``'s
+   ``method="lee"``, in a 2-D form some seven times faster): thinning keeps its topology, so it is
+   never split and its loops stay loops.
 3. Trace the skeleton into a graph with skan, merge the clusters of junction pixels that skan keeps
    as several nodes, prune spurs shorter than ``min_spur`` (repeatedly, as pruning can expose new
    spurs), and dissolve the degree-2 nodes left behind.
@@ -22,6 +23,7 @@ import networkx as nx
 import numpy as np
 
 from chainsearch.exceptions import MapError
+from chainsearch.maps._thin import thin_lee
 from chainsearch.maps.grid import OccupancyGrid
 
 __all__ = ["build_node_map", "node_id", "safe_space"]
@@ -278,7 +280,8 @@ def build_node_map(
     rr, cc = np.nonzero(mask)
     box = (slice(max(0, int(rr.min()) - 2), int(rr.max()) + 3), slice(max(0, int(cc.min()) - 2), int(cc.max()) + 3))
     skel = np.zeros(mask.shape, dtype=bool)
-    skel[box] = skeletonize(mask[box], method=method)
+    # Lee's thinning is scikit-image's, pixel for pixel, without its 3-D machinery (maps/_thin.py)
+    skel[box] = thin_lee(mask[box]) if method == "lee" else skeletonize(mask[box], method=method)
     min_spur_px = max(2.0, (2 * robot_radius if min_spur is None else min_spur) / res)
 
     g, pix = _trace(skel)
