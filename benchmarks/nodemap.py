@@ -1,8 +1,10 @@
-"""Node-map construction time on the real SLAM map, and on a larger synthetic grid.
+"""Node-map construction time on the real SLAM map, a shipped 1,000 m² floor and a larger
+synthetic grid.
 
 Prints the median build time after warm-up (skan compiles with numba on first use), node and
-edge counts, and the time of the scikit-image steps alone (inflation + skeletonization) as the
-reference the rest of the pipeline is measured against.
+edge counts, and the thinning alone side by side: scikit-image's
+``skeletonize(method="lee")`` (the reference) and the node map's own 2-D form of it
+(``chainsearch.maps._thin.thin_lee``), with their ratio and whether the skeletons are equal.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from _common import timed  # noqa: E402
 from chainsearch.maps import OccupancyGrid, build_node_map, safe_space  # noqa: E402
 
 HOUSE = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "aws_small_house" / "map.yaml"
+SHIPPED = Path(__file__).resolve().parents[1] / "datasets" / "real" / "aws-small-house" / "map.yaml"
 
 
 def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
@@ -46,19 +49,27 @@ def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
 def report(label: str, grid: OccupancyGrid) -> None:
     from skimage.morphology import skeletonize
 
+    from chainsearch.maps._thin import thin_lee
+
     t_build, nm = timed(lambda: build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5), repeats=7)
-    t_ref, _ = timed(lambda: skeletonize(safe_space(grid, 0.2), method="lee"), repeats=7)
+    safe = safe_space(grid, 0.2)
+    t_ref, ref = timed(lambda: skeletonize(safe, method="lee"), repeats=7)
+    t_ours, ours = timed(lambda: thin_lee(safe), repeats=7)
     kinds = Counter(k for _, k in nm.nodes(data="kind"))
-    print(f"{label:<34}{grid.shape[1]:>5} x {grid.shape[0]:<5}{t_build * 1e3:>10.1f} ms{t_ref * 1e3:>12.1f} ms"
-          f"{nm.number_of_nodes():>7}{nm.number_of_edges():>7}   {dict(sorted(kinds.items()))}")
+    print(f"{label:<34}{grid.shape[1]:>5} x {grid.shape[0]:<5}{t_build * 1e3:>10.1f} ms{nm.number_of_nodes():>7}"
+          f"{nm.number_of_edges():>7}{t_ref * 1e3:>12.1f} ms{t_ours * 1e3:>10.1f} ms{t_ref / t_ours:>8.1f}x"
+          f"{str(bool((ref == ours).all())):>7}   {dict(sorted(kinds.items()))}")
 
 
 def main() -> None:
-    print(f"{'grid':<34}{'cells':>13}{'build':>13}{'skimage only':>15}{'nodes':>7}{'edges':>7}")
-    if HOUSE.exists():
-        report("aws_small_house (real SLAM map)", OccupancyGrid.from_ros(HOUSE))
-    else:
-        print("aws_small_house: ../shared/data absent, skipped")
+    import chainsearch as cs
+    from chainsearch.world.sensors import true_grid
+
+    print(f"{'grid':<34}{'cells':>13}{'build':>13}{'nodes':>7}{'edges':>7}{'skimage lee':>15}{'ours':>13}"
+          f"{'ratio':>9}{'equal':>7}")
+    real = HOUSE if HOUSE.exists() else SHIPPED
+    report("aws_small_house (real SLAM map)", OccupancyGrid.from_ros(real))
+    report("eval-floor-06 (1,000 m2 floor)", true_grid(cs.datasets.house("eval-floor-06")))
     report("synthetic rooms", synthetic_grid())
 
 
