@@ -34,6 +34,13 @@ def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     keep = nx.node_connected_component(nm, near)
     cut = np.array([n not in keep for n in nodes], dtype=bool)
     nm.graph["elsewhere"] = pts[cut]
+    # how many nodes the part of each of those places has, and the robot's (see :func:`retrace`)
+    size = {}
+    if cut.any():
+        for part in nx.connected_components(nm.subgraph([n for n, c in zip(nodes, cut) if c])):
+            size.update(dict.fromkeys(part, len(part)))
+    nm.graph["elsewhere_size"] = np.array([size[n] for n, c in zip(nodes, cut) if c], dtype=np.int64)
+    nm.graph["size"] = len(keep)
     if cut.any():
         nm.remove_nodes_from([n for n, c in zip(nodes, cut) if c])
     return nm, near
@@ -79,14 +86,16 @@ def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
 
 def retrace(track, nm: nx.Graph) -> Leg | None:
     """Back along the robot's own ``track`` ((x, y) places, the last one where it stands) to the
-    nearest place of it that lies nearer another part of the node map than the robot's part
+    nearest place of it whose nearest node is another part's of the node map, not the robot's part
     ``nm`` (their places are ``nm.graph["elsewhere"]``, see :func:`robot_component`); None if
     there is none.
 
     The way out of a pocket: the robot can end up in a small part of the node map (a gap it
     drove through closes as the map fills in, or odometry noise puts it behind furniture), and
     once the pocket has nothing left to see, no plan leads out. The track it came by is free, so
-    it drives back along it.
+    it drives back along it. Only parts larger than the robot's count, where there are any
+    (``nm.graph["elsewhere_size"]`` and ``nm.graph["size"]``): a pocket leads out to more of the
+    map, and two pockets side by side do not send the robot from one to the other and back.
 
     >>> nm = nx.Graph()
     >>> nm.add_node("p", xy=(5.0, 0.0))
@@ -97,6 +106,11 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
     elsewhere = nm.graph.get("elsewhere", np.zeros((0, 2)))
     if not len(elsewhere) or not len(track):
         return None
+    # the parts to make for: those larger than the robot's, if any, else any other
+    sizes = nm.graph.get("elsewhere_size")
+    wanted = np.ones(len(elsewhere), dtype=bool)
+    if sizes is not None and len(sizes) == len(elsewhere) and (sizes > nm.graph.get("size", 0)).any():
+        wanted = sizes > nm.graph.get("size", 0)
     mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
     here = tuple(track[-1])
     back: list[tuple[float, float]] = []
@@ -105,7 +119,10 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
             continue
         back.append((x, y))
         p = np.array([x, y])
-        if ((elsewhere - p) ** 2).sum(1).min() < ((mine - p) ** 2).sum(1).min():
+        # where the node nearest the place is one of those parts'
+        d_else = ((elsewhere - p) ** 2).sum(1)
+        d_other = d_else[~wanted].min(initial=np.inf)
+        if d_else[wanted].min() < min(((mine - p) ** 2).sum(1).min(), d_other):
             break
     else:
         return None

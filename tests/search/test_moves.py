@@ -58,6 +58,37 @@ def test_a_robot_in_a_pocket_drives_back_the_way_it_came(house):
     assert retrace(track, part) is not None
 
 
+def test_two_pockets_side_by_side_lead_out_to_the_larger_part_not_to_each_other():
+    # the robot came from the main part (x 0..9) through pocket B (x 14..15) into pocket A
+    # (x 19..20): retracing from A must not stop in B and then go from B back to A
+    main = [(f"m{i}", (float(i), 0.0)) for i in range(10)]
+    b = [("b0", (14.0, 0.0)), ("b1", (15.0, 0.0))]
+    a = [("a0", (19.0, 0.0)), ("a1", (20.0, 0.0)), ("a2", (20.0, 1.0))]
+    track = [(float(x), 0.0) for x in range(0, 21)]
+
+    def node_map():
+        nm = nx.Graph()
+        for part in (main, b, a):
+            nm.add_nodes_from((n, {"xy": xy}) for n, xy in part)
+            nm.add_edges_from(zip([n for n, _ in part], [n for n, _ in part][1:]))
+        return nm
+
+    part, _ = robot_component(node_map(), (20.0, 0.0))
+    assert part.graph["size"] == 3 and sorted(part.graph["elsewhere_size"].tolist()) == [2, 2] + [10] * 10
+    leg = retrace(track, part)
+    # past B, to the first place of the track nearest a node of the main part
+    assert leg.waypoints[-1] == (11.0, 0.0)
+    assert robot_component(node_map(), leg.waypoints[-1])[0].graph["size"] == 10
+    # from B the way out is the same (not back to A, larger than B but nearer)
+    part, _ = robot_component(node_map(), (14.0, 0.0))
+    assert retrace(track[:15] + track[14::-1][:1], part).waypoints[-1] == (11.0, 0.0)
+    # with no larger part, any other part will do, as before
+    alone = node_map()
+    alone.remove_nodes_from([n for n, _ in main])
+    part, _ = robot_component(alone, (20.0, 0.0))
+    assert retrace(track, part).waypoints[-1] == (16.0, 0.0)
+
+
 def test_a_robot_with_nothing_left_crosses_to_another_part_along_free_cells(house):
     rng = np.random.default_rng(5)
     a = np.array(sample_free_pose(house, rng)[:2])
