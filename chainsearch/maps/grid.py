@@ -111,8 +111,13 @@ class OccupancyGrid:
     def cell_to_world(self, cells) -> np.ndarray:
         """Centres of cells ``[[row, col], ...]`` in the map frame: ``[[x, y], ...]`` metres."""
         rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
-        local = np.stack([(rc[:, 1] + 0.5) * self.resolution, (rc[:, 0] + 0.5) * self.resolution], axis=1)
         ox, oy, yaw = self.origin
+        if not yaw:  # the same arithmetic, element by element, without the stacking (node maps call it per node)
+            out = np.empty_like(rc)
+            out[:, 0] = (rc[:, 1] + 0.5) * self.resolution + ox
+            out[:, 1] = (rc[:, 0] + 0.5) * self.resolution + oy
+            return out
+        local = np.stack([(rc[:, 1] + 0.5) * self.resolution, (rc[:, 0] + 0.5) * self.resolution], axis=1)
         if yaw:
             c, s = math.cos(yaw), math.sin(yaw)
             local = local @ np.array([[c, s], [-s, c]])
