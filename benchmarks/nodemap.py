@@ -21,8 +21,6 @@ from _common import timed  # noqa: E402
 
 from chainsearch.maps import OccupancyGrid, build_node_map, safe_space  # noqa: E402
 
-HOUSE = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "aws_small_house" / "map.yaml"
-SHIPPED = Path(__file__).resolve().parents[1] / "datasets" / "real" / "aws-small-house" / "map.yaml"
 
 
 def synthetic_grid(h=700, w=1000, seed=0) -> OccupancyGrid:
@@ -67,7 +65,7 @@ def main() -> None:
 
     print(f"{'grid':<34}{'cells':>13}{'build':>13}{'nodes':>7}{'edges':>7}{'skimage lee':>15}{'ours':>13}"
           f"{'ratio':>9}{'equal':>7}")
-    real = HOUSE if HOUSE.exists() else SHIPPED
+    real = cs.datasets.path("real", "aws-small-house", "map.yaml")  # the shipped copy of the real map
     report("aws_small_house (real SLAM map)", OccupancyGrid.from_ros(real))
     report("eval-floor-06 (1,000 m2 floor)", true_grid(cs.datasets.house("eval-floor-06")))
     report("synthetic rooms", synthetic_grid())

@@ -292,13 +292,8 @@ def _run_search(house, target, method, seed, time_limit, plot, quiet=False, star
 
     if plot:
         check_output_path(plot, what="figure")
-    check_trial(house, target=target, method=method, start=start, params=params)   # before any output
     options = dict(options)
-    if options:
-        from chainsearch.search.options import options_from
-        from chainsearch.search.searcher import method_class
-
-        options_from(method_class(method).Options, options, method=method)
+    check_trial(house, target=target, method=method, start=start, params=params, options=options)  # before any output
     if intro:
         print(intro)
     print(f"{house!r}")

@@ -30,6 +30,8 @@ _EULER_ODD = [1, -1, -1, 1, -3, -1, -1, 1, -1, 1, 1, -1, 3, 1, 1, -1, -3, -1,
               1, 1, -1, 3, 1, 1, -1, -3, -1, 3, 1, 1, -1, 3, 1, -1, 1, 1,
               -1, 3, 1, 1, -1, -3, 3, -1, 1, 1, 3, -1, 1, -1, 1, 1, -1, 3,
               1, 1, -1, 1, 3, 3, 1, 5, 3, 3, 1, -1, 1, 1, -1, 3, 1, 1, -1]
+_EULER = np.zeros(256, dtype=np.int64)
+_EULER[1::2] = _EULER_ODD
 # the seven neighbours of each octant of the 3x3x3 cube (indices as scikit-image numbers them:
 # plane-major, then column, then row; 13 is the centre)
 _OCTANTS = [[2, 1, 11, 10, 5, 4, 14], [0, 9, 3, 12, 1, 10, 4], [8, 7, 17, 16, 5, 4, 14],
@@ -51,15 +53,13 @@ def _cube(code: int) -> list[int]:
 
 
 def _euler_invariant(cube: list[int]) -> bool:
-    lut = [0] * 256
-    lut[1::2] = _EULER_ODD
     total = 0
     for octant in _OCTANTS:
         n = 1
         for j, idx in enumerate(octant):
             if cube[idx]:
                 n |= 1 << (7 - j)
-        total += lut[n]
+        total += int(_EULER[n])
     return total == 0
 
 

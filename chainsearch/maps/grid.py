@@ -112,16 +112,16 @@ class OccupancyGrid:
         """Centres of cells ``[[row, col], ...]`` in the map frame: ``[[x, y], ...]`` metres."""
         rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
         ox, oy, yaw = self.origin
-        if not yaw:  # the same arithmetic, element by element, without the stacking (node maps call it per node)
-            out = np.empty_like(rc)
-            out[:, 0] = (rc[:, 1] + 0.5) * self.resolution + ox
-            out[:, 1] = (rc[:, 0] + 0.5) * self.resolution + oy
-            return out
-        local = np.stack([(rc[:, 1] + 0.5) * self.resolution, (rc[:, 0] + 0.5) * self.resolution], axis=1)
+        # column by column, without np.stack (the node map calls it once per node)
+        local = np.empty_like(rc)
+        local[:, 0] = (rc[:, 1] + 0.5) * self.resolution
+        local[:, 1] = (rc[:, 0] + 0.5) * self.resolution
         if yaw:
             c, s = math.cos(yaw), math.sin(yaw)
             local = local @ np.array([[c, s], [-s, c]])
-        return local + [ox, oy]
+        local[:, 0] += ox
+        local[:, 1] += oy
+        return local
 
     def world_to_cell(self, xy) -> np.ndarray:
         """Cells ``[[row, col], ...]`` holding the points ``[[x, y], ...]`` (may lie outside the grid)."""

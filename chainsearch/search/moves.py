@@ -33,16 +33,14 @@ def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     near = nodes[int(np.argmin(((pts - np.asarray(xy, dtype=float)) ** 2).sum(1)))]
     keep = nx.node_connected_component(nm, near)
     cut = np.array([n not in keep for n in nodes], dtype=bool)
+    gone = [n for n, c in zip(nodes, cut) if c]
     nm.graph["elsewhere"] = pts[cut]
-    # how many nodes the part of each of those places has, and the robot's (see :func:`retrace`)
+    # how many nodes the part of each of those places has (see :func:`retrace`)
     size = {}
-    if cut.any():
-        for part in nx.connected_components(nm.subgraph([n for n, c in zip(nodes, cut) if c])):
-            size.update(dict.fromkeys(part, len(part)))
-    nm.graph["elsewhere_size"] = np.array([size[n] for n, c in zip(nodes, cut) if c], dtype=np.int64)
-    nm.graph["size"] = len(keep)
-    if cut.any():
-        nm.remove_nodes_from([n for n, c in zip(nodes, cut) if c])
+    for part in nx.connected_components(nm.subgraph(gone)):
+        size.update(dict.fromkeys(part, len(part)))
+    nm.graph["elsewhere_size"] = np.array([size[n] for n in gone], dtype=np.int64)
+    nm.remove_nodes_from(gone)
     return nm, near
 
 
@@ -94,7 +92,7 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
     drove through closes as the map fills in, or odometry noise puts it behind furniture), and
     once the pocket has nothing left to see, no plan leads out. The track it came by is free, so
     it drives back along it. Only parts larger than the robot's count, where there are any
-    (``nm.graph["elsewhere_size"]`` and ``nm.graph["size"]``): a pocket leads out to more of the
+    (``nm.graph["elsewhere_size"]`` against ``nm``'s nodes): a pocket leads out to more of the
     map, and two pockets side by side do not send the robot from one to the other and back.
 
     >>> nm = nx.Graph()
@@ -109,8 +107,8 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
     # the parts to make for: those larger than the robot's, if any, else any other
     sizes = nm.graph.get("elsewhere_size")
     wanted = np.ones(len(elsewhere), dtype=bool)
-    if sizes is not None and len(sizes) == len(elsewhere) and (sizes > nm.graph.get("size", 0)).any():
-        wanted = sizes > nm.graph.get("size", 0)
+    if sizes is not None and len(sizes) == len(elsewhere) and (sizes > nm.number_of_nodes()).any():
+        wanted = sizes > nm.number_of_nodes()
     mine = np.array([xy for _, xy in nm.nodes(data="xy")], dtype=float).reshape(-1, 2)
     here = tuple(track[-1])
     back: list[tuple[float, float]] = []

@@ -105,8 +105,9 @@ MODEL_BASED = ("chain-graph", "probability-only", "greedy")
 
 
 def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
-                clearance: float = 0.15) -> SearchParameters:
-    """Check a trial's method, target, parameters and (when given) start, before anything runs.
+                clearance: float = 0.15, options=None) -> SearchParameters:
+    """Check a trial's method, target, parameters and (when given) start and options, before
+    anything runs.
 
     :func:`run_trial` calls it first; the command line calls it before it prints anything.
 
@@ -124,6 +125,8 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
         The model's parameters (default: the shipped ones).
     clearance : float
         Metres a start must keep from walls and furniture.
+    options : mapping, optional
+        Method options to check (see :func:`run_trial`).
 
     Returns
     -------
@@ -133,8 +136,9 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     Raises
     ------
     OptionError
-        For an unknown method, or a target that is not a category of the parameters (for the
-        methods that model the house: :data:`MODEL_BASED` and any searcher with ``model_based``).
+        For an unknown method or option, a bad option value, or a target that is not a category
+        of the parameters (for the methods that model the house: :data:`MODEL_BASED` and any
+        searcher with ``model_based``).
     WorldError
         For a target that is not a non-empty string, or a start that is not free.
 
@@ -156,6 +160,8 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
         check_category(target, params)
     if start is not None:
         check_start(house, start, clearance=clearance)
+    if options is not None:
+        options_from(cls.Options, options, method=method)
     return params
 
 

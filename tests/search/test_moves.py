@@ -74,11 +74,11 @@ def test_two_pockets_side_by_side_lead_out_to_the_larger_part_not_to_each_other(
         return nm
 
     part, _ = robot_component(node_map(), (20.0, 0.0))
-    assert part.graph["size"] == 3 and sorted(part.graph["elsewhere_size"].tolist()) == [2, 2] + [10] * 10
+    assert part.number_of_nodes() == 3 and sorted(part.graph["elsewhere_size"].tolist()) == [2, 2] + [10] * 10
     leg = retrace(track, part)
     # past B, to the first place of the track nearest a node of the main part
     assert leg.waypoints[-1] == (11.0, 0.0)
-    assert robot_component(node_map(), leg.waypoints[-1])[0].graph["size"] == 10
+    assert robot_component(node_map(), leg.waypoints[-1])[0].number_of_nodes() == 10
     # from B the way out is the same (not back to A, larger than B but nearer)
     part, _ = robot_component(node_map(), (14.0, 0.0))
     assert retrace(track[:15] + track[14::-1][:1], part).waypoints[-1] == (11.0, 0.0)
