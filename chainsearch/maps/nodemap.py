@@ -26,7 +26,7 @@ from chainsearch.exceptions import MapError
 from chainsearch.maps._thin import thin_lee
 from chainsearch.maps.grid import OccupancyGrid
 
-__all__ = ["build_node_map", "node_id", "safe_space"]
+__all__ = ["build_node_map", "node_id", "safe_space", "skeleton_paths"]
 
 
 def node_id(xy) -> str:
@@ -104,16 +104,65 @@ def _polyline_length(pts: np.ndarray) -> float:
     return float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
 
 
+def skeleton_paths(skel: np.ndarray):
+    """skan's paths through a skeleton image, as ``skan.Skeleton(skel)`` traces them.
+
+    The same pixel graph (``skan.csr.pixel_graph``), the same junction clusters replaced by their
+    minimum spanning tree and the same paths (``skan.csr.PathGraph.from_graph``): what
+    ``Skeleton`` does, with its junction step (a Python loop over every pixel that is not a
+    junction) done by array operations on the same matrix.
+
+    Parameters
+    ----------
+    skel : (H, W) ndarray of bool
+        The skeleton (any binary image: every True pixel is a node, linked to its 8 neighbours).
+
+    Returns
+    -------
+    paths : scipy.sparse.csr_matrix
+        Row ``i`` lists path ``i``'s pixels in order (``Skeleton.paths``).
+    coordinates : (N, 2) ndarray of int
+        Each pixel's ``(row, col)`` (``Skeleton.coordinates``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skan import Skeleton
+    >>> skel = np.zeros((7, 7), dtype=bool)
+    >>> skel[3, :] = skel[:, 3] = True                  # a cross: four paths from its centre
+    >>> paths, coords = skeleton_paths(skel)
+    >>> sk = Skeleton(skel)
+    >>> paths.shape[0], bool((paths != sk.paths).nnz == 0), bool((coords == sk.coordinates).all())
+    (4, True, True)
+    """
+    from scipy.sparse import csgraph
+    from skan.csr import PathGraph, pixel_graph
+
+    skel = np.asarray(skel, dtype=bool)
+    graph, pixels = pixel_graph(skel, mask=skel, connectivity=skel.ndim, spacing=np.ones(skel.ndim))
+    # skan's _mst_junctions: the edges between junction pixels (degree > 2) are cut to their
+    # minimum spanning tree; the same matrices, without a loop per pixel
+    degree = np.diff(graph.indptr)
+    junction = degree >= 3
+    among = graph.copy()
+    rows = np.repeat(np.arange(graph.shape[0]), degree)
+    among.data = np.where(junction[rows] & junction[among.indices], among.data, 0.0)
+    among.eliminate_zeros()
+    among.sort_indices()
+    mst = csgraph.minimum_spanning_tree(among)
+    adj = graph - (among - (mst + mst.T))
+    coords = np.transpose(np.unravel_index(pixels, skel.shape))
+    return PathGraph.from_graph(adj=adj, node_coordinates=coords).paths, coords
+
+
 def _trace(skel: np.ndarray) -> tuple[nx.MultiGraph, dict]:
     """skan's branches as a multigraph on pixel nodes; returns it and each node's pixel."""
-    from skan import Skeleton
-
-    sk = Skeleton(skel)
-    coords = sk.coordinates.astype(np.int64)
+    paths, coords = skeleton_paths(skel)
+    coords = coords.astype(np.int64)
     g = nx.MultiGraph()
     pix = {}
-    for i in range(sk.n_paths):
-        path = sk.path(i)
+    for i in range(paths.shape[0]):
+        path = paths.indices[paths.indptr[i]:paths.indptr[i + 1]]
         pts = coords[path]
         u, v = int(path[0]), int(path[-1])
         pix[u], pix[v] = tuple(pts[0]), tuple(pts[-1])
