@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["update_trails", "construct_paths", "path_score"]
+__all__ = ["update_trails", "construct_paths", "path_score", "pairwise_sum", "score_padded"]
 
 
 @nb.njit(cache=True)
@@ -127,3 +127,77 @@ def path_score(path, length, values, times, objective, include_start, mass, left
         return best
     expected += (1.0 - seen_p) * (t + leftover)
     return 1.0 / expected if expected > 0 else np.inf
+
+
+@nb.njit(cache=True)
+def pairwise_sum(a, lo, n):  # pragma: no cover - compiled
+    """``a[lo:lo + n].sum()`` for ``n <= 128`` in numpy's order of additions (its pairwise
+    summation's block: eight running sums), so the bits are numpy's. Above 128 numpy splits
+    the sum in halves, which a compiled and cached function cannot recurse into safely; the
+    callers keep to 128."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@nb.njit(cache=True)
+def score_padded(paths, values, times, include_start, expected_time, mass, leftover):  # pragma: no cover - compiled
+    """Each -1-padded path's score (eq. 6's ratio, or with ``expected_time`` one over the
+    expected time, ``mass`` the values' total) and length: the same operations in the same
+    order as the array form of ``_scoring.score_paths``, one path at a time (paths of at most
+    128 entries: :func:`pairwise_sum`)."""
+    m, L = paths.shape
+    q = np.empty(m)
+    length = np.empty(m, dtype=np.int64)
+    vals = np.empty(L)
+    cum = np.empty(L)
+    p = np.empty(L)
+    pc = np.empty(L)
+    for a in range(m):
+        n = 0
+        for j in range(L):
+            k = paths[a, j]
+            if k >= 0:
+                n += 1
+                vals[j] = values[k]
+            else:
+                vals[j] = 0.0
+        if not include_start:
+            vals[0] = 0.0
+        cum[0] = 0.0
+        for j in range(1, L):
+            k0, k1 = paths[a, j - 1], paths[a, j]
+            step = times[k0 if k0 >= 0 else 0, k1] if k1 >= 0 else 0.0
+            cum[j] = step if j == 1 else cum[j - 1] + step
+        t_end = cum[n - 1] if n >= 1 else cum[L - 1]
+        if expected_time:
+            for j in range(L):
+                p[j] = vals[j] / mass
+                pc[j] = p[j] * cum[j]
+            e = pairwise_sum(pc, 0, L) + (1.0 - pairwise_sum(p, 0, L)) * (t_end + leftover)
+            r = 1.0 / e if e > 0 else np.inf
+        else:
+            r = pairwise_sum(vals, 0, L) / t_end if t_end > 0 else np.inf
+        q[a] = r if n > 1 else -np.inf
+        length[a] = n
+    return q, length

@@ -60,6 +60,20 @@ def score_paths(paths: np.ndarray, values: np.ndarray, times: np.ndarray, includ
     """Each ant's score (higher is better) and the length of the path it stands for."""
     if objective == "best-prefix":
         return _best_prefixes(paths, values, times, include_start)
+    if objective in ("ratio", "expected-time") and paths.ndim == 2 and 1 <= paths.shape[1] <= 128:
+        # compiled, one path at a time, in the order of additions of the array form below
+        # (equal to the bit: tests/aco/test_scoring.py); the planner scores every iteration
+        from chainsearch.aco._path_kernels import score_padded
+
+        mass = max(float(values.sum()), MASS_FLOOR) if objective == "expected-time" else 1.0
+        return score_padded(np.ascontiguousarray(paths, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
+                            np.ascontiguousarray(times, dtype=np.float64), bool(include_start),
+                            objective == "expected-time", mass, float(leftover))
+    return _array_scores(paths, values, times, include_start, objective, leftover)
+
+
+def _array_scores(paths, values, times, include_start: bool, objective: str, leftover: float = 0.0):
+    """:func:`score_paths` by array operations (the compiled kernel's reference)."""
     valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
     m = paths.shape[0]
     length = valid.sum(axis=1)
