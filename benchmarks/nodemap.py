@@ -4,7 +4,9 @@ synthetic grid.
 Prints the median build time after warm-up (skan compiles with numba on first use), node and
 edge counts, and the thinning alone side by side: scikit-image's
 ``skeletonize(method="lee")`` (the reference) and the node map's own 2-D form of it
-(``chainsearch.maps._thin.thin_lee``), with their ratio and whether the skeletons are equal.
+(``chainsearch.maps._thin.thin_lee``), with their ratio and whether the skeletons are equal;
+then the tracing of that skeleton: skan's ``Skeleton`` (the reference) and the node map's
+``skeleton_paths`` (skan's pixel graph and paths, its junction step by array operations).
 """
 
 from __future__ import annotations
@@ -57,6 +59,19 @@ def report(label: str, grid: OccupancyGrid) -> None:
     print(f"{label:<34}{grid.shape[1]:>5} x {grid.shape[0]:<5}{t_build * 1e3:>10.1f} ms{nm.number_of_nodes():>7}"
           f"{nm.number_of_edges():>7}{t_ref * 1e3:>12.1f} ms{t_ours * 1e3:>10.1f} ms{t_ref / t_ours:>8.1f}x"
           f"{str(bool((ref == ours).all())):>7}   {dict(sorted(kinds.items()))}")
+    return ours
+
+
+def report_tracing(label: str, skel: np.ndarray) -> None:
+    from skan import Skeleton
+
+    from chainsearch.maps.nodemap import skeleton_paths
+
+    t_ref, sk = timed(lambda: Skeleton(skel), repeats=7)
+    t_ours, (paths, coords) = timed(lambda: skeleton_paths(skel), repeats=7)
+    equal = (paths != sk.paths).nnz == 0 and bool((coords == sk.coordinates).all())
+    print(f"{label:<34}{int(skel.sum()):>9}{paths.shape[0]:>7}{t_ref * 1e3:>16.1f} ms{t_ours * 1e3:>10.1f} ms"
+          f"{t_ref / t_ours:>8.1f}x{str(equal):>7}")
 
 
 def main() -> None:
@@ -66,9 +81,14 @@ def main() -> None:
     print(f"{'grid':<34}{'cells':>13}{'build':>13}{'nodes':>7}{'edges':>7}{'skimage lee':>15}{'ours':>13}"
           f"{'ratio':>9}{'equal':>7}")
     real = cs.datasets.path("real", "aws-small-house", "map.yaml")  # the shipped copy of the real map
-    report("aws_small_house (real SLAM map)", OccupancyGrid.from_ros(real))
-    report("eval-floor-06 (1,000 m2 floor)", true_grid(cs.datasets.house("eval-floor-06")))
-    report("synthetic rooms", synthetic_grid())
+    grids = {"aws_small_house (real SLAM map)": OccupancyGrid.from_ros(real),
+             "eval-floor-06 (1,000 m2 floor)": true_grid(cs.datasets.house("eval-floor-06")),
+             "synthetic rooms": synthetic_grid()}
+    skeletons = {label: report(label, grid) for label, grid in grids.items()}
+    print(f"\n{'skeleton traced':<34}{'pixels':>9}{'paths':>7}{'skan Skeleton':>19}{'ours':>13}{'ratio':>9}"
+          f"{'equal':>7}")
+    for label, skel in skeletons.items():
+        report_tracing(label, skel)
 
 
 if __name__ == "__main__":
