@@ -9,7 +9,7 @@ from chainsearch.experiments.runner import (
     run,
     trial_plan,
 )
-from chainsearch.experiments.tables import paired, plot_times, spl, summary
+from chainsearch.experiments.tables import mean_ratio, paired, plot_times, spl, summary
 
-__all__ = ["run", "rerun", "summary", "paired", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
+__all__ = ["run", "rerun", "summary", "paired", "mean_ratio", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
            "PHASES"]

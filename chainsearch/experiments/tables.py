@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["spl", "summary", "paired", "plot_times"]
+__all__ = ["spl", "summary", "paired", "mean_ratio", "plot_times"]
 
 
 def spl(df: pd.DataFrame) -> np.ndarray:
@@ -142,6 +142,81 @@ def paired(df: pd.DataFrame, against: str, *, column: str = "time_s", level: flo
                      "diff": float(d.mean()) if n else np.nan, "low": float(d.mean()) - half if n else np.nan,
                      "high": float(d.mean()) + half if n else np.nan, "faster": float((d < 0).mean()) if n else np.nan})
     return pd.DataFrame(rows, columns=["method", "trials", "mean", "against mean", "diff", "low", "high", "faster"])
+
+
+def mean_ratio(df: pd.DataFrame, method: str, against: str, *, column: str = "time_s", level: float = 0.95,
+               resamples: int = 10_000, seed: int = 0) -> dict:
+    """``method``'s mean of ``column`` over ``against``'s, on the trials both ran, with a paired
+    bootstrap interval (trials resampled with both methods' values together).
+
+    Heavy-tailed search times make a hundred trials' ratio uncertain by more than a target's
+    margin; the interval says by how much.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows of :func:`run` (``house``, ``trial``, ``method`` and ``column``).
+    method, against : str
+        The two methods: the ratio is ``method``'s mean over ``against``'s.
+    column : str
+        What is compared (``"time_s"``: the search time, a trial cut off counting at the limit).
+    level : float
+        The interval's confidence, in (0, 1).
+    resamples : int
+        Bootstrap resamples (at least 100).
+    seed : int
+        The resampling's seed: the same seed, the same interval.
+
+    Returns
+    -------
+    dict
+        ``trials`` (paired), ``ratio``, and the interval's ``low`` and ``high`` (percentile
+        bootstrap, ``scipy.stats.bootstrap``).
+
+    Raises
+    ------
+    DataError
+        For a missing column or method, a trial run twice by one method, fewer than two paired
+        trials, ``against``'s mean not positive, or a bad ``level`` or ``resamples``.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> df = pd.DataFrame({"house": ["h"] * 8, "trial": [0, 1, 2, 3] * 2, "method": ["a"] * 4 + ["b"] * 4,
+    ...                    "time_s": [10.0, 20.0, 30.0, 40.0, 100.0, 150.0, 300.0, 250.0]})
+    >>> r = mean_ratio(df, "a", "b", resamples=1000)
+    >>> r["trials"], round(r["ratio"], 3), r["low"] < r["ratio"] < r["high"]
+    (4, 0.125, True)
+    """
+    from scipy import stats
+
+    from chainsearch.exceptions import DataError
+
+    need = {"house", "trial", "method", column}
+    if not isinstance(df, pd.DataFrame) or not need <= set(df.columns):
+        raise DataError(f"mean_ratio: expected a table of trials with columns {sorted(need)}, got "
+                        f"{sorted(df.columns) if isinstance(df, pd.DataFrame) else type(df).__name__}")
+    if not (isinstance(level, float) and 0 < level < 1):
+        raise DataError(f"mean_ratio: level: expected a confidence in (0, 1), got {level!r}")
+    if isinstance(resamples, bool) or not isinstance(resamples, (int, np.integer)) or resamples < 100:
+        raise DataError(f"mean_ratio: resamples: expected an int of at least 100, got {resamples!r}")
+    for name, m in (("method", method), ("against", against)):
+        if not (df["method"] == m).any():
+            raise DataError(f"mean_ratio: {name}: method {m!r} is not in the table "
+                            f"(methods {sorted(df['method'].unique())})")
+    if df.duplicated(["house", "trial", "method"]).any():
+        raise DataError("mean_ratio: expected one row per method and trial, got repeats")
+    wide = df.pivot(index=["house", "trial"], columns="method", values=column)[[method, against]].dropna()
+    a, b = wide[method].to_numpy(dtype=float), wide[against].to_numpy(dtype=float)
+    if len(a) < 2:
+        raise DataError(f"mean_ratio: expected at least two trials run by both {method!r} and {against!r}, "
+                        f"got {len(a)}")
+    if not b.mean() > 0:
+        raise DataError(f"mean_ratio: expected {against!r}'s mean {column} to be positive, got {b.mean()!r}")
+    ci = stats.bootstrap((a, b), lambda x, y, axis=-1: x.mean(axis) / y.mean(axis), paired=True, vectorized=True,
+                         n_resamples=int(resamples), confidence_level=level, method="percentile",
+                         random_state=np.random.default_rng(seed)).confidence_interval
+    return {"trials": len(a), "ratio": float(a.mean() / b.mean()), "low": float(ci.low), "high": float(ci.high)}
 
 
 def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = None, time_limit: float | None = None):

@@ -33,3 +33,34 @@ def test_paired_differences_match_a_direct_computation_and_bad_input_is_named():
         paired(pd.concat([df, df.head(1)]), "full")
     with pytest.raises(cs.DataError, match="level"):
         paired(df, "full", level=95)
+
+
+def test_the_mean_ratio_and_its_paired_bootstrap_interval():
+    from chainsearch.experiments import mean_ratio
+
+    rng = np.random.default_rng(1)
+    slow = rng.exponential(600, size=100)
+    fast = 0.2 * slow * rng.lognormal(0, 0.3, 100)  # paired: fast where slow is fast
+    rows = [{"house": f"h{i // 10}", "trial": i % 10, "method": m, "time_s": t}
+            for m, times in (("cg", fast), ("coverage", slow)) for i, t in enumerate(times)]
+    df = pd.DataFrame(rows).drop(index=0)  # a trial chain-graph did not run: not paired
+    r = mean_ratio(df, "cg", "coverage", resamples=2000)
+    assert r["trials"] == 99 and r["ratio"] == pytest.approx(fast[1:].mean() / slow[1:].mean())
+    assert r["low"] < r["ratio"] < r["high"] and 0.1 < r["low"] and r["high"] < 0.3
+    assert mean_ratio(df, "cg", "coverage", resamples=2000) == r  # the same seed, the same interval
+    wide = mean_ratio(df, "cg", "coverage", resamples=2000, level=0.99)
+    assert wide["low"] < r["low"] and wide["high"] > r["high"]
+    # pairing narrows the interval: the same values shuffled between trials give a wider one
+    shuffled = df.copy()
+    pick = shuffled.method == "cg"
+    shuffled.loc[pick, "time_s"] = rng.permutation(shuffled.loc[pick, "time_s"].to_numpy())
+    loose = mean_ratio(shuffled, "cg", "coverage", resamples=2000)
+    assert loose["high"] - loose["low"] > r["high"] - r["low"]
+    with pytest.raises(cs.DataError, match="method 'oracle' is not in the table"):
+        mean_ratio(df, "oracle", "coverage")
+    with pytest.raises(cs.DataError, match="resamples"):
+        mean_ratio(df, "cg", "coverage", resamples=10)
+    with pytest.raises(cs.DataError, match="at least two trials"):
+        mean_ratio(df[(df.house == "h0") & (df.trial == 1)], "cg", "coverage")
+    with pytest.raises(cs.DataError, match="positive"):
+        mean_ratio(df.assign(time_s=0.0), "cg", "coverage")
