@@ -87,40 +87,83 @@ def _mi_2x2(p11, p10, p01, p00):
 
 
 @nb.njit(cache=True, nogil=True)
+def _pair_joints(draws, pairs, R):  # pragma: no cover - compiled
+    """For each pair ``(v, i)``: how many of the draws (S, N) put ``v`` in room ``r`` and ``i``
+    in room ``s``, at ``r * R + s`` of a (P, R * R) table; and each row's 64-bit FNV-1a hash."""
+    S = draws.shape[0]
+    P = pairs.shape[0]
+    out = np.zeros((P, R * R), dtype=np.int32)
+    h = np.empty(P, dtype=np.uint64)
+    for k in range(P):
+        v, i = pairs[k, 0], pairs[k, 1]
+        for s in range(S):
+            out[k, draws[s, v] * R + draws[s, i]] += 1
+        x = np.uint64(14695981039346656037)
+        for j in range(R * R):
+            x = (x ^ np.uint64(out[k, j])) * np.uint64(1099511628211)
+        h[k] = x
+    return out, h
+
+
+@nb.njit(cache=True, nogil=True)
+def _joint_mi(joints, k, S, q, g, R, a, b):  # pragma: no cover - compiled
+    """For joint ``k`` of :func:`_pair_joints`: the sum over categories ``c`` of the MI between
+    the target's ``E`` at ``v`` and ``O_c`` at ``i``, in a fixed order of operations (no BLAS:
+    the same bits on any CPU); ``a`` and ``b`` are scratch of ``R``."""
+    C = g.shape[1]
+    pEv = 0.0
+    for s_ in range(R):
+        a[s_] = 0.0
+        b[s_] = 0.0
+        for r in range(R):
+            f = joints[k, r * R + s_] / S
+            a[s_] += q[r] * f  # P(E_t,v = 1, V_i = s)
+            b[s_] += f  # P(V_i = s)
+        pEv += a[s_]
+    total = 0.0
+    for c in range(C):
+        p11 = 0.0
+        pOi = 0.0
+        for s_ in range(R):
+            p11 += a[s_] * g[s_, c]
+            pOi += b[s_] * g[s_, c]
+        total += _mi_joint(p11, pEv - p11, pOi - p11, 1.0 - pEv - pOi + p11)
+    return total
+
+
+@nb.njit(cache=True, nogil=True)
 def _cross_mi(draws, pairs, q, g, R):  # pragma: no cover - compiled
     """For each pair ``(v, i)``: the sum over categories ``c`` of the MI between the target's
     ``E`` at ``v`` and ``O_c`` at ``i``, from the rooms' joint frequencies in the draws (S, N).
-    One pass per pair, in a fixed order of operations (no BLAS: the same bits on any CPU)."""
-    S = draws.shape[0]
+
+    The sum is a function of the pair's joint counts alone, and most pairs share theirs (two
+    viewpoints whose rooms the draws agree on): the pairs are sorted by their joint's hash and
+    the sum is computed once for each run of equal joints (some twenty times fewer than pairs
+    late in a floor search), with the same bits as one pass per pair.
+    """
     P = pairs.shape[0]
-    C = g.shape[1]
     out = np.zeros(P)
-    J = np.zeros((R, R))
+    if P == 0:
+        return out
+    joints, h = _pair_joints(draws, pairs, R)
+    order = np.argsort(h, kind="mergesort")
     a = np.zeros(R)
     b = np.zeros(R)
-    for k in range(P):
-        J[:, :] = 0.0
-        v, i = pairs[k, 0], pairs[k, 1]
-        for s in range(S):
-            J[draws[s, v], draws[s, i]] += 1.0
-        pEv = 0.0
-        for s_ in range(R):
-            a[s_] = 0.0
-            b[s_] = 0.0
-            for r in range(R):
-                f = J[r, s_] / S
-                a[s_] += q[r] * f  # P(E_t,v = 1, V_i = s)
-                b[s_] += f  # P(V_i = s)
-            pEv += a[s_]
-        total = 0.0
-        for c in range(C):
-            p11 = 0.0
-            pOi = 0.0
-            for s_ in range(R):
-                p11 += a[s_] * g[s_, c]
-                pOi += b[s_] * g[s_, c]
-            total += _mi_joint(p11, pEv - p11, pOi - p11, 1.0 - pEv - pOi + p11)
-        out[k] = total
+    S = draws.shape[0]
+    rep = -1
+    for n in range(P):
+        k = order[n]
+        same = rep >= 0 and h[k] == h[rep]
+        if same:
+            for j in range(R * R):
+                if joints[k, j] != joints[rep, j]:
+                    same = False
+                    break
+        if same:
+            out[k] = out[rep]
+        else:
+            out[k] = _joint_mi(joints, k, S, q, g, R, a, b)
+            rep = k
     return out
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -11,7 +12,7 @@ from hypothesis import strategies as st
 
 import chainsearch as cs
 from chainsearch.maps import OccupancyGrid
-from chainsearch.search.value import _cross_mi, _room_counts, mutual_information_2x2, view_novelty
+from chainsearch.search.value import _cross_mi, _mi_joint, _room_counts, mutual_information_2x2, view_novelty
 
 
 def novelty_by_numpy(poses, grid, seen, *, fov, range_m, near=0.0, n_rays=7, unknown="count"):
@@ -154,6 +155,71 @@ def test_the_compiled_cross_term_is_the_mutual_information_of_the_pairs_joint_fr
     got = _cross_mi(draws, pairs.astype(np.int64), q, np.ascontiguousarray(g), R)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
     assert (got >= 0).all() and got.shape == (len(pairs),)
+
+
+@nb.njit
+def _per_pair(draws, pairs, q, g, R):  # pragma: no cover - compiled
+    """The cross term one pass per pair, as it was computed before the joints were shared: the
+    reference the shared form must equal to the bit."""
+    S = draws.shape[0]
+    P = pairs.shape[0]
+    C = g.shape[1]
+    out = np.zeros(P)
+    J = np.zeros((R, R))
+    a = np.zeros(R)
+    b = np.zeros(R)
+    for k in range(P):
+        J[:, :] = 0.0
+        v, i = pairs[k, 0], pairs[k, 1]
+        for s in range(S):
+            J[draws[s, v], draws[s, i]] += 1.0
+        pEv = 0.0
+        for s_ in range(R):
+            a[s_] = 0.0
+            b[s_] = 0.0
+            for r in range(R):
+                f = J[r, s_] / S
+                a[s_] += q[r] * f  # P(E_t,v = 1, V_i = s)
+                b[s_] += f  # P(V_i = s)
+            pEv += a[s_]
+        total = 0.0
+        for c in range(C):
+            p11 = 0.0
+            pOi = 0.0
+            for s_ in range(R):
+                p11 += a[s_] * g[s_, c]
+                pOi += b[s_] * g[s_, c]
+            total += _mi_joint(p11, pEv - p11, pOi - p11, 1.0 - pEv - pOi + p11)
+        out[k] = total
+    return out
+@nb.njit(cache=True, nogil=True)
+def _novelty(x0, y0, cos_a, sin_a, dist, near, ox, oy, yaw, res, occupied, unknown, mode, seen):  # pragma: no cover - compiled
+    # Marches each ray point by point (as OccupancyGrid.world_to_cell maps points to cells) and
+    # stops at the first occupied cell or the grid's edge. Unknown cells: mode 0 counts them as
+    # floor, 1 skips them, 2 stops there.
+    n, n_rays = cos_a.shape
+    h, w = occupied.shape
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = np.zeros(n)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), settled=st.floats(0, 1))
+def test_the_cross_term_is_the_same_to_the_bit_as_one_pass_per_pair(seed, settled):
+    """Computed once per distinct joint, the cross term equals the per-pair pass bit for bit,
+    with draws where many viewpoints' rooms are settled (joints repeat) or none are."""
+    rng = np.random.default_rng(seed)
+    R, C, S, N = 8, 39, 120, int(rng.integers(2, 60))
+    draws = rng.integers(0, R, size=(S, N))
+    fixed = rng.random(N) < settled
+    draws[:, fixed] = rng.integers(0, R, size=fixed.sum())  # one room in every draw
+    pairs = rng.integers(0, N, size=(int(rng.integers(0, 300)), 2))
+    pe = rng.random((R, C)) ** 3
+    q, g = np.ascontiguousarray(pe[:, 5]), np.ascontiguousarray((1 - pe) * 0.05 + pe * 0.8)
+    got = _cross_mi(draws, pairs.astype(np.int64), q, g, R)
+    want = _per_pair(draws, pairs.astype(np.int64), q, g, R)
+    assert got.shape == want.shape == (len(pairs),)
+    np.testing.assert_array_equal(got, want)
 
 
 def test_skipped_viewpoints_leave_the_others_values_and_every_probability_unchanged():
