@@ -297,3 +297,96 @@ def ordered_dot(a, b):  # pragma: no cover - compiled
                 acc += a[i, r] * b[r, j]
             out[i, j] = acc
     return out
+
+
+@nb.njit(cache=True)
+def _pairwise_block(a, lo, n):  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``a[lo:lo + n]`` for ``n <= 128``: a running sum below 8,
+    else eight running sums over the block, combined in pairs."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r = np.empty(8)
+    for j in range(8):
+        r[j] = a[lo + j]
+    i = 8
+    while i < n - (n % 8):
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@nb.njit(cache=True)
+def pairwise_sum(a):  # pragma: no cover - compiled
+    """``a.sum()`` of a 1-D float64 array in numpy's order of additions (its pairwise
+    summation: blocks of up to 128, halves above, rounded down to a multiple of 8), so the bits
+    are numpy's. Without recursion (a cached compiled function must not call itself): the
+    halving is walked with an explicit stack.
+
+    >>> import numpy as np
+    >>> a = np.random.default_rng(0).standard_normal(1000) * 1e6
+    >>> bool(pairwise_sum(a) == a.sum())
+    True
+    """
+    n = a.size
+    if n <= 128:
+        return _pairwise_block(a, 0, n)
+    lo = np.empty(64, dtype=np.int64)
+    size = np.empty(64, dtype=np.int64)
+    state = np.empty(64, dtype=np.int64)  # 0: go left, 1: go right, 2: add the two
+    left = np.empty(64)
+    right = np.empty(64)
+    lo[0], size[0], state[0] = 0, n, 0
+    sp = 1
+    out = 0.0
+    while sp > 0:
+        t = sp - 1
+        m = size[t]
+        if m <= 128 or state[t] == 2:
+            v = _pairwise_block(a, lo[t], m) if m <= 128 else left[t] + right[t]
+            sp -= 1
+            if sp == 0:
+                out = v
+            elif state[sp - 1] == 1:
+                left[sp - 1] = v
+            else:
+                right[sp - 1] = v
+            continue
+        half = m // 2
+        half -= half % 8
+        if state[t] == 0:
+            state[t] = 1
+            lo[sp], size[sp], state[sp] = lo[t], half, 0
+        else:
+            state[t] = 2
+            lo[sp], size[sp], state[sp] = lo[t] + half, m - half, 0
+        sp += 1
+    return out
+
+
+@nb.njit(cache=True)
+def polyline_length(pts):  # pragma: no cover - compiled
+    """The length of a polyline ``(k, 2)``: ``np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum()``
+    with the same bits, in one pass.
+
+    >>> import numpy as np
+    >>> pts = np.cumsum(np.random.default_rng(1).random((300, 2)), axis=0)
+    >>> bool(polyline_length(pts) == np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
+    True
+    """
+    k = pts.shape[0]
+    if k < 2:
+        return 0.0
+    seg = np.empty(k - 1)
+    for i in range(k - 1):
+        dx = pts[i + 1, 0] - pts[i, 0]
+        dy = pts[i + 1, 1] - pts[i, 1]
+        seg[i] = np.sqrt(dx * dx + dy * dy)
+    return pairwise_sum(seg)

@@ -22,6 +22,7 @@ import math
 import networkx as nx
 import numpy as np
 
+from chainsearch._utils import polyline_length
 from chainsearch.exceptions import MapError
 from chainsearch.maps._thin import thin_lee
 from chainsearch.maps.grid import OccupancyGrid
@@ -99,9 +100,8 @@ def safe_space(grid: OccupancyGrid, robot_radius: float, *, free_threshold: int 
 
 
 def _polyline_length(pts: np.ndarray) -> float:
-    if len(pts) < 2:
-        return 0.0
-    return float(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum())
+    # np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)).sum(), to the bit, in one compiled pass
+    return float(polyline_length(np.asarray(pts, dtype=np.float64)))
 
 
 def skeleton_paths(skel: np.ndarray):
@@ -159,14 +159,17 @@ def _trace(skel: np.ndarray) -> tuple[nx.MultiGraph, dict]:
     """skan's branches as a multigraph on pixel nodes; returns it and each node's pixel."""
     paths, coords = skeleton_paths(skel)
     coords = coords.astype(np.int64)
+    # every path's pixels in one array, then each path a slice of it
+    along = coords[paths.indices].astype(np.float64)
+    ptr, ids = paths.indptr, paths.indices
     g = nx.MultiGraph()
     pix = {}
     for i in range(paths.shape[0]):
-        path = paths.indices[paths.indptr[i]:paths.indptr[i + 1]]
-        pts = coords[path]
-        u, v = int(path[0]), int(path[-1])
-        pix[u], pix[v] = tuple(pts[0]), tuple(pts[-1])
-        g.add_edge(u, v, pts=pts.astype(np.float64), length=_polyline_length(pts.astype(np.float64)))
+        a, b = int(ptr[i]), int(ptr[i + 1])
+        pts = along[a:b]
+        u, v = int(ids[a]), int(ids[b - 1])
+        pix[u], pix[v] = tuple(coords[u]), tuple(coords[v])
+        g.add_edge(u, v, pts=pts, length=_polyline_length(pts))
     return g, pix
 
 
@@ -337,6 +340,7 @@ def build_node_map(
     _merge_junctions(g, pix, max_gap=2.5)
     _prune_spurs(g, pix, min_spur_px)
     out = nx.Graph(robot_radius=robot_radius, waypoint_spacing=waypoint_spacing, resolution=res)
+    ox, oy, yaw = (float(v) for v in grid.origin)
 
     def add_node(px, kind):
         px = (int(round(px[0])), int(round(px[1])))
@@ -345,7 +349,8 @@ def build_node_map(
             if rr.size:
                 j = int(np.argmin((rr - 3) ** 2 + (cc - 3) ** 2))
                 px = (max(0, px[0] - 3) + int(rr[j]), max(0, px[1] - 3) + int(cc[j]))
-        xy = grid.cell_to_world([px])[0]
+        # grid.cell_to_world's arithmetic on one cell, without its arrays (once per node)
+        xy = grid.cell_to_world([px])[0] if yaw else ((px[1] + 0.5) * res + ox, (px[0] + 0.5) * res + oy)
         key = node_id(xy)
         if key not in out:
             out.add_node(key, xy=(float(xy[0]), float(xy[1])), kind=kind, cell=px, region=rank[int(regions[px])])
