@@ -147,8 +147,9 @@ def compile_pairwise(
         for j, t in enumerate(pair_tables):
             t = np.asarray(t, dtype=np.float64)
             used = pairs[which == j]
-            shapes = np.unique(np.stack([cards[used[:, 0]], cards[used[:, 1]]], axis=1), axis=0)
-            if t.ndim != 2 or (shapes != t.shape).any():
+            rows, cols = cards[used[:, 0]], cards[used[:, 1]]
+            if t.ndim != 2 or (rows != t.shape[0]).any() or (cols != t.shape[1]).any():
+                shapes = np.unique(np.stack([rows, cols], axis=1), axis=0)  # (only to say what was expected)
                 raise ModelError(f"pair_tables[{j}]: expected shape {shapes.tolist()}, got {t.shape}")
             _positive_tables(f"pair_tables[{j}]", t, t.shape)
             logs += [np.log(t), np.log(t.T)]
