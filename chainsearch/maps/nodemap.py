@@ -1,6 +1,6 @@
 """Skeleton node maps: the paper's search-space reduction (section 3).
 
-1. Inflate the occupied cells by the robot's radius (``skimage.morphology.isotropic_dilation``);
+1. Inflate the occupied cells by the robot's radius (the cells of ``skimage.morphology.isotropic_dilation``);
    what is left of the known free space is where the robot's centre can be.
 2. Skeletonize that space (Lee's thinning, pixel for pixel ``skimage.morphology.skeletonize``'s
    ``method="lee"``, in a 2-D form some seven times faster): thinning keeps its topology, so it is
@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import networkx as nx
+import numba as nb
 import numpy as np
 
 from chainsearch._utils import polyline_length
@@ -27,7 +28,7 @@ from chainsearch.exceptions import MapError
 from chainsearch.maps._thin import thin_lee
 from chainsearch.maps.grid import OccupancyGrid
 
-__all__ = ["build_node_map", "node_id", "safe_space", "skeleton_paths"]
+__all__ = ["build_node_map", "node_id", "safe_space", "inflate", "skeleton_paths"]
 
 
 def node_id(xy) -> str:
@@ -88,15 +89,67 @@ def safe_space(grid: OccupancyGrid, robot_radius: float, *, free_threshold: int 
     >>> bool(safe[10, 2]), bool(safe[10, 8])             # 0.4 m and 0.1 m from the wall
     (True, False)
     """
-    from skimage.morphology import isotropic_dilation
-
     if isinstance(robot_radius, bool) or not isinstance(robot_radius, (int, float, np.floating, np.integer)) \
             or not np.isfinite(robot_radius) or robot_radius < 0:
         raise MapError(f"robot_radius: expected a finite number of metres >= 0, got {robot_radius!r}")
     occupied = grid.occupied(occupied_threshold)
     radius = robot_radius / grid.resolution
-    inflated = isotropic_dilation(occupied, radius) if radius > 0 and occupied.any() else occupied
+    inflated = inflate(occupied, radius) if radius > 0 and occupied.any() else occupied
     return grid.free(free_threshold) & ~inflated
+
+
+def inflate(image: np.ndarray, radius: float) -> np.ndarray:
+    """The cells within ``radius`` cells (Euclidean, centre to centre) of a True cell of
+    ``image``: ``skimage.morphology.isotropic_dilation(image, radius)``, the same cells.
+
+    scikit-image takes a distance transform of the whole image and compares it with the radius;
+    a map's occupied cells are few (walls, furniture), so this stamps the disk of offsets whose
+    distance (the same square root of the same integer) is within the radius on each of them.
+
+    Parameters
+    ----------
+    image : (H, W) ndarray of bool
+    radius : float
+        Cells; at least 0.
+
+    Returns
+    -------
+    ndarray of bool
+        The image's shape.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skimage.morphology import isotropic_dilation
+    >>> img = np.zeros((9, 9), dtype=bool)
+    >>> img[4, 4] = img[0, 8] = True
+    >>> bool((inflate(img, 2.5) == isotropic_dilation(img, 2.5)).all()), int(inflate(img, 1.0).sum())
+    (True, 8)
+    """
+    image = np.asarray(image, dtype=bool)
+    if image.ndim != 2:
+        raise MapError(f"inflate: expected a 2-D image, got {image.ndim} dimensions")
+    if not (radius >= 0 and math.isfinite(radius)):
+        raise MapError(f"inflate: radius: expected a finite number of cells >= 0, got {radius!r}")
+    reach = int(math.floor(radius))
+    dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
+    # scipy's distance transform: the square root of the squared integer offsets, in float64
+    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) <= radius
+    return _stamp(np.ascontiguousarray(image), dr[inside].astype(np.int64), dc[inside].astype(np.int64))
+
+
+@nb.njit(cache=True)
+def _stamp(image, dr, dc):  # pragma: no cover - compiled
+    H, W = image.shape
+    out = np.zeros((H, W), dtype=np.bool_)
+    for r in range(H):
+        for c in range(W):
+            if image[r, c]:
+                for k in range(dr.size):
+                    rr, cc = r + dr[k], c + dc[k]
+                    if 0 <= rr < H and 0 <= cc < W:
+                        out[rr, cc] = True
+    return out
 
 
 def _polyline_length(pts: np.ndarray) -> float:
