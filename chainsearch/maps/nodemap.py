@@ -139,6 +139,36 @@ def inflate(image: np.ndarray, radius: float) -> np.ndarray:
 
 
 @nb.njit(cache=True)
+def _stamp_at(shape, at, dr, dc):  # pragma: no cover - compiled
+    """The cells of ``shape`` at an offset ``(dr[k], dc[k])`` from a cell of ``at`` (n, 2)."""
+    H, W = shape
+    out = np.zeros((H, W), dtype=np.bool_)
+    for i in range(at.shape[0]):
+        r, c = at[i, 0], at[i, 1]
+        for k in range(dr.size):
+            rr, cc = r + dr[k], c + dc[k]
+            if 0 <= rr < H and 0 <= cc < W:
+                out[rr, cc] = True
+    return out
+
+
+@nb.njit(cache=True)
+def _nearest_square(cells, at):  # pragma: no cover - compiled
+    """For each cell (m, 2): the smallest squared offset to a cell of ``at`` (n, 2)."""
+    out = np.empty(cells.shape[0], dtype=np.int64)
+    for i in range(cells.shape[0]):
+        best = np.iinfo(np.int64).max
+        for j in range(at.shape[0]):
+            a = cells[i, 0] - at[j, 0]
+            b = cells[i, 1] - at[j, 1]
+            d = a * a + b * b
+            if d < best:
+                best = d
+        out[i] = best
+    return out
+
+
+@nb.njit(cache=True)
 def _stamp(image, dr, dc):  # pragma: no cover - compiled
     H, W = image.shape
     out = np.zeros((H, W), dtype=np.bool_)
@@ -361,6 +391,8 @@ def build_node_map(
         raise MapError(f"robot_radius: expected metres >= 0, got {robot_radius!r}")
     if not (waypoint_spacing > 0 and math.isfinite(waypoint_spacing)):
         raise MapError(f"waypoint_spacing: expected metres > 0, got {waypoint_spacing!r}")
+    if coverage_radius is not None and not (coverage_radius >= 0 and math.isfinite(coverage_radius)):
+        raise MapError(f"coverage_radius: expected metres >= 0 or None, got {coverage_radius!r}")
     if method not in ("lee", "zhang"):
         raise MapError(f'method: expected "lee" or "zhang", got {method!r}')
     res = grid.resolution
@@ -460,6 +492,19 @@ def _known_box(grid: OccupancyGrid, margin: int) -> tuple[int, int, int, int]:
     return r0, c0, min(h, int(rows.max()) + margin + 1) - r0, min(w, int(cols.max()) + margin + 1) - c0
 
 
+def _far_from(mask: np.ndarray, seeds: np.ndarray, res: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The cells of ``mask`` farther than ``radius`` metres from every cell of ``seeds`` (n, 2),
+    in raster order, and how far: what ``distance_transform_edt(~seeds) * res`` gives there, to
+    the bit, from a disk stamped on each seed and the seeds' nearest squared offsets of the rest
+    (a node map's seeds are its hundred-odd nodes, its cells far from them few)."""
+    reach = int(math.floor(radius / res)) + 1
+    dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
+    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * res <= radius
+    covered = _stamp_at(mask.shape, seeds, dr[inside].astype(np.int64), dc[inside].astype(np.int64))
+    cells = np.argwhere(mask & ~covered)
+    return cells, np.sqrt(_nearest_square(cells, seeds).astype(np.float64)) * res
+
+
 def _ensure_coverage(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, radius: float, add_node) -> None:
     """Add waypoints until every cell of ``mask`` is within ``radius`` (straight line) of a node.
 
@@ -467,20 +512,13 @@ def _ensure_coverage(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, radius
     that point is within ``radius``; otherwise by a node on the cell itself, joined by a straight
     edge to the nearest node it can see through free space.
     """
-    from scipy.ndimage import distance_transform_edt
-
     if not nm.number_of_nodes():
         return
-    seeds = np.zeros(grid.shape, dtype=bool)
-    for _, d in nm.nodes(data=True):
-        seeds[d["cell"]] = True
-    dist = distance_transform_edt(~seeds) * grid.resolution
-    dist[~mask] = 0.0
-    cells = np.argwhere(dist > radius)
+    seeds = np.array([d["cell"] for _, d in nm.nodes(data=True)], dtype=np.int64).reshape(-1, 2)
+    cells, dist = _far_from(mask, seeds, grid.resolution, radius)
     if not len(cells):
         return
     xy = grid.cell_to_world(cells)
-    dist = dist[dist > radius]
     for _ in range(len(xy)):
         far = int(np.argmax(dist))
         if dist[far] <= radius:

@@ -1,4 +1,4 @@
-"""The node map's inflation against scikit-image's isotropic dilation: the same cells."""
+"""The node map's inflation and coverage distances against scikit-image's and scipy's: the same cells."""
 
 import numpy as np
 import pytest
@@ -53,3 +53,34 @@ def test_bad_input_is_refused():
         inflate(np.zeros((5, 5), bool), -1.0)
     with pytest.raises(cs.exceptions.MapError, match="radius"):
         inflate(np.zeros((5, 5), bool), float("nan"))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(3, 120), st.integers(3, 120), st.integers(1, 30), st.floats(0.0, 3.0),
+       st.sampled_from([0.05, 0.1, 0.025]), st.integers(0, 2**32 - 1))
+def test_the_cells_far_from_every_node_are_the_distance_transforms(h, w, n, radius, res, seed):
+    """The node map's coverage step: the cells farther than the radius from every node, and
+    how far, as ``distance_transform_edt`` gives them."""
+    from scipy.ndimage import distance_transform_edt
+
+    from chainsearch.maps.nodemap import _far_from
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random((h, w)) < 0.7
+    seeds = np.stack([rng.integers(0, h, n), rng.integers(0, w, n)], axis=1)
+    grid = np.zeros((h, w), bool)
+    grid[seeds[:, 0], seeds[:, 1]] = True
+    dist = distance_transform_edt(~grid) * res
+    dist[~mask] = 0.0
+    cells, far = _far_from(mask, seeds, res, radius)
+    np.testing.assert_array_equal(cells, np.argwhere(dist > radius))
+    np.testing.assert_array_equal(far, dist[dist > radius])
+
+
+@pytest.mark.parametrize("radius", [-1.0, float("nan"), float("inf")])
+def test_a_bad_coverage_radius_is_refused(radius):
+    data = np.zeros((40, 60), dtype=np.int8)
+    data[[0, -1], :] = data[:, [0, -1]] = 100
+    with pytest.raises(cs.exceptions.MapError, match="coverage_radius"):
+        cs.maps.build_node_map(cs.OccupancyGrid(data, 0.05), robot_radius=0.1, waypoint_spacing=1.0,
+                               coverage_radius=radius)
