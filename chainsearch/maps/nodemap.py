@@ -486,7 +486,8 @@ def build_node_map(
 
 def _known_box(grid: OccupancyGrid, margin: int) -> tuple[int, int, int, int]:
     """``(row, col, height, width)`` of the known cells' bounding box grown by ``margin``."""
-    rows, cols = np.nonzero(grid.data >= 0)
+    known = grid.data >= 0
+    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
     h, w = grid.shape
     r0, c0 = max(0, int(rows.min()) - margin), max(0, int(cols.min()) - margin)
     return r0, c0, min(h, int(rows.max()) + margin + 1) - r0, min(w, int(cols.max()) + margin + 1) - c0
@@ -572,22 +573,39 @@ def _spur(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, cell, add_node):
 
 
 def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_threshold: int) -> None:
-    from scipy.ndimage import binary_dilation
-    from scipy.spatial import cKDTree
-
-    unknown = grid.unknown()
-    free = grid.free(free_threshold)
-    frontier_cells = free & binary_dilation(unknown, structure=np.ones((3, 3), bool))
-    if not frontier_cells.any():
-        for n in nm.nodes:
-            nm.nodes[n]["frontier"] = False
-        return
-    # each node's distance to its nearest frontier cell (in cells: the same numbers as a distance
-    # transform of the grid gives at the node, for a fraction of the work)
+    """Mark each node whose nearest frontier cell (a free cell with an unknown one among its
+    eight neighbours) lies within ``distance`` metres, centre to centre."""
     nodes = list(nm.nodes(data=True))
     if not nodes:
         return
-    cells = np.array([d["cell"] for _, d in nodes], dtype=np.float64)
-    near, _ = cKDTree(np.argwhere(frontier_cells).astype(np.float64)).query(cells, k=1)
-    for (_, d), r in zip(nodes, near * grid.resolution):
-        d["frontier"] = bool(r <= distance)
+    cells = np.array([d["cell"] for _, d in nodes], dtype=np.int64).reshape(-1, 2)
+    reach = int(math.floor(distance / grid.resolution)) + 1
+    dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
+    # a k-d tree's distance to the nearest frontier cell, times the resolution, against the
+    # distance: the same square root of the same integer, so the same answer
+    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * grid.resolution <= distance
+    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, dr[inside].astype(np.int64),
+                          dc[inside].astype(np.int64))
+    for (_, d), f in zip(nodes, near):
+        d["frontier"] = bool(f)
+
+
+@nb.njit(cache=True)
+def _near_frontier(free, unknown, cells, dr, dc):  # pragma: no cover - compiled
+    """For each cell (n, 2): whether a frontier cell lies at one of the offsets ``(dr, dc)``."""
+    H, W = free.shape
+    out = np.zeros(cells.shape[0], dtype=np.bool_)
+    for i in range(cells.shape[0]):
+        for k in range(dr.size):
+            r, c = cells[i, 0] + dr[k], cells[i, 1] + dc[k]
+            if r < 0 or r >= H or c < 0 or c >= W or not free[r, c]:
+                continue
+            hit = False
+            for rr in range(max(r - 1, 0), min(r + 2, H)):
+                for cc in range(max(c - 1, 0), min(c + 2, W)):
+                    if unknown[rr, cc]:
+                        hit = True
+            if hit:
+                out[i] = True
+                break
+    return out

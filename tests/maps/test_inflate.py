@@ -84,3 +84,31 @@ def test_a_bad_coverage_radius_is_refused(radius):
     with pytest.raises(cs.exceptions.MapError, match="coverage_radius"):
         cs.maps.build_node_map(cs.OccupancyGrid(data, 0.05), robot_radius=0.1, waypoint_spacing=1.0,
                                coverage_radius=radius)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(3, 80), st.integers(3, 80), st.integers(1, 25), st.floats(0.0, 2.0), st.integers(0, 2**32 - 1))
+def test_frontier_nodes_are_those_a_kd_tree_finds(h, w, n, distance, seed):
+    """A node is a frontier node when a free cell next to unknown space lies within the
+    distance: the nodes a k-d tree over the dilated unknown's free cells finds."""
+    import networkx as nx
+    from scipy.ndimage import binary_dilation
+    from scipy.spatial import cKDTree
+
+    from chainsearch.maps.nodemap import _mark_frontiers
+
+    rng = np.random.default_rng(seed)
+    data = rng.choice(np.array([-1, 0, 0, 0, 100], dtype=np.int8), size=(h, w))
+    grid = cs.OccupancyGrid(data, 0.05)
+    nm = nx.Graph()
+    for i in range(n):
+        nm.add_node(i, cell=(int(rng.integers(0, h)), int(rng.integers(0, w))))
+    _mark_frontiers(grid, nm, distance, 25)
+    frontier = grid.free(25) & binary_dilation(grid.unknown(), structure=np.ones((3, 3), bool))
+    if frontier.any():
+        near, _ = cKDTree(np.argwhere(frontier).astype(np.float64)).query(
+            np.array([nm.nodes[i]["cell"] for i in range(n)], dtype=np.float64), k=1)
+        want = near * grid.resolution <= distance
+    else:
+        want = np.zeros(n, bool)
+    assert [nm.nodes[i]["frontier"] for i in range(n)] == want.tolist()
