@@ -1,4 +1,5 @@
-"""Small helpers shared across the package: seeding and atomic file writes."""
+"""Small helpers shared across the package: seeding, checks, atomic file writes, and compiled
+sums in numpy's order of additions."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ import numba as nb
 import numpy as np
 
 __all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
-           "name_list", "check_number", "document_checksum", "write_checksummed", "read_checksummed"]
+           "name_list", "check_number", "document_checksum", "write_checksummed", "read_checksummed",
+           "pairwise_sum", "polyline_length"]
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:

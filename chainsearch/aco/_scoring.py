@@ -8,6 +8,7 @@ from enum import IntEnum
 import numpy as np
 
 from chainsearch.aco._common import ACOError
+from chainsearch.aco._path_kernels import score_padded
 
 __all__ = ["Objective", "OBJECTIVES", "MASS_FLOOR", "score_paths", "checked_leftover", "finite_non_negative"]
 
@@ -63,8 +64,6 @@ def score_paths(paths: np.ndarray, values: np.ndarray, times: np.ndarray, includ
     if objective in ("ratio", "expected-time") and paths.ndim == 2 and 1 <= paths.shape[1] <= 128:
         # compiled, one path at a time, in the order of additions of the array form below
         # (equal to the bit: tests/aco/test_scoring.py); the planner scores every iteration
-        from chainsearch.aco._path_kernels import score_padded
-
         mass = max(float(values.sum()), MASS_FLOOR) if objective == "expected-time" else 1.0
         return score_padded(np.ascontiguousarray(paths, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
                             np.ascontiguousarray(times, dtype=np.float64), bool(include_start),
