@@ -78,6 +78,26 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _check_trials(what: str, df, column: str, level, **methods) -> None:
+    """The checks :func:`paired` and :func:`mean_ratio` share: a table of trials with
+    ``column``, a confidence ``level`` in (0, 1), each of ``methods`` in it, one row per method
+    and trial."""
+    from chainsearch.exceptions import DataError
+
+    need = {"house", "trial", "method", column}
+    if not isinstance(df, pd.DataFrame) or not need <= set(df.columns):
+        raise DataError(f"{what}: expected a table of trials with columns {sorted(need)}, got "
+                        f"{sorted(df.columns) if isinstance(df, pd.DataFrame) else type(df).__name__}")
+    if not (isinstance(level, float) and 0 < level < 1):
+        raise DataError(f"{what}: level: expected a confidence in (0, 1), got {level!r}")
+    for name, m in methods.items():
+        if not (df["method"] == m).any():
+            raise DataError(f"{what}: {name}: method {m!r} is not in the table "
+                            f"(methods {sorted(df['method'].unique())})")
+    if df.duplicated(["house", "trial", "method"]).any():
+        raise DataError(f"{what}: expected one row per method and trial, got repeats")
+
+
 def paired(df: pd.DataFrame, against: str, *, column: str = "time_s", level: float = 0.95) -> pd.DataFrame:
     """Each method against ``against`` on the trials both ran: the mean paired difference of
     ``column`` with its confidence interval (Student's t over the per-trial differences).
@@ -118,19 +138,7 @@ def paired(df: pd.DataFrame, against: str, *, column: str = "time_s", level: flo
     """
     from scipy import stats
 
-    from chainsearch.exceptions import DataError
-
-    need = {"house", "trial", "method", column}
-    if not isinstance(df, pd.DataFrame) or not need <= set(df.columns):
-        raise DataError(f"paired: expected a table of trials with columns {sorted(need)}, got "
-                        f"{sorted(df.columns) if isinstance(df, pd.DataFrame) else type(df).__name__}")
-    if not (isinstance(level, float) and 0 < level < 1):
-        raise DataError(f"paired: level: expected a confidence in (0, 1), got {level!r}")
-    if not (df["method"] == against).any():
-        raise DataError(f"paired: against: method {against!r} is not in the table "
-                        f"(methods {sorted(df['method'].unique())})")
-    if df.duplicated(["house", "trial", "method"]).any():
-        raise DataError("paired: expected one row per method and trial, got repeats")
+    _check_trials("paired", df, column, level, against=against)
     wide = df.pivot(index=["house", "trial"], columns="method", values=column)
     rows = []
     for m in [m for m in dict.fromkeys(df["method"]) if m != against]:
@@ -192,20 +200,9 @@ def mean_ratio(df: pd.DataFrame, method: str, against: str, *, column: str = "ti
 
     from chainsearch.exceptions import DataError
 
-    need = {"house", "trial", "method", column}
-    if not isinstance(df, pd.DataFrame) or not need <= set(df.columns):
-        raise DataError(f"mean_ratio: expected a table of trials with columns {sorted(need)}, got "
-                        f"{sorted(df.columns) if isinstance(df, pd.DataFrame) else type(df).__name__}")
-    if not (isinstance(level, float) and 0 < level < 1):
-        raise DataError(f"mean_ratio: level: expected a confidence in (0, 1), got {level!r}")
+    _check_trials("mean_ratio", df, column, level, method=method, against=against)
     if isinstance(resamples, bool) or not isinstance(resamples, (int, np.integer)) or resamples < 100:
         raise DataError(f"mean_ratio: resamples: expected an int of at least 100, got {resamples!r}")
-    for name, m in (("method", method), ("against", against)):
-        if not (df["method"] == m).any():
-            raise DataError(f"mean_ratio: {name}: method {m!r} is not in the table "
-                            f"(methods {sorted(df['method'].unique())})")
-    if df.duplicated(["house", "trial", "method"]).any():
-        raise DataError("mean_ratio: expected one row per method and trial, got repeats")
     wide = df.pivot(index=["house", "trial"], columns="method", values=column)[[method, against]].dropna()
     a, b = wide[method].to_numpy(dtype=float), wide[against].to_numpy(dtype=float)
     if len(a) < 2:
