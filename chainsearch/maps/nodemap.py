@@ -131,11 +131,17 @@ def inflate(image: np.ndarray, radius: float) -> np.ndarray:
         raise MapError(f"inflate: expected a 2-D image, got {image.ndim} dimensions")
     if not (radius >= 0 and math.isfinite(radius)):
         raise MapError(f"inflate: radius: expected a finite number of cells >= 0, got {radius!r}")
-    reach = int(math.floor(radius))
+    return _stamp_at(image.shape, np.argwhere(image), *_disk(radius, 1.0))
+
+
+def _disk(radius: float, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The offsets ``(dr, dc)`` whose distance, ``sqrt(dr**2 + dc**2) * cell`` in float64 (the
+    square root of the same integer as scipy's distance transform and a k-d tree take), is at
+    most ``radius``."""
+    reach = int(math.floor(radius / cell)) + 1
     dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
-    # scipy's distance transform: the square root of the squared integer offsets, in float64
-    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) <= radius
-    return _stamp(np.ascontiguousarray(image), dr[inside].astype(np.int64), dc[inside].astype(np.int64))
+    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * cell <= radius
+    return dr[inside].astype(np.int64), dc[inside].astype(np.int64)
 
 
 @nb.njit(cache=True)
@@ -165,20 +171,6 @@ def _nearest_square(cells, at):  # pragma: no cover - compiled
             if d < best:
                 best = d
         out[i] = best
-    return out
-
-
-@nb.njit(cache=True)
-def _stamp(image, dr, dc):  # pragma: no cover - compiled
-    H, W = image.shape
-    out = np.zeros((H, W), dtype=np.bool_)
-    for r in range(H):
-        for c in range(W):
-            if image[r, c]:
-                for k in range(dr.size):
-                    rr, cc = r + dr[k], c + dc[k]
-                    if 0 <= rr < H and 0 <= cc < W:
-                        out[rr, cc] = True
     return out
 
 
@@ -498,10 +490,7 @@ def _far_from(mask: np.ndarray, seeds: np.ndarray, res: float, radius: float) ->
     in raster order, and how far: what ``distance_transform_edt(~seeds) * res`` gives there, to
     the bit, from a disk stamped on each seed and the seeds' nearest squared offsets of the rest
     (a node map's seeds are its hundred-odd nodes, its cells far from them few)."""
-    reach = int(math.floor(radius / res)) + 1
-    dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
-    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * res <= radius
-    covered = _stamp_at(mask.shape, seeds, dr[inside].astype(np.int64), dc[inside].astype(np.int64))
+    covered = _stamp_at(mask.shape, seeds, *_disk(radius, res))
     cells = np.argwhere(mask & ~covered)
     return cells, np.sqrt(_nearest_square(cells, seeds).astype(np.float64)) * res
 
@@ -579,13 +568,9 @@ def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_thr
     if not nodes:
         return
     cells = np.array([d["cell"] for _, d in nodes], dtype=np.int64).reshape(-1, 2)
-    reach = int(math.floor(distance / grid.resolution)) + 1
-    dr, dc = np.mgrid[-reach:reach + 1, -reach:reach + 1]
     # a k-d tree's distance to the nearest frontier cell, times the resolution, against the
     # distance: the same square root of the same integer, so the same answer
-    inside = np.sqrt((dr * dr + dc * dc).astype(np.float64)) * grid.resolution <= distance
-    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, dr[inside].astype(np.int64),
-                          dc[inside].astype(np.int64))
+    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, *_disk(distance, grid.resolution))
     for (_, d), f in zip(nodes, near):
         d["frontier"] = bool(f)
 
