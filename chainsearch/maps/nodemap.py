@@ -25,6 +25,7 @@ import numpy as np
 
 from chainsearch._utils import polyline_length
 from chainsearch.exceptions import MapError
+from chainsearch.maps._multigraph import Multigraph
 from chainsearch.maps._thin import thin_lee
 from chainsearch.maps.grid import OccupancyGrid
 
@@ -230,25 +231,46 @@ def skeleton_paths(skel: np.ndarray):
     return PathGraph.from_graph(adj=adj, node_coordinates=coords).paths, coords
 
 
-def _trace(skel: np.ndarray) -> tuple[nx.MultiGraph, dict]:
+def _trace(skel: np.ndarray) -> tuple[Multigraph, dict]:
     """skan's branches as a multigraph on pixel nodes; returns it and each node's pixel."""
     paths, coords = skeleton_paths(skel)
     coords = coords.astype(np.int64)
     # every path's pixels in one array, then each path a slice of it
     along = coords[paths.indices].astype(np.float64)
-    ptr, ids = paths.indptr, paths.indices
-    g = nx.MultiGraph()
+    ptr, ids = paths.indptr.tolist(), paths.indices.tolist()
+    cells = coords.tolist()
+    g = Multigraph()
     pix = {}
     for i in range(paths.shape[0]):
-        a, b = int(ptr[i]), int(ptr[i + 1])
+        a, b = ptr[i], ptr[i + 1]
         pts = along[a:b]
-        u, v = int(ids[a]), int(ids[b - 1])
-        pix[u], pix[v] = tuple(coords[u]), tuple(coords[v])
+        u, v = ids[a], ids[b - 1]
+        pix[u], pix[v] = tuple(cells[u]), tuple(cells[v])
         g.add_edge(u, v, pts=pts, length=_polyline_length(pts))
     return g, pix
 
 
-def _merge_junctions(g: nx.MultiGraph, pix: dict, max_gap: float) -> None:
+def _at(point, px) -> bool:
+    """``np.array_equal(point, px)`` for one (2,) point and a pixel's (row, col)."""
+    return point[0] == px[0] and point[1] == px[1]
+
+
+@nb.njit(cache=True)
+def _cumulative(pts):  # pragma: no cover - compiled
+    """``np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)))])``,
+    the same additions in the same order (a running sum from the first segment)."""
+    out = np.empty(pts.shape[0])
+    out[0] = 0.0
+    total = 0.0
+    for i in range(1, pts.shape[0]):
+        a = pts[i, 0] - pts[i - 1, 0]
+        b = pts[i, 1] - pts[i - 1, 1]
+        total += np.sqrt(a * a + b * b)
+        out[i] = total
+    return out
+
+
+def _merge_junctions(g: Multigraph, pix: dict, max_gap: float) -> None:
     """Contract edges of at most ``max_gap`` pixels between junction pixels into one node."""
     short = [(d["length"], u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if u != v and d["length"] <= max_gap]
     alias: dict = {}
@@ -267,14 +289,14 @@ def _merge_junctions(g: nx.MultiGraph, pix: dict, max_gap: float) -> None:
         # move v's edges to u; extend their polylines to u's pixel
         for _, w, kk, d in list(g.edges(v, keys=True, data=True)):
             pts = d["pts"]
-            pts = pts if np.array_equal(pts[0], pix[v]) else pts[::-1]
+            pts = pts if _at(pts[0], pix[v]) else pts[::-1]
             pts = np.vstack([np.asarray(pix[u], dtype=np.float64)[None], pts])
             g.remove_edge(v, w, kk)
             g.add_edge(u, u if w == v else w, pts=pts, length=_polyline_length(pts))
         g.remove_node(v)
 
 
-def _dissolve(g: nx.MultiGraph, pix: dict, node) -> bool:
+def _dissolve(g: Multigraph, pix: dict, node) -> bool:
     """Join the two edges of a degree-2 node into one; False if it sits on a bare loop."""
     edges = list(g.edges(node, keys=True, data=True))
     if len(edges) != 2:
@@ -282,15 +304,15 @@ def _dissolve(g: nx.MultiGraph, pix: dict, node) -> bool:
     (_, a, ka, da), (_, b, kb, db) = edges
     if a == node or b == node:
         return False  # a self-loop: keep the node so the loop has a vertex
-    pa = da["pts"] if np.array_equal(da["pts"][-1], pix[node]) else da["pts"][::-1]  # ends at node
-    pb = db["pts"] if np.array_equal(db["pts"][0], pix[node]) else db["pts"][::-1]  # starts at node
+    pa = da["pts"] if _at(da["pts"][-1], pix[node]) else da["pts"][::-1]  # ends at node
+    pb = db["pts"] if _at(db["pts"][0], pix[node]) else db["pts"][::-1]  # starts at node
     pts = np.vstack([pa, pb[1:]])
     g.remove_node(node)
     g.add_edge(a, b, pts=pts, length=_polyline_length(pts))
     return True
 
 
-def _prune_spurs(g: nx.MultiGraph, pix: dict, min_len: float) -> None:
+def _prune_spurs(g: Multigraph, pix: dict, min_len: float) -> None:
     changed = True
     while changed:
         changed = False
@@ -439,7 +461,7 @@ def build_node_map(
         keys[n] = add_node(pix[n], "end" if deg <= 1 else "branch" if deg >= 3 else "waypoint")
     spacing_px = waypoint_spacing / res
     for u, v, k, d in g.edges(keys=True, data=True):
-        pts = d["pts"] if np.array_equal(d["pts"][0], pix[u]) else d["pts"][::-1]
+        pts = d["pts"] if _at(d["pts"][0], pix[u]) else d["pts"][::-1]
         length = d["length"]
         parallel = g.number_of_edges(u, v) > 1
         pieces = max(1, math.ceil(length / spacing_px - 1e-9))
@@ -447,14 +469,16 @@ def build_node_map(
             pieces = max(pieces, 3)  # a loop needs two waypoints to be a simple cycle
         elif parallel:
             pieces = max(pieces, 2)
-        cum = np.concatenate([[0.0], np.cumsum(np.sqrt((np.diff(pts, axis=0) ** 2).sum(axis=1)))])
-        cuts = [0] + [int(np.searchsorted(cum, length * i / pieces)) for i in range(1, pieces)] + [len(pts) - 1]
+        cum = _cumulative(pts)
+        cuts = [0, *np.searchsorted(cum, length * np.arange(1, pieces) / pieces).tolist(), len(pts) - 1]
+        # the edge's points in metres once (without a rotation, point by point what converting
+        # each piece gives; with one, the product is taken piece by piece as it always was)
+        whole = None if yaw else grid.cell_to_world(pts)
         prev = keys[u]
         for a, b in zip(cuts[:-1], cuts[1:]):
             end = keys[v] if b == cuts[-1] else add_node(pts[b], "waypoint")
-            seg = pts[a : b + 1]
             if end != prev:
-                world = grid.cell_to_world(seg)
+                world = grid.cell_to_world(pts[a : b + 1]) if yaw else whole[a : b + 1].copy()
                 if out.has_edge(prev, end):
                     if out.edges[prev, end]["length"] <= _polyline_length(world):
                         prev = end
