@@ -66,3 +66,47 @@ def test_no_private_name_is_used_across_subpackages():
             if private:
                 reach.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: {node.module} {private}")
     assert reach == []
+
+
+def _compiled(fn: ast.AST) -> bool:
+    """A function numba compiles (its sort is numba's own, the same on every machine)."""
+    return any("jit" in ast.unparse(d) for d in getattr(fn, "decorator_list", ()))
+
+
+def _unstable_sorts(tree: ast.AST, where: str) -> list[str]:
+    found = []
+
+    def visit(node, compiled):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            compiled = compiled or _compiled(node)
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and not compiled:
+            f = node.func
+            numpy_sort = f.attr in ("argsort", "sort") and isinstance(f.value, ast.Name) and f.value.id == "np"
+            if numpy_sort or f.attr in ("argsort", "sort_values", "sort_index"):
+                kind = next((k.value for k in node.keywords if k.arg == "kind"), None)
+                if not (isinstance(kind, ast.Constant) and kind.value in ("stable", "mergesort")):
+                    found.append(f"{where}:{node.lineno}: {ast.unparse(node)}")
+        for child in ast.iter_child_nodes(node):
+            visit(child, compiled)
+
+    visit(tree, False)
+    return found
+
+
+def test_every_sort_orders_ties_the_same_on_every_machine():
+    # numpy's default sort is an introsort, or on x86-64 with AVX2 or AVX-512 a SIMD network
+    # (x86-simd-sort): equal keys come out in an order that depends on the CPU. A search that
+    # sorts ties (nodes at the same distance, ants with the same score) then decides differently
+    # on another machine; a stable sort keeps them in index order everywhere.
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        found += _unstable_sorts(ast.parse(path.read_text()), str(path.relative_to(PACKAGE.parent)))
+    assert not found, "sorts without kind='stable':\n" + "\n".join(found)
+
+
+def test_the_sort_check_finds_an_unstable_sort():
+    code = ("import numpy as np\n"
+            "def f(x):\n    return np.argsort(x), x.argsort(kind='stable'), np.sort(x, kind='quicksort')\n"
+            "@nb.njit\ndef g(x):\n    return np.argsort(x)\n")
+    assert [s.split(": ", 1)[1] for s in _unstable_sorts(ast.parse(code), "m")] == \
+        ["np.argsort(x)", "np.sort(x, kind='quicksort')"]

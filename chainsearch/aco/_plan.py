@@ -198,7 +198,8 @@ class Planner:
             # a path cut short by a dead end ranks below full ones
             full = (k == k.max()) | (self.code == Objective.BEST_PREFIX)
             if s.local_search:
-                order = np.argsort(-q) if full.all() else np.lexsort((-q, ~full))
+                # ants of equal score in index order on every machine (a stable sort)
+                order = np.argsort(-q, kind="stable") if full.all() else np.lexsort((-q, ~full))
                 for a in order[: s.ls_ants]:
                     if k[a] > 1:
                         q[a] = self.improve(paths[a], int(k[a]))

@@ -91,7 +91,7 @@ def transition_matrix(w: np.ndarray) -> np.ndarray:
                 blo, bhi = cum[b] + shift, cum[b + 1] + shift
                 v[a, b] += max(0.0, min(hi, bhi) - max(lo, blo))
     P = np.zeros((n, n))
-    inv = np.argsort(order)
+    inv = np.argsort(order, kind="stable")
     vv = v[np.ix_(inv, inv)]
     with np.errstate(invalid="ignore", divide="ignore"):
         P = np.where(w[:, None] > 0, vv / w[:, None], np.eye(n))

@@ -301,7 +301,7 @@ class _Problem:
                     f = self.factors[i]
                     axes = [pos[v] for v in f.variables]
                     marg = p.sum(axis=tuple(a for a in range(len(shape)) if a not in axes))
-                    marg = np.transpose(marg, np.argsort(np.argsort(axes)))  # to the factor's axis order
+                    marg = np.transpose(marg, np.argsort(np.argsort(axes, kind="stable"), kind="stable"))  # to the factor's axis order
                     grp = self.group_of[i]
                     grad[grp.offset: grp.offset + grp.size] += marg.ravel()
         for c in comps:
@@ -315,7 +315,7 @@ class _Problem:
 
 def _spread(table: np.ndarray, axes: Sequence[int], ndim: int) -> np.ndarray:
     """``table`` (over ``axes`` of an ``ndim``-array, in that order) broadcast to ``ndim`` axes."""
-    order = np.argsort(axes)
+    order = np.argsort(axes, kind="stable")
     t = np.transpose(table, order)
     shape = [1] * ndim
     for a, n in zip(sorted(axes), t.shape):

@@ -572,7 +572,9 @@ def _spur(grid: OccupancyGrid, nm: nx.Graph, mask: np.ndarray, cell, add_node):
     target = grid.cell_to_world([cell])[0]
     names = list(nm.nodes)
     xy = np.array([nm.nodes[n]["xy"] for n in names])
-    for i in np.argsort(((xy - target) ** 2).sum(axis=1)):
+    # nearest first; of nodes at the same distance the first one (numpy's default sort orders
+    # ties by the CPU's SIMD network, so another machine would join another node)
+    for i in np.argsort(((xy - target) ** 2).sum(axis=1), kind="stable"):
         start = xy[i]
         steps = max(2, int(np.ceil(np.linalg.norm(target - start) / (grid.resolution / 2))))
         if grid.segment_in(mask, start, target, steps):
