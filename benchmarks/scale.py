@@ -9,6 +9,7 @@ and updated (option ``incremental``: the same decisions), side by side in one ru
     .venv/bin/python benchmarks/scale.py --region 12 --searches 3 --time-limit 600
     .venv/bin/python benchmarks/scale.py --plot docs/images/scale.png     # and the picture
     .venv/bin/python benchmarks/scale.py --sets 2 --option max_viewpoints=400   # a viewpoint budget too
+    .venv/bin/python benchmarks/scale.py --sets 2 --waypoints even,anchored     # both waypoint layouts
 
 Only the updates that replan count. The first search of the run (a short one, not counted)
 compiles the kernels. "late / early" is the median of the updates in the last third of each
@@ -59,7 +60,11 @@ def main() -> None:
     ap.add_argument("--plot", default=None, metavar="FILE.png", help="draw the cost against the known area")
     ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                     help="a searcher option for the bounded decisions (e.g. max_viewpoints=400)")
+    ap.add_argument("--waypoints", default="even", metavar="LAYOUTS",
+                    help="comma-separated node map waypoint layouts (option waypoints: even, anchored), "
+                         "each run on every set and mode")
     args = ap.parse_args()
+    layouts = args.waypoints.split(",")
     chosen = SETS if args.sets == "all" else [SETS[int(i)] for i in args.sets.split(",")]
     bounded = parse_options(args.option)
     params = {"default": cs.datasets.default_parameters(), "floors": cs.datasets.floor_parameters()}
@@ -68,10 +73,12 @@ def main() -> None:
     frames = []
     for label, names, which in chosen:
         square = f"region {args.region:g} m" + "".join(f", {k}={v}" for k, v in bounded.items())
-        for mode, region in (("whole map", 0.0), (square, args.region)):
+        for (mode, region), layout in ((m, w) for m in (("whole map", 0.0), (square, args.region)) for w in layouts):
             # the same searches from scratch and with the model kept (option incremental): the
             # same decisions, so their costs compare decision by decision
-            more = bounded if region else {}
+            more = {**(bounded if region else {}), "waypoints": layout}
+            if len(layouts) > 1:
+                mode = f"{mode}, {layout} waypoints"
             pair = [searches(names, args.searches, args.time_limit, params=params[which], region=region,
                              incremental=inc, **more) for inc in (False, True)]
             same = len(pair[0]) == len(pair[1]) and (pair[0]["viewpoints"].to_numpy() == pair[1]["viewpoints"].to_numpy()).all()
@@ -124,7 +131,7 @@ def plot(df: pd.DataFrame, path: str, region: float) -> None:
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 2]})
     edges = np.arange(0, df["known_m2"].max() + 50, 50.0)
-    for (mode, g), colour in zip(df.groupby("mode", sort=False), ("tab:red", "tab:blue")):
+    for (mode, g), colour in zip(df.groupby("mode", sort=False), ("tab:red", "tab:blue", "tab:orange", "tab:green")):
         b = pd.cut(g["known_m2"], edges)
         q = g.groupby(b, observed=True)["total"].quantile([0.5, 0.9]).unstack() * 1000
         mid = [i.mid for i in q.index]

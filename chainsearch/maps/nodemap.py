@@ -270,6 +270,32 @@ def _cumulative(pts):  # pragma: no cover - compiled
     return out
 
 
+def _lasting(g: Multigraph, pix: dict, grid: OccupancyGrid, distance: float, free_threshold: int) -> dict:
+    """How lasting each node of the traced skeleton is, as an end to count waypoints from: 2 for
+    one away from every frontier (a frontier tip moves as the map grows there), plus 1 for a
+    branch point (an end point is a dead end, which a new opening can extend)."""
+    nodes = list(g.nodes)
+    cells = np.array([(int(round(pix[n][0])), int(round(pix[n][1]))) for n in nodes], dtype=np.int64).reshape(-1, 2)
+    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, *_disk(distance, grid.resolution))
+    return {n: 2 * (not f) + (g.degree(n) >= 3) for n, f in zip(nodes, near)}
+
+
+def _anchored(length: float, spacing: float, anchor: str) -> np.ndarray:
+    """Arc lengths (from the start, increasing) of an anchored edge's waypoints.
+
+    From one end: whole multiples of ``spacing``, none closer than a quarter spacing to the
+    other end. From both: whole multiples from each end up to the middle, and one at the middle
+    when the gap left there is over 1.5 spacings.
+    """
+    if anchor != "both":
+        k = np.arange(1, math.floor((length - spacing / 4) / spacing + 1e-9) + 1) * spacing
+        return k if anchor == "start" else (length - k)[::-1]
+    m = max(0, math.floor((length - spacing / 2) / (2 * spacing) + 1e-9))
+    k = np.arange(1, m + 1) * spacing
+    middle = [length / 2] if length - 2 * m * spacing > 1.5 * spacing else []
+    return np.concatenate([k, middle, (length - k)[::-1]])
+
+
 def _merge_junctions(g: Multigraph, pix: dict, max_gap: float) -> None:
     """Contract edges of at most ``max_gap`` pixels between junction pixels into one node."""
     short = [(d["length"], u, v, k) for u, v, k, d in g.edges(keys=True, data=True) if u != v and d["length"] <= max_gap]
@@ -349,6 +375,7 @@ def build_node_map(
     method: str = "lee",
     free_threshold: int = 25,
     occupied_threshold: int = 65,
+    waypoints: str = "even",
 ) -> nx.Graph:
     """The node map of an occupancy grid: key positions and the connections between them.
 
@@ -373,6 +400,14 @@ def build_node_map(
         scikit-image's skeletonization method.
     free_threshold, occupied_threshold : int
         Cells below ``free_threshold`` percent are free, at or above ``occupied_threshold`` occupied.
+    waypoints : {'even', 'anchored'}
+        Where an edge's waypoints go. ``"even"``: spaced evenly along it, at most
+        ``waypoint_spacing`` apart. ``"anchored"``: at whole multiples of ``waypoint_spacing``
+        along the skeleton from the edge's more lasting end (one away from every frontier before
+        one near a frontier, then a branch point before an end point), or from both ends up to
+        the middle when they are alike, so that a waypoint stays where it is (and keeps its key)
+        when the far end of its edge moves, as it does when the map grows at a frontier; pieces
+        are then up to 1.5 spacings long. Loops and parallel edges are spaced evenly either way.
 
     Returns
     -------
@@ -409,6 +444,8 @@ def build_node_map(
         raise MapError(f"coverage_radius: expected metres >= 0 or None, got {coverage_radius!r}")
     if method not in ("lee", "zhang"):
         raise MapError(f'method: expected "lee" or "zhang", got {method!r}')
+    if waypoints not in ("even", "anchored"):
+        raise MapError(f'waypoints: expected "even" or "anchored", got {waypoints!r}')
     res = grid.resolution
     if not grid.free(free_threshold).any():
         raise MapError("build_node_map: the grid has no free cell (all occupied or unknown)")
@@ -460,6 +497,8 @@ def build_node_map(
         deg = g.degree(n)
         keys[n] = add_node(pix[n], "end" if deg <= 1 else "branch" if deg >= 3 else "waypoint")
     spacing_px = waypoint_spacing / res
+    if waypoints == "anchored":
+        lasting = _lasting(g, pix, grid, frontier_distance, free_threshold)
     for u, v, k, d in g.edges(keys=True, data=True):
         pts = d["pts"] if _at(d["pts"][0], pix[u]) else d["pts"][::-1]
         length = d["length"]
@@ -470,7 +509,12 @@ def build_node_map(
         elif parallel:
             pieces = max(pieces, 2)
         cum = _cumulative(pts)
-        cuts = [0, *np.searchsorted(cum, length * np.arange(1, pieces) / pieces).tolist(), len(pts) - 1]
+        if waypoints == "anchored" and u != v and not parallel:
+            lu, lv = lasting[u], lasting[v]
+            at = _anchored(length, spacing_px, "both" if lu == lv else "start" if lu > lv else "end")
+        else:
+            at = length * np.arange(1, pieces) / pieces
+        cuts = [0, *np.searchsorted(cum, at).tolist(), len(pts) - 1]
         # the edge's points in metres once (without a rotation, point by point what converting
         # each piece gives; with one, the product is taken piece by piece as it always was)
         whole = None if yaw else grid.cell_to_world(pts)

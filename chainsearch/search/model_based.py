@@ -207,7 +207,7 @@ class ChainGraphSearcher(Searcher):
         o = self.options
         t = _time.perf_counter()
         try:
-            nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5)
+            nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5, waypoints=o.waypoints)
         except MapError as exc:
             if local:
                 return None

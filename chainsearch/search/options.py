@@ -35,6 +35,7 @@ CHOICES = {
     "pairwise": ("ratio", "joint", "learned"),
     "objective": ("ratio", "best-prefix", "expected-time"),
     "explored": ("continue", "stop"),
+    "waypoints": ("even", "anchored"),
 }
 
 
@@ -115,6 +116,11 @@ class SearchOptions:
         the nodes nearest the robot along the node map (0, the default: all of the square's).
         The decision taken again on the whole map is not capped. At least one node's
         (``HEADINGS``, 8) when set.
+    waypoints : {'even', 'anchored'}
+        Where the node map puts its waypoints along an edge
+        (:func:`~chainsearch.maps.build_node_map`): spaced evenly (the default) or anchored at
+        whole spacings from the edge's more lasting end, so that more of them keep their keys
+        from one decision to the next.
 
     Raises
     ------
@@ -163,6 +169,7 @@ class SearchOptions:
     step: float = 0.5
     region: float = 0.0
     max_viewpoints: int = 0
+    waypoints: str = "even"
 
     def __post_init__(self) -> None:
         from chainsearch.inference.sampling import samplers

@@ -3,9 +3,12 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import chainsearch as cs
 from chainsearch.maps import OccupancyGrid, build_node_map, safe_space, viewpoints
+from chainsearch.maps.nodemap import _anchored
 
 HOUSE = cs.datasets.path("real", "aws-small-house", "map.yaml")   # a copy of ../shared/data/real/aws_small_house
 
@@ -95,6 +98,79 @@ def test_node_ids_are_stable_when_the_map_grows():
     assert len(west) >= 4 and all(n in b for n in west)
     assert any(n not in a for n in b)  # the new room brought new nodes
     assert build_node_map(OccupancyGrid(d2, 0.05), robot_radius=0.15, waypoint_spacing=1.0).nodes == b.nodes
+
+
+def _crossing_before_and_after():
+    d = walls(200, 240)
+    d[90:110, 5:235] = 0  # a corridor along x
+    d[5:195, 95:115] = 0  # crossing one along y at x = 5.25 m
+    d[90:110, 160:235] = -1  # the east arm is not mapped yet
+    d2 = d.copy()
+    d2[90:110, 160:235] = 0
+    d2[60:140, 200:235] = 0  # a room at the end of the east arm
+    return OccupancyGrid(d, 0.05), OccupancyGrid(d2, 0.05)
+
+
+def test_anchored_waypoints_keep_their_keys_when_their_edge_grows():
+    before, after = _crossing_before_and_after()
+    kept = {}
+    for layout in ("even", "anchored"):
+        a, b = (build_node_map(g, robot_radius=0.15, waypoint_spacing=1.0, waypoints=layout) for g in (before, after))
+        # the east arm's waypoints, between the crossing and the arm's end in the first map
+        east = [n for n, d in a.nodes(data=True) if d["kind"] == "waypoint" and abs(d["xy"][1] - 5.0) < 0.3
+                and 5.3 < d["xy"][0]]
+        assert len(east) >= 2
+        kept[layout] = [n in b for n in east]
+        assert nx.is_connected(b) and max(d["length"] for *_, d in b.edges(data=True)) <= 1.5 + 1e-9
+    # spaced evenly, the arm's waypoints all move when it grows; anchored at the crossing, none do
+    assert not any(kept["even"]) and all(kept["anchored"])
+
+
+def test_anchored_waypoints_count_from_the_end_away_from_the_frontier():
+    d = walls(20, 400)
+    d[5:15, 5:200] = 0
+    d[5:15, 200:395] = -1  # a corridor mapped up to x = 10 m
+    grown = d.copy()
+    grown[5:15, 200:300] = 0  # and then 5 m more
+    maps = {layout: [build_node_map(OccupancyGrid(g, 0.05), robot_radius=0.15, waypoint_spacing=1.0, waypoints=layout)
+                     for g in (d, grown)] for layout in ("even", "anchored")}
+    a, b = maps["anchored"]
+    tip = [n for n, d in a.nodes(data=True) if d["frontier"] and d["kind"] == "end"]
+    assert len(tip) == 1
+    # every node but the frontier tip stays; spaced evenly, only the far (west) end does
+    assert [n for n in a if n not in b] == tip
+    assert sum(n in maps["even"][1] for n in maps["even"][0]) == 1
+
+def test_anchored_waypoints_are_whole_spacings_from_a_branch_point():
+    before, _ = _crossing_before_and_after()
+    nm = build_node_map(before, robot_radius=0.15, waypoint_spacing=1.0, waypoints="anchored")
+    branch = next(n for n, k in nm.nodes(data="kind") if k == "branch")
+    end = max((n for n, k in nm.nodes(data="kind") if k == "end"), key=lambda n: nm.nodes[n]["xy"][0])
+    path = nx.shortest_path(nm, branch, end, weight="length")
+    steps = [nm.edges[u, v]["length"] for u, v in zip(path, path[1:])]
+    assert steps[:-1] == pytest.approx([1.0] * (len(steps) - 1), abs=0.08)  # a cell is 5 cm
+    assert 0.25 - 0.08 <= steps[-1] <= 1.25 + 0.08
+
+
+@given(st.floats(0.01, 60.0), st.floats(0.2, 5.0), st.sampled_from(["start", "end", "both"]))
+def test_anchored_arc_lengths(length, spacing, anchor):
+    at = _anchored(length, spacing, anchor)
+    pieces = np.diff(np.concatenate([[0.0], at, [length]]))
+    assert (pieces > 0).all() and pieces.max() <= 1.5 * spacing + 1e-9
+    if anchor == "start":
+        assert at == pytest.approx(spacing * np.arange(1, len(at) + 1))
+    elif anchor == "end":
+        assert (length - at)[::-1] == pytest.approx(spacing * np.arange(1, len(at) + 1))
+    else:  # symmetric: the same from either end
+        assert (length - at)[::-1] == pytest.approx(at)
+
+
+def test_an_unknown_waypoint_layout_is_refused():
+    before, _ = _crossing_before_and_after()
+    with pytest.raises(cs.MapError, match="waypoints: expected"):
+        build_node_map(before, robot_radius=0.15, waypoint_spacing=1.0, waypoints="lattice")
+    with pytest.raises(cs.OptionError, match="option waypoints"):
+        cs.search.SearchOptions(waypoints="lattice")
 
 
 def test_viewpoints_links_and_the_papers_time_example():
