@@ -259,7 +259,8 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
         grid = OccupancyGrid.from_ros(source)
         bar.update()
         bar.set_postfix_str("skeleton and nodes")
-        nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing)
+        nm = build_node_map(grid, robot_radius=args.robot_radius, waypoint_spacing=args.spacing,
+                            waypoints=args.waypoints)
         bar.update()
         if args.output:
             bar.set_postfix_str("drawing")
@@ -532,6 +533,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, metavar="FILE.png", help="draw the node map here")
     p.add_argument("--robot-radius", type=_positive_float, default=0.2, help="metres")
     p.add_argument("--spacing", type=_positive_float, default=1.5, help="waypoint spacing in metres")
+    p.add_argument("--waypoints", choices=("even", "anchored"), default="even",
+                   help="waypoints spaced evenly along each edge, or anchored at whole spacings from its "
+                        "more lasting end (default: even)")
     p.set_defaults(func=_cmd_nodemap)
 
     def trial_options(p, *, start: bool) -> None:

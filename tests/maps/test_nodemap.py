@@ -221,6 +221,11 @@ def test_nodemap_command_writes_a_picture(tmp_path, capsys):
     assert main(["nodemap", str(HOUSE), "-o", str(tmp_path / "m.png")]) == 0
     assert "nodes" in capsys.readouterr().out
     assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+    assert main(["nodemap", str(HOUSE), "--waypoints", "anchored", "-o", str(tmp_path / "a.png")]) == 0
+    out = capsys.readouterr().out
+    real = cs.OccupancyGrid.from_ros(HOUSE)
+    nm = build_node_map(real, robot_radius=0.2, waypoint_spacing=1.5, waypoints="anchored")
+    assert f"node map: {nm.number_of_nodes()} nodes" in out
 
 
 def test_travel_times_do_not_depend_on_the_viewpoints_order():
