@@ -148,7 +148,11 @@ class OracleSearcher(Searcher):
     bring it to either edge of the view, or not turned at all). The quickest candidate under the
     robot's time model wins. If the noisy move lost the object, the robot faces it from where it
     really is; while it is in view, the robot looks again (up to 20 frames); then the next
-    quickest candidate is tried.
+    quickest candidate is tried. Obstacles are inflated by the robot's radius; where that leaves
+    the robot in a pocket from which no candidate is reached (a start between furniture, with a
+    way out narrower than the robot's diameter but not than the simulator lets it pass), the
+    node map and the straight lines are taken again with the simulator's clearance,
+    ``SQUEEZE`` (0.15 m).
 
     Examples
     --------
@@ -161,6 +165,8 @@ class OracleSearcher(Searcher):
     """
 
     takes_truth = True
+    #: metres: the clearance the simulator keeps a moving robot at (``search.simulation``)
+    SQUEEZE = 0.15
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
@@ -179,12 +185,18 @@ class OracleSearcher(Searcher):
         house = self.truth
         self._objects = [o for t in self.targets for o in house.objects_of(t)]
         self._grid = true_grid(house, grid)
-        self._nm = build_node_map(self._grid, robot_radius=self.robot.radius, waypoint_spacing=0.75)
-        self._nodes = list(self._nm.nodes)
-        self._xy = np.array([self._nm.nodes[n]["xy"] for n in self._nodes])
+        self._clear(self.robot.radius)
+
+    def _clear(self, radius: float) -> None:
+        """The node map, the blocked cells and the node candidates with obstacles inflated by
+        ``radius``."""
         from skimage.morphology import isotropic_dilation
 
-        self._blocked = isotropic_dilation(self._grid.data != 0, radius=self.robot.radius / self._grid.resolution)
+        self._radius = radius
+        self._nm = build_node_map(self._grid, robot_radius=radius, waypoint_spacing=0.75)
+        self._nodes = list(self._nm.nodes)
+        self._xy = np.array([self._nm.nodes[n]["xy"] for n in self._nodes])
+        self._blocked = isotropic_dilation(self._grid.data != 0, radius=radius / self._grid.resolution)
         self._node_cand = [(n, yaw) for n, p in zip(self._nodes, self._xy) for (_, yaw) in self._seeing([p], None)]
 
     def _reachable(self, a, b) -> bool:
@@ -228,6 +240,20 @@ class OracleSearcher(Searcher):
             if self._again < 20 and self._sees(pose):  # a miss by the noisy camera: look again
                 self._again += 1
                 return Decision("searching", pose, (), "oracle")
+        options = self._options(pose)
+        if not options and self._radius > self.SQUEEZE:  # boxed in at the robot's radius
+            self._clear(self.SQUEEZE)
+            options = self._options(pose)
+        if not options:
+            return Decision("exhausted", None, (), "no pose left that sees the target")
+        _, pts, yaw, key = min(options, key=lambda o: o[0])
+        self._tried.add(key)
+        self._arrived, self._turned, self._again = True, False, 0
+        leg = _leg(pts, yaw)
+        return Decision("searching", leg.end(pose), (leg,), "oracle")
+
+    def _options(self, pose) -> list:
+        """The candidates not tried yet, reachable from ``pose``: (seconds, waypoints, yaw, key)."""
         here_xy = np.array(pose[:2])
         here = self._nodes[int(np.argmin(((self._xy - here_xy) ** 2).sum(1)))]
         _, routes = nx.single_source_dijkstra(self._nm, here, weight="length")
@@ -244,13 +270,7 @@ class OracleSearcher(Searcher):
             key = ("direct", round(p[0], 3), round(p[1], 3), round(yaw, 3))
             if key not in self._tried:
                 options.append((self._move_time(pose, [p], yaw), [p], yaw, key))
-        if not options:
-            return Decision("exhausted", None, (), "no pose left that sees the target")
-        _, pts, yaw, key = min(options, key=lambda o: o[0])
-        self._tried.add(key)
-        self._arrived, self._turned, self._again = True, False, 0
-        leg = _leg(pts, yaw)
-        return Decision("searching", leg.end(pose), (leg,), "oracle")
+        return options
 
 
 register_method("coverage", CoverageSearcher)

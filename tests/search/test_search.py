@@ -6,6 +6,7 @@ import pytest
 import chainsearch as cs
 from chainsearch.search import default_parameters, environment_model, run_trial, viewpoint_values
 from chainsearch.search.model import detection_evidence
+from chainsearch.search.baselines import OracleSearcher
 from chainsearch.world import Camera, generate_house
 
 
@@ -111,6 +112,16 @@ def test_the_oracle_is_never_slower_than_another_method_on_the_same_trial(house)
         for method in ["chain-graph", "coverage", "random"]:
             other = run_trial(house, target=target, start=start, method=method, seed=k, time_limit=300)
             assert oracle.time_s <= other.time_s + 1e-9, (target, method, oracle.time_s, other.time_s)
+
+
+def test_the_oracle_gets_out_of_a_pocket_narrower_than_the_robot():
+    # eval-floor-07 trial 14 starts between furniture: at the robot's radius the true map's node
+    # map leaves the start in a pocket of four nodes; the chain-graph method found the book in
+    # 42.8 s, and the oracle, before it took the simulator's clearance, never moved
+    house = cs.datasets.house("eval-floor-07")
+    r = cs.experiments.rerun(house, 14, method="oracle", time_limit=120, params=cs.datasets.floor_parameters())
+    assert r.found and r.time_s < 42.8
+    assert OracleSearcher.SQUEEZE < cs.search.RobotModel().radius
 
 
 def test_view_novelty_counts_the_unseen_floor_in_front_of_each_pose():
