@@ -275,8 +275,8 @@ def _lasting(g: Multigraph, pix: dict, grid: OccupancyGrid, distance: float, fre
     one away from every frontier (a frontier tip moves as the map grows there), plus 1 for a
     branch point (an end point is a dead end, which a new opening can extend)."""
     nodes = list(g.nodes)
-    cells = np.array([(int(round(pix[n][0])), int(round(pix[n][1]))) for n in nodes], dtype=np.int64).reshape(-1, 2)
-    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, *_disk(distance, grid.resolution))
+    near = _frontier_near(grid, [(int(round(pix[n][0])), int(round(pix[n][1]))) for n in nodes], distance,
+                          free_threshold)
     return {n: 2 * (not f) + (g.degree(n) >= 3) for n, f in zip(nodes, near)}
 
 
@@ -637,12 +637,16 @@ def _mark_frontiers(grid: OccupancyGrid, nm: nx.Graph, distance: float, free_thr
     nodes = list(nm.nodes(data=True))
     if not nodes:
         return
-    cells = np.array([d["cell"] for _, d in nodes], dtype=np.int64).reshape(-1, 2)
+    for (_, d), f in zip(nodes, _frontier_near(grid, [d["cell"] for _, d in nodes], distance, free_threshold)):
+        d["frontier"] = bool(f)
+
+
+def _frontier_near(grid: OccupancyGrid, cells, distance: float, free_threshold: int) -> np.ndarray:
+    """For each (row, col) of ``cells``: whether a frontier cell lies within ``distance`` metres."""
+    cells = np.array(cells, dtype=np.int64).reshape(-1, 2)
     # a k-d tree's distance to the nearest frontier cell, times the resolution, against the
     # distance: the same square root of the same integer, so the same answer
-    near = _near_frontier(grid.free(free_threshold), grid.unknown(), cells, *_disk(distance, grid.resolution))
-    for (_, d), f in zip(nodes, near):
-        d["frontier"] = bool(f)
+    return _near_frontier(grid.free(free_threshold), grid.unknown(), cells, *_disk(distance, grid.resolution))
 
 
 @nb.njit(cache=True)

@@ -15,6 +15,7 @@ from chainsearch.search.model_based import HEADING_STEP
 from chainsearch.search.moves import cross, retrace, robot_component, route
 from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
+from chainsearch.search.simulation import MOVE_CLEARANCE
 from chainsearch.world.robot import move_time
 from chainsearch.world.sensors import Camera, true_grid
 
@@ -166,7 +167,7 @@ class OracleSearcher(Searcher):
 
     takes_truth = True
     #: metres: the clearance the simulator keeps a moving robot at (``search.simulation``)
-    SQUEEZE = 0.15
+    SQUEEZE = MOVE_CLEARANCE
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

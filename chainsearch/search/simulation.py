@@ -99,13 +99,17 @@ class TrialResult:
     stopped: str = ""  # "reported", "time limit", "exhausted" (the method gave up) or "boxed in: ..."
 
 
+#: Metres: the clearance the simulator keeps a robot at from walls and furniture (its odometry
+#: noise never takes it closer, and a start must have as much).
+MOVE_CLEARANCE = 0.15
+
 #: The built-in methods that model the house with the parameters: their target must be one of its
 #: categories (a registered searcher says so with its ``model_based``).
 MODEL_BASED = ("chain-graph", "probability-only", "greedy")
 
 
 def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
-                clearance: float = 0.15, options=None) -> SearchParameters:
+                clearance: float = MOVE_CLEARANCE, options=None) -> SearchParameters:
     """Check a trial's method, target, parameters and (when given) start and options, before
     anything runs.
 
@@ -283,7 +287,7 @@ def run_trial(
     rng = check_random_state(seed)
     if start is None:
         start = sample_free_pose(house, rng)
-    start = check_start(house, start, clearance=min(robot_radius, 0.15))
+    start = check_start(house, start, clearance=min(robot_radius, MOVE_CLEARANCE))
     t0 = _time.perf_counter()
     # one random stream for the world (camera, odometry) and the searcher, in the order they draw
     robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed, odometry_noise=odometry_noise,
@@ -386,7 +390,7 @@ def simulate(house, searcher: Searcher, robot: Robot, *, world=None, seed=None, 
             return searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
 
     def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
-        return is_free(house, x, y, 0.15)
+        return is_free(house, x, y, MOVE_CLEARANCE)
 
     while True:
         pose = robot.pose

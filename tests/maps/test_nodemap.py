@@ -84,22 +84,6 @@ def test_unknown_is_not_free_and_frontiers_are_marked():
     assert frontier and all(nm.nodes[n]["xy"][0] > 4.0 for n in frontier)
 
 
-def test_node_ids_are_stable_when_the_map_grows():
-    d = walls(200, 240)
-    d[90:110, 5:235] = 0  # a corridor along x
-    d[5:195, 95:115] = 0  # crossing one along y at x = 5.25 m
-    d[90:110, 160:235] = -1  # the east arm is not mapped yet
-    a = build_node_map(OccupancyGrid(d, 0.05), robot_radius=0.15, waypoint_spacing=1.0)
-    d2 = d.copy()
-    d2[90:110, 160:235] = 0
-    d2[60:140, 200:235] = 0  # a room at the end of the east arm
-    b = build_node_map(OccupancyGrid(d2, 0.05), robot_radius=0.15, waypoint_spacing=1.0)
-    west = [n for n in a if a.nodes[n]["xy"][0] < 4.5]  # on the west arm, untouched by the change
-    assert len(west) >= 4 and all(n in b for n in west)
-    assert any(n not in a for n in b)  # the new room brought new nodes
-    assert build_node_map(OccupancyGrid(d2, 0.05), robot_radius=0.15, waypoint_spacing=1.0).nodes == b.nodes
-
-
 def _crossing_before_and_after():
     d = walls(200, 240)
     d[90:110, 5:235] = 0  # a corridor along x
@@ -109,6 +93,16 @@ def _crossing_before_and_after():
     d2[90:110, 160:235] = 0
     d2[60:140, 200:235] = 0  # a room at the end of the east arm
     return OccupancyGrid(d, 0.05), OccupancyGrid(d2, 0.05)
+
+
+def test_node_ids_are_stable_when_the_map_grows():
+    before, after = _crossing_before_and_after()
+    a = build_node_map(before, robot_radius=0.15, waypoint_spacing=1.0)
+    b = build_node_map(after, robot_radius=0.15, waypoint_spacing=1.0)
+    west = [n for n in a if a.nodes[n]["xy"][0] < 4.5]  # on the west arm, untouched by the change
+    assert len(west) >= 4 and all(n in b for n in west)
+    assert any(n not in a for n in b)  # the new room brought new nodes
+    assert build_node_map(after, robot_radius=0.15, waypoint_spacing=1.0).nodes == b.nodes
 
 
 def test_anchored_waypoints_keep_their_keys_when_their_edge_grows():
