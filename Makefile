@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean bench docs docs-pictures
+.PHONY: demo test install clean bench docs docs-serve docs-pictures
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,9 +20,14 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# the site in site/: open site/index.html from disk, or serve it with `make docs-serve`
 docs: $(STAMP)
-	$(BIN)/mkdocs build --strict
-	@echo "open site/index.html"
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+	@echo "built: open site/index.html in a browser, or run make docs-serve"
+
+# the site served at http://127.0.0.1:8000, rebuilt on every change
+docs-serve: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs serve --strict --dev-addr 127.0.0.1:8000
 
 # the pictures of the README and the tutorials, redrawn by their own code
 docs-pictures: $(STAMP)

@@ -3,6 +3,8 @@ site_description: Active object search with chain graphs, MCMC samplers, skeleto
 docs_dir: docs
 site_dir: site
 strict: true
+# page.html, not page/index.html: the built site works opened from disk (file://) as well as served
+use_directory_urls: false
 theme:
   name: material
   features:
@@ -12,6 +14,7 @@ theme:
     primary: teal
 plugins:
   - search
+  - autorefs
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -50,7 +53,9 @@ nav:
       - The online searcher: tutorials/09-online-searcher.md
       - Fitting potentials: tutorials/10-fitting-potentials.md
   - On a ROS 2 robot: ros.md
-  - Results: results.md
+  - Results:
+      - Results: results.md
+      - History of the runs: results-history.md
   - Design decisions: design-decisions.md
   - Reference:
       - Labelled pairs: reference/labelled-pairs.md

@@ -6,11 +6,13 @@ The public API is re-exported here; see ``__all__``.
 from __future__ import annotations
 
 import importlib
+from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
 from chainsearch.exceptions import (
     ChainsearchError,
     DataError,
+    DependencyError,
     EvidenceError,
     FormatError,
     InferenceError,
@@ -22,7 +24,10 @@ from chainsearch.exceptions import (
     WorldError,
 )
 
-__version__ = "0.1.0"
+try:  # one version, in pyproject.toml; read from the installed metadata (a wheel, or an editable install)
+    __version__ = version("chainsearch")
+except PackageNotFoundError:  # pragma: no cover  (a source tree on sys.path that was never installed)
+    __version__ = "0+unknown"
 
 # Everything else loads on first use (PEP 562), so ``from chainsearch import aco`` costs numpy and
 # numba only, and ``import chainsearch`` stays quick: name -> the module that defines it.
@@ -110,6 +115,7 @@ __all__ = [
     "OutputError",
     "SearchError",
     "OptionError",
+    "DependencyError",
     "aco",
     "world",
     "search",

@@ -4,6 +4,7 @@ sums in numpy's order of additions."""
 from __future__ import annotations
 
 import gc
+import importlib
 import os
 import tempfile
 from collections import Counter
@@ -15,13 +16,30 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-__all__ = ["check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
+__all__ = ["optional_module", "check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
            "name_list", "check_number", "document_checksum", "write_checksummed", "read_checksummed",
            "pairwise_sum", "polyline_length"]
 
 
+def optional_module(name: str, *, extra: str, what: str):
+    """Import ``name``, a dependency that only an extra of chainsearch brings.
+
+    Raises
+    ------
+    DependencyError
+        If it is not installed, naming the package, what needs it and the extra to install.
+    """
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        from chainsearch.exceptions import DependencyError
+
+        raise DependencyError(f"{what} needs {name.split('.')[0]}, which is not installed; it comes with "
+                              f"chainsearch's {extra!r} extra: pip install \"chainsearch[{extra}]\"") from exc
+
+
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:
-    """Turn ``seed`` (None, an int or a Generator) into a :class:`numpy.random.Generator`.
+    """Turn ``seed`` (None, an int or a Generator) into a `numpy.random.Generator`.
 
     A Generator is returned as is, so that a caller can thread one stream through many calls.
 
@@ -44,8 +62,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically: to a temporary file beside it, then rename.
 
     A reader never sees half a file, and a failed write leaves the old file untouched; a path
-    that cannot be written raises :class:`~chainsearch.exceptions.OutputError`
-    (:func:`check_output_path`) before anything is written.
+    that cannot be written raises [`OutputError`][chainsearch.OutputError]
+    (`check_output_path`) before anything is written.
     """
     path = check_output_path(path, what="file")
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
@@ -165,7 +183,7 @@ def check_output_path(path: str | os.PathLike, *, what: str = "output", append: 
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically; see :func:`atomic_write_bytes`."""
+    """Write ``text`` (UTF-8) to ``path`` atomically; see `atomic_write_bytes`."""
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -182,7 +200,7 @@ def document_checksum(payload: dict) -> str:
 
 
 def write_checksummed(path: str | os.PathLike, payload: dict) -> Path:
-    """Write ``payload`` as indented JSON with its :func:`document_checksum` under ``"checksum"``,
+    """Write ``payload`` as indented JSON with its `document_checksum` under ``"checksum"``,
     atomically."""
     import json
 
@@ -190,7 +208,7 @@ def write_checksummed(path: str | os.PathLike, payload: dict) -> Path:
 
 
 def read_checksummed(path: str | os.PathLike, what: str, format_name: str, version: int, *, fix: str) -> dict:
-    """A document written by :func:`write_checksummed`, its format, version and checksum checked
+    """A document written by `write_checksummed`, its format, version and checksum checked
     (the checksum removed); errors are ``FormatError`` naming the file. ``fix`` says what to do
     about a changed file."""
     from chainsearch.exceptions import FormatError
@@ -253,7 +271,7 @@ def paused_gc():
 
 
 def without_gc(fn: Callable) -> Callable:
-    """Decorator form of :func:`paused_gc`."""
+    """Decorator form of `paused_gc`."""
 
     @wraps(fn)
     def wrapper(*args, **kwargs):

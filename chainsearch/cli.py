@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chainsearch._utils import optional_module
 from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError, OptionError
 
 __all__ = ["main"]
@@ -427,10 +428,8 @@ def _scheduler(address: str | None):
     if not address:
         yield None
         return
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise OptionError('--scheduler: needs dask.distributed (pip install "chainsearch[cluster]")') from None
+    distributed = optional_module("dask.distributed", extra="cluster", what="--scheduler")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
     from joblib import parallel_config
 
     with contextlib.ExitStack() as stack:

@@ -1,4 +1,5 @@
-"""The shipped data, by name.
+"""The shipped data, by name: houses and floors, labelled pairs, the houses' and the floors'
+parameters, example models and the real map.
 
 Everything the tutorials, the command line and the experiments read comes from here: the 60
 evaluation and 20 training houses, the labelled image pairs, the default search parameters, the
@@ -77,12 +78,14 @@ def root() -> Path:
     Returns
     -------
     pathlib.Path
-        The ``datasets/`` folder that ships with the package.
+        Inside the installed package (``chainsearch/_data``) for a wheel; the repository's
+        ``datasets/`` in a source checkout. A wheel carries every file but the training pairs
+        (``datasets/README.md`` says which and why).
 
     Raises
     ------
     DataError
-        If the folder is missing (the package was installed without its data).
+        If the data is missing (an installation that lost it).
 
     Examples
     --------
@@ -90,11 +93,7 @@ def root() -> Path:
     >>> sorted(p.name for p in cs.datasets.root().iterdir() if p.is_dir())
     ['commonsense', 'floors', 'houses', 'models', 'pairs', 'params', 'real']
     """
-    folder = datasets_dir()
-    if not folder.is_dir():
-        raise DataError(f"the shipped data folder {folder} is missing: install chainsearch from its "
-                        "source tree (pip install -e .), which carries datasets/")
-    return folder
+    return datasets_dir()
 
 
 def path(*parts: str) -> Path:
@@ -121,7 +120,6 @@ def path(*parts: str) -> Path:
     >>> cs.datasets.path("models", "two-viewpoints.yaml").suffix
     '.yaml'
     """
-    root()   # the folder itself first: its absence has its own message
     return dataset_path(*parts)
 
 
@@ -138,7 +136,7 @@ def house_names(kind: str = "eval") -> list[str]:
     ----------
     kind : {"eval", "train", "eval-floors", "train-floors"}
         The 60 evaluation houses (5 structures x 12 arrangements), the 20 training houses, or
-        the large floors (:func:`~chainsearch.world.generate_floor`): 10 for evaluation (576 to
+        the large floors ([`generate_floor`][chainsearch.world.generate_floor]): 10 for evaluation (576 to
         1,000 m²), 6 for training.
 
     Returns
@@ -168,7 +166,7 @@ def house(name: str) -> "House":
     Parameters
     ----------
     name : str
-        An evaluation or training house's name, as listed by :func:`house_names`.
+        An evaluation or training house's name, as listed by [`house_names`][chainsearch.datasets.house_names].
 
     Returns
     -------
@@ -202,12 +200,12 @@ def houses(kind: str = "eval") -> list["House"]:
     Parameters
     ----------
     kind : {"eval", "train", "eval-floors", "train-floors"}
-        Evaluation or training houses, or floors (:func:`house_names`).
+        Evaluation or training houses, or floors ([`house_names`][chainsearch.datasets.house_names]).
 
     Returns
     -------
     list of chainsearch.world.House
-        In the order of :func:`house_names`.
+        In the order of [`house_names`][chainsearch.datasets.house_names].
 
     Raises
     ------
@@ -232,7 +230,8 @@ def pairs(name: str = "training") -> "pd.DataFrame":
         ``"training"``: 6,000 pairs collected in the training houses, from which the default
         parameters are fitted; ``"floors"``: 1,000 pairs in each training floor (with the
         training pairs, the floors' parameters); ``"example"``: 150 pairs from a small synthetic
-        model.
+        model. An installed wheel carries the example pairs only; the training and floor pairs,
+        which the shipped parameters were fitted on, are kept in the source repository.
 
     Returns
     -------
@@ -242,7 +241,8 @@ def pairs(name: str = "training") -> "pd.DataFrame":
     Raises
     ------
     DataError
-        For another name.
+        For another name, or for the training or floor pairs in an installed wheel (saying where
+        they are kept).
 
     Examples
     --------
@@ -280,7 +280,7 @@ def default_parameters() -> "SearchParameters":
 
 def floor_parameters() -> "SearchParameters":
     """The search parameters of the large floors: the eight rooms of
-    :data:`~chainsearch.world.FLOOR_ROOMS` (the houses' seven and the corridor), fitted on the
+    `FLOOR_ROOMS` (the houses' seven and the corridor), fitted on the
     training houses' pairs and the training floors' together (``python training/fit.py --floors``).
 
     Returns
@@ -381,7 +381,7 @@ def aws_small_house_objects() -> "pd.DataFrame":
     pandas.DataFrame
         Columns ``name, model, x, y, z, yaw`` (metres and radians in the map frame), and
         ``category``: the parameters' object category for the models of
-        :data:`AWS_SMALL_HOUSE_CATEGORIES`, empty for walls, lights and the rest.
+        `AWS_SMALL_HOUSE_CATEGORIES`, empty for walls, lights and the rest.
 
     Examples
     --------
@@ -399,8 +399,8 @@ def aws_small_house_objects() -> "pd.DataFrame":
 def aws_small_house() -> "House":
     """A searchable house made from the real map: its walls from the grid, its objects placed.
 
-    The map has no room labels, so :data:`AWS_SMALL_HOUSE_ROOMS` splits it in two; the objects
-    are the categorised rows of :func:`aws_small_house_objects`.
+    The map has no room labels, so `AWS_SMALL_HOUSE_ROOMS` splits it in two; the objects
+    are the categorised rows of [`aws_small_house_objects`][chainsearch.datasets.aws_small_house_objects].
 
     Returns
     -------

@@ -1,8 +1,8 @@
-"""The exception hierarchy of chainsearch.
+"""The exception classes, one root and a subclass per kind of mistake.
 
-Every error the package raises on purpose derives from :class:`ChainsearchError`, and each
-subclass also derives from the builtin exception it refines, so ``except ValueError`` keeps
-working for callers who do not know this package.
+Every error the package raises on purpose derives from ``ChainsearchError``, and each subclass also
+derives from the builtin exception it refines, so ``except ValueError`` keeps working for callers who
+do not know this package. The documentation's Errors page draws the tree.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ __all__ = [
     "OutputError",
     "OptionError",
     "SearchError",
+    "DependencyError",
 ]
 
 
@@ -82,4 +83,11 @@ class SearchError(ChainsearchError, ValueError):
     clock going backwards.
 
     The searcher is unchanged by the refused frame and can go on.
+    """
+
+
+class DependencyError(ChainsearchError, ImportError):
+    """An optional dependency that the call needs is not installed.
+
+    The message names the package and the extra that brings it (``pip install "chainsearch[ros]"``).
     """

@@ -33,4 +33,26 @@ def test_every_error_class_refines_a_builtin():
         cls = getattr(cs, name)
         assert issubclass(cls, cs.ChainsearchError)
         if cls is not cs.ChainsearchError:
-            assert any(issubclass(cls, b) for b in (ValueError, RuntimeError, OSError, AttributeError)), name
+            assert any(issubclass(cls, b) for b in (ValueError, RuntimeError, OSError, AttributeError, ImportError)), name
+
+
+def test_the_errors_page_draws_the_tree_of_the_classes():
+    """docs/api/errors.md lists every error class under its parent, with the builtin it refines."""
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "api" / "errors.md").read_text(encoding="utf-8")
+    drawn = {}   # name -> (parent, builtin)
+    stack: list[tuple[int, str]] = []
+    for indent, name, builtin in re.findall(r"^( *)- \[`(\w+)`\]\[[\w.]+\] \(`(\w+)`\)", page, re.MULTILINE):
+        while stack and stack[-1][0] >= len(indent):
+            stack.pop()
+        drawn[name] = (stack[-1][1] if stack else None, builtin)
+        stack.append((len(indent), name))
+    classes = [getattr(cs.exceptions, n) for n in cs.exceptions.__all__] + [aco.ACOError]
+    actual = {}
+    for cls in classes:
+        ours = [b for b in cls.__bases__ if issubclass(b, cs.ChainsearchError)]
+        builtin = [b for b in cls.__bases__ if not issubclass(b, cs.ChainsearchError)]
+        actual[cls.__name__] = (ours[0].__name__ if ours else None, builtin[0].__name__)
+    assert drawn == actual

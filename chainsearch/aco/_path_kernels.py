@@ -165,7 +165,7 @@ def score_padded(paths, values, times, include_start, expected_time, mass, lefto
     """Each -1-padded path's score (eq. 6's ratio, or with ``expected_time`` one over the
     expected time, ``mass`` the values' total) and length: the same operations in the same
     order as the array form of ``_scoring.score_paths``, one path at a time (paths of at most
-    128 entries: :func:`pairwise_sum`)."""
+    128 entries: `pairwise_sum`)."""
     m, L = paths.shape
     q = np.empty(m)
     length = np.empty(m, dtype=np.int64)

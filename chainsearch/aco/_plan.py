@@ -1,8 +1,8 @@
 """The search-path planner's run: seeding (greedy path, warm start, beams, local search), the
 colony's iterations, and the finishing moves (regrowing, polishing), over one problem's arrays.
 
-``plan_search_path`` (in ``search_path``) checks the input, builds a :class:`Planner` and calls
-:meth:`Planner.seed`, :meth:`Planner.colony` and :meth:`Planner.finish` in turn.
+``plan_search_path`` (in ``search_path``) checks the input, builds a `Planner` and calls
+`Planner.seed`, `Planner.colony` and `Planner.finish` in turn.
 """
 
 from __future__ import annotations

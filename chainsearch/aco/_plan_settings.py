@@ -49,7 +49,7 @@ def _checked_shares(key_shares) -> tuple:
 class PlanSettings:
     """Every setting of ``plan_search_path`` but the problem (values, times, start, neighbours,
     visited, seed, warm start), checked when it is made. ``None`` means "the objective's default"
-    until :meth:`resolved` fills it in."""
+    until `resolved` fills it in."""
 
     max_steps: int | None = None
     n_ants: int = 16

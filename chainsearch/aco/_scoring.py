@@ -72,7 +72,7 @@ def score_paths(paths: np.ndarray, values: np.ndarray, times: np.ndarray, includ
 
 
 def _array_scores(paths, values, times, include_start: bool, objective: str, leftover: float = 0.0):
-    """:func:`score_paths` by array operations (the compiled kernel's reference)."""
+    """`score_paths` by array operations (the compiled kernel's reference)."""
     valid, vals, cum_t = _path_arrays(paths, values, times, include_start)
     m = paths.shape[0]
     length = valid.sum(axis=1)

@@ -49,7 +49,7 @@ class PathPlan(tuple):
 
 def path_quality(path: Sequence[int], values, times, *, include_start: bool = True, objective: str = "ratio",
                  leftover_time: float = 0.0) -> float:
-    """A path's score, as :func:`plan_search_path` scores paths.
+    """A path's score, as [`plan_search_path`][chainsearch.aco.plan_search_path] scores paths.
 
     Parameters
     ----------

@@ -166,7 +166,7 @@ def solve_tsp(
     p_best: float = 0.05,
     target: float | None = None,
 ) -> TourResult:
-    """Solve a symmetric TSP with MMAS; returns ``(tour, length)`` (a :class:`TourResult`).
+    """Solve a symmetric TSP with MMAS; returns ``(tour, length)`` (a [`TourResult`][chainsearch.aco.TourResult]).
 
     Parameters
     ----------

@@ -1,4 +1,5 @@
-"""Experiments: many search trials over houses and methods, and the paper's tables and figure."""
+"""Experiments: many search trials over houses and methods, in parallel, with checkpoints; the
+paper's tables and figure."""
 
 from chainsearch.experiments.runner import (
     COLUMNS,

@@ -28,13 +28,13 @@ __all__ = ["run", "rerun", "plan_trials", "trial_plan", "load_checkpoint", "COLU
 PHASES = ("map", "model", "inference", "value", "plan")
 
 #: The columns of a result table, in order (``SPL`` is added when the oracle ran). ``backend``
-#: and ``versions`` record how each row was computed (:func:`chainsearch.world.geometry.provenance`);
+#: and ``versions`` record how each row was computed (`chainsearch.world.geometry.provenance`);
 #: ``settings`` is a digest of everything besides the trial itself that decides its result: the
 #: run's settings, then (after a dash) the house's content.
 COLUMNS = ["house", "trial", "target", "start", "seed", "method", "found", "time_s", "area_m2", "path_length_m",
            "replans", "compute_s", *(f"{p}_s" for p in PHASES), "backend", "versions", "settings"]
 
-#: The settings of :func:`chainsearch.search.run_trial` that the checkpoint digest covers besides
+#: The settings of ``chainsearch.search.run_trial`` that the checkpoint digest covers besides
 #: the method options (their defaults, since an experiment does not change them).
 _TRIAL_SETTINGS = ("robot_radius", "linear_speed", "angular_speed", "odometry_noise")
 
@@ -109,7 +109,7 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
 
 
 def plan_trials(houses, n_trials: int, seed) -> list[dict]:
-    """The :func:`trial_plan` of trials ``0 .. n_trials - 1`` of every house.
+    """The [`trial_plan`][chainsearch.experiments.trial_plan] of trials ``0 .. n_trials - 1`` of every house.
 
     Every method of an experiment runs these same trials: the same starts and targets.
 
@@ -171,7 +171,8 @@ def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: d
 
 
 def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit: float = 600.0, **kwargs):
-    """Run trial number ``trial`` of ``house`` alone, as :func:`run` with the same ``seed`` runs it.
+    """Run trial number ``trial`` of ``house`` alone, as [`run`][chainsearch.experiments.run] with the same ``seed``
+    runs it.
 
     A row of a published table (its house, trial number and method) is reproduced exactly:
     ``rerun(house, 4, method="chain-graph")`` gives the ``time_s`` of the row
@@ -190,7 +191,8 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
     time_limit : float
         Simulated seconds, as in the experiment.
     **kwargs
-        Passed to :func:`chainsearch.search.run_trial` (``params``, ``backend``, method options).
+        Passed to [`chainsearch.search.run_trial`][chainsearch.search.run_trial] (``params``, ``backend``, method
+        options).
 
     Returns
     -------
@@ -232,13 +234,13 @@ def load_checkpoint(path: str | os.PathLike) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One row per recorded trial, columns :data:`COLUMNS`.
+        One row per recorded trial, columns `COLUMNS`.
 
     Raises
     ------
     DataError
         For a directory, a damaged line before the last, a record without the columns
-        :data:`COLUMNS` (a checkpoint of an older chainsearch), or a malformed trial; the message
+        `COLUMNS` (a checkpoint of an older chainsearch), or a malformed trial; the message
         names the file and line.
 
     Examples
@@ -306,12 +308,12 @@ def run(
     houses : sequence of House
         The houses, with distinct names (a trial is keyed by its house's name).
     methods : sequence of str
-        Names from :func:`chainsearch.search.methods`.
+        Names from [`chainsearch.search.methods`][chainsearch.search.methods].
     n_trials : int
         Trials per house; each has a random start and target, the same for every method.
     seed : int, Generator or None
         The experiment's seed; with the house's name and the trial number it decides each
-        trial (:func:`trial_plan`).
+        trial ([`trial_plan`][chainsearch.experiments.trial_plan]).
     n_jobs : int
         Parallel jobs (joblib); the active joblib backend decides where they run.
     time_limit : float
@@ -332,12 +334,12 @@ def run(
         Called with the number of trials left to run once every argument and the checkpoint
         have been checked, before the first trial (the command line prints its header there).
     **options
-        Passed to :func:`chainsearch.search.run_trial` (method options).
+        Passed to [`chainsearch.search.run_trial`][chainsearch.search.run_trial] (method options).
 
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`COLUMNS` (``map_s`` ... ``plan_s``: compute seconds by phase of the
+        Columns `COLUMNS` (``map_s`` ... ``plan_s``: compute seconds by phase of the
         replans, zero for methods that do not replan), and ``SPL`` (success weighted by the oracle's path length over
         the path taken) when ``"oracle"`` is among the methods.
 

@@ -16,7 +16,7 @@ def spl(df: pd.DataFrame) -> np.ndarray:
     Parameters
     ----------
     df : pandas.DataFrame
-        Rows of :func:`run` that include the ``"oracle"`` method's rows of the same trials.
+        Rows of [`run`][chainsearch.experiments.run] that include the ``"oracle"`` method's rows of the same trials.
 
     Returns
     -------
@@ -47,7 +47,7 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
     Parameters
     ----------
     df : pandas.DataFrame
-        Rows of :func:`run`.
+        Rows of [`run`][chainsearch.experiments.run].
 
     Returns
     -------
@@ -79,7 +79,8 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _check_trials(what: str, df, column: str, level, **methods) -> None:
-    """The checks :func:`paired` and :func:`mean_ratio` share: a table of trials with
+    """The checks [`paired`][chainsearch.experiments.paired] and [`mean_ratio`][chainsearch.experiments.mean_ratio]
+    share: a table of trials with
     ``column``, a confidence ``level`` in (0, 1), each of ``methods`` in it, one row per method
     and trial."""
     from chainsearch.exceptions import DataError
@@ -105,7 +106,8 @@ def paired(df: pd.DataFrame, against: str, *, column: str = "time_s", level: flo
     Parameters
     ----------
     df : pandas.DataFrame
-        Rows of :func:`run` (``house``, ``trial``, ``method`` and ``column``), one per method and
+        Rows of [`run`][chainsearch.experiments.run] (``house``, ``trial``, ``method`` and ``column``), one per
+        method and
         trial.
     against : str
         The method every other is compared with.
@@ -163,7 +165,7 @@ def mean_ratio(df: pd.DataFrame, method: str, against: str, *, column: str = "ti
     Parameters
     ----------
     df : pandas.DataFrame
-        Rows of :func:`run` (``house``, ``trial``, ``method`` and ``column``).
+        Rows of [`run`][chainsearch.experiments.run] (``house``, ``trial``, ``method`` and ``column``).
     method, against : str
         The two methods: the ratio is ``method``'s mean over ``against``'s.
     column : str
@@ -222,7 +224,7 @@ def plot_times(df: pd.DataFrame, *, path=None, methods: Sequence[str] | None = N
     Parameters
     ----------
     df : pandas.DataFrame
-        Rows of :func:`run`.
+        Rows of [`run`][chainsearch.experiments.run].
     path : path-like, optional
         Where to save the figure (PNG, written atomically; checked before anything is drawn).
     methods : sequence of str, optional

@@ -1,4 +1,5 @@
-"""Inference: exact variable elimination, the MCMC run loop, its kernels and diagnostics."""
+"""Inference: exact variable elimination under LWF semantics, the MCMC run loop, the sampler
+registry and its kernels, diagnostics, and the comparison of samplers."""
 
 from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.pairwise import compile_pairwise

@@ -3,8 +3,8 @@
 A variable is *absorbed* when it has a CPD with at most one parent, is in no potential (so it is
 a chain component of its own), and has only absorbed children, each with it as their only parent.
 Absorbed variables form trees hanging below sampled ("kept") variables: the leaves ``E`` and
-``O`` of the search model are the typical case. :mod:`chainsearch.inference.compile` sums each
-tree out into a unary factor on its kept parent; :class:`Absorbed` recovers the posteriors after
+``O`` of the search model are the typical case. `chainsearch.inference.compile` sums each
+tree out into a unary factor on its kept parent; `Absorbed` recovers the posteriors after
 sampling by Rao-Blackwellisation.
 """
 

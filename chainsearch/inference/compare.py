@@ -73,7 +73,7 @@ def compare_samplers(
     budget_seconds : float, optional
         Sampling time per sampler; a short pilot run measures each sampler's speed first.
     n_chains, burn_in, seed
-        As for :func:`~chainsearch.sample`; every sampler gets the same seed.
+        As for [`sample`][chainsearch.sample]; every sampler gets the same seed.
     exact_max_factor_size : int
         Exact marginals are computed for the error column when variable elimination stays
         below this factor size; otherwise the column is NaN.
@@ -87,9 +87,9 @@ def compare_samplers(
         the sampled variables per second of sampling), ``ess_bulk_min``, ``tau_int_median``
         (draws), ``rhat_max``, ``flip_rate``, ``max_abs_error`` (against exact marginals),
         ``n_samples``, ``wall_time_s``. ``df.attrs["results"]`` maps each sampler to its
-        :class:`SampleResult`, ``df.attrs["exact"]`` holds the exact marginals (or None) and
+        [`SampleResult`][chainsearch.SampleResult], ``df.attrs["exact"]`` holds the exact marginals (or None) and
         ``df.attrs["states"]`` each variable's state names, for
-        :func:`~chainsearch.plot_sampler_comparison`.
+        [`plot_sampler_comparison`][chainsearch.plot_sampler_comparison].
 
     Raises
     ------

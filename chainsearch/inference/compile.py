@@ -18,8 +18,8 @@ Two things happen before any sampling:
 
 The structural part is cached here, keyed by the model, its version and which variables are
 observed, so repeated calls with new evidence values on the same variables only redo step 1's
-messages. Step 1's pieces are in :mod:`~chainsearch.inference.absorb`, step 2's in
-:mod:`~chainsearch.inference.layout`.
+messages. Step 1's pieces are in `absorb`, step 2's in
+`layout`.
 """
 
 from __future__ import annotations

@@ -151,7 +151,7 @@ def _factorise(g: ChainGraph, max_factor_size: int) -> LWFFactorisation:
 
 
 def check_evidence(g: ChainGraph, evidence: Mapping[str, Hashable] | None) -> dict[str, int]:
-    """Map ``{name: state label}`` to ``{name: state index}``, raising :class:`EvidenceError`."""
+    """Map ``{name: state label}`` to ``{name: state index}``, raising [`EvidenceError`][chainsearch.EvidenceError]."""
     if evidence is None:
         return {}
     if not isinstance(evidence, Mapping):
@@ -234,7 +234,7 @@ def exact_marginals(
     variables : sequence of str, optional
         The variables to return; all by default. Observed ones get a one-hot vector.
     max_factor_size : int
-        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+        Largest intermediate factor (entries) allowed before [`InferenceError`][chainsearch.InferenceError].
 
     Returns
     -------
@@ -299,7 +299,7 @@ def exact_joint(
     evidence : dict, optional
         ``{variable: state label}``.
     max_factor_size : int
-        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+        Largest intermediate factor (entries) allowed before [`InferenceError`][chainsearch.InferenceError].
 
     Returns
     -------
@@ -350,7 +350,7 @@ def log_probability_of_evidence(
     evidence : dict
         ``{variable: state label}``.
     max_factor_size : int
-        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+        Largest intermediate factor (entries) allowed before [`InferenceError`][chainsearch.InferenceError].
 
     Returns
     -------
@@ -395,7 +395,8 @@ def probability_of_evidence(
     *,
     max_factor_size: int = DEFAULT_MAX_FACTOR_SIZE,
 ) -> float:
-    """``p(evidence)`` under the LWF joint; see :func:`log_probability_of_evidence`.
+    """``p(evidence)`` under the LWF joint; see
+    [`log_probability_of_evidence`][chainsearch.log_probability_of_evidence].
 
     Parameters
     ----------
@@ -404,7 +405,7 @@ def probability_of_evidence(
     evidence : dict
         ``{variable: state label}``.
     max_factor_size : int
-        Largest intermediate factor (entries) allowed before :class:`InferenceError`.
+        Largest intermediate factor (entries) allowed before [`InferenceError`][chainsearch.InferenceError].
 
     Returns
     -------

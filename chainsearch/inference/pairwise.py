@@ -3,8 +3,9 @@
 A model of discrete variables with unary and pairwise potentials, and leaves with one CPD each
 below them, is the common large model (the search's environment model is one: a room variable
 per viewpoint, links between them, the target's presence below each). Written as a
-:class:`~chainsearch.model.chain_graph.ChainGraph`, its compilation walks every factor in Python;
-given as arrays, :func:`compile_pairwise` lays out the same :class:`CompiledModel`, array for
+[`ChainGraph`][chainsearch.ChainGraph], its compilation walks every factor in Python;
+given as arrays, [`compile_pairwise`][chainsearch.inference.compile_pairwise] lays out the same
+[`CompiledModel`][chainsearch.inference.CompiledModel], array for
 array, in vectorised steps. ``cs.sample`` takes the result in place of a model.
 """
 

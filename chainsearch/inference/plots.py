@@ -35,7 +35,7 @@ def plot_sampler_comparison(
     Parameters
     ----------
     results : mapping
-        Sampler name -> :class:`SampleResult` (e.g. ``compare_samplers(...).attrs["results"]``).
+        Sampler name -> [`SampleResult`][chainsearch.SampleResult] (e.g. ``compare_samplers(...).attrs["results"]``).
     variable : str, optional
         A sampled variable; by default the most uncertain one.
     exact : sequence of float, or mapping, optional

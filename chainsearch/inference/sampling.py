@@ -1,12 +1,12 @@
 """The one MCMC run loop, the sampler registry, and the result of a run.
 
 A sampler is registered as a *factory*: a callable taking a
-:class:`~chainsearch.inference.compile.CompiledModel` and returning a kernel with
+[`CompiledModel`][chainsearch.inference.CompiledModel] and returning a kernel with
 ``init(rng, n_chains) -> state`` and ``step(rng, state) -> (state, info)``, where ``state.x`` is an
 int array ``(n_chains, n_kept)`` and ``info`` has ``n_updates`` and ``n_changes``. A kernel may
 also offer ``run(rng, state, n_draws, thin, *, conditionals) -> (state, info, draws, cond)`` for
 speed, ``cond`` being the full conditionals of the recorded updates (or None); the loop uses it
-when present. :func:`sample` does the rest for every kernel: compiling, evidence, seeding,
+when present. [`sample`][chainsearch.sample] does the rest for every kernel: compiling, evidence, seeding,
 burn-in, thinning, collection, Rao-Blackwellised marginals and diagnostics.
 """
 
@@ -39,7 +39,8 @@ def register_sampler(name: str, factory: Callable[[CompiledModel], Any], *, over
     name : str
         The name ``cs.sample(..., sampler=name)`` and ``compare_samplers`` will know it by.
     factory : callable
-        Called with the :class:`CompiledModel` of each run; returns the kernel, an object with
+        Called with the [`CompiledModel`][chainsearch.inference.CompiledModel] of each run; returns the kernel, an
+        object with
         ``init(rng, n_chains)`` and ``step(rng, state)`` (and optionally a compiled ``run``).
     overwrite : bool
         Replace a kernel already registered under ``name``.
@@ -202,7 +203,7 @@ class SampleResult:
         return out
 
     def marginals(self, variables: Sequence[str] | None = None) -> dict[str, np.ndarray]:
-        """Posterior marginals, in the form of :func:`~chainsearch.exact_marginals`.
+        """Posterior marginals, in the form of [`exact_marginals`][chainsearch.exact_marginals].
 
         Sampled variables: the average of their full conditionals at the recorded updates
         (Rao-Blackwellised) when they were recorded, else frequencies. Absorbed variables: the
@@ -265,7 +266,8 @@ class SampleResult:
     def _series(self, v: str, *, estimator: bool = True) -> np.ndarray:
         """Per-draw series whose mean estimates P(v = s): (chains, draws, states).
 
-        With ``estimator`` the series of the estimator :meth:`marginals` uses (conditionals
+        With ``estimator`` the series of the estimator [`marginals`][chainsearch.inference.SampleResult.marginals]
+        uses (conditionals
         where recorded); otherwise the raw state indicators of sampled variables.
         """
         m = self.model
@@ -298,7 +300,8 @@ class SampleResult:
         over states) and ``tau_int`` (``n_chains * n_samples / ess_mean`` in draws, largest over
         states) describe the chain itself: they are computed on the state indicators of sampled
         variables (on the conditional series for absorbed ones). ``mcse`` is the largest Monte
-        Carlo standard error of the marginal that :meth:`marginals` returns. States that never
+        Carlo standard error of the marginal that [`marginals`][chainsearch.inference.SampleResult.marginals]
+        returns. States that never
         vary are left out; a variable that never varies gets NaN.
         """
         import pandas as pd
@@ -333,7 +336,7 @@ def _check_positive(name: str, value: Any, minimum: int) -> int:
 
 
 def _start_from(state, model: CompiledModel, initial, n_chains: int, sampler: str):
-    """``state`` with the named variables set as ``initial`` says (see :func:`sample`)."""
+    """``state`` with the named variables set as ``initial`` says (see [`sample`][chainsearch.sample])."""
     chains = [initial] * n_chains if isinstance(initial, Mapping) else list(initial)
     if len(chains) != n_chains or not all(isinstance(c, Mapping) for c in chains):
         raise OptionError(f"initial: expected a mapping or {n_chains} mappings (one per chain), got {initial!r:.80}")
@@ -372,12 +375,12 @@ def sample(
     Parameters
     ----------
     g : ChainGraph or CompiledModel
-        The model, or one compiled already (:func:`~chainsearch.inference.compile_model`,
-        :func:`~chainsearch.inference.compile_pairwise`), which is sampled as it is.
+        The model, or one compiled already ([`compile_model`][chainsearch.inference.compile_model],
+        [`compile_pairwise`][chainsearch.inference.compile_pairwise]), which is sampled as it is.
     evidence : dict, optional
         ``{variable: state label}``; applied by reducing factors (a compiled model has its own).
     sampler : str
-        A name from :func:`samplers` (``"gibbs"``, ``"suwa-todo"``, ``"metropolis"``, ...).
+        A name from [`samplers`][chainsearch.samplers] (``"gibbs"``, ``"suwa-todo"``, ``"metropolis"``, ...).
     n_samples, n_chains, burn_in, thin : int
         Draws kept per chain, independent chains, sweeps discarded first, sweeps per kept draw.
     seed : int, Generator or None
@@ -388,7 +391,8 @@ def sample(
         their average; with False, marginals are state frequencies.
     initial : mapping or sequence of mappings, optional
         Where the chains start: ``{variable: state index}`` for every chain, or one mapping per
-        chain, e.g. :meth:`SampleResult.last_states` of a run on a similar model, so that the
+        chain, e.g. [`SampleResult.last_states`][chainsearch.inference.SampleResult.last_states] of a run on a
+        similar model, so that the
         chains continue from there. Variables it does not name start as usual; names that are
         not sampled variables of this model (observed, summed out, or absent) are skipped, so
         the last states of a model that has since changed can be passed as they are.
@@ -403,7 +407,7 @@ def sample(
         On an unknown sampler, bad run lengths or bad initial states.
     EvidenceError
         On unknown evidence variables or states, and on evidence of probability zero (as
-        :func:`~chainsearch.inference.exact.exact_marginals` refuses it): found while compiling
+        [`exact_marginals`][chainsearch.exact_marginals] refuses it): found while compiling
         (a factor zero at the observed states), or from the chains' last states.
 
     Examples

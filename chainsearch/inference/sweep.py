@@ -1,7 +1,7 @@
 """The compiled sweep shared by the single-site kernels.
 
 A sweep visits every kept variable once, colour by colour, in every chain, computes its full
-conditional from the flat tables of :mod:`chainsearch.inference.compile`, and hands the weights
+conditional from the flat tables of `chainsearch.inference.compile`, and hands the weights
 to a *selection rule* (a numba function ``select(w, card, current, u) -> new``) that picks the
 next state from one uniform number. Gibbs, Suwa-Todo and Metropolis differ only in that rule, so
 each is one small function in its own module, listed in ``RULES``. The rule is chosen by an
@@ -88,7 +88,7 @@ FIXED_WIDTHS = (2, 4, 8)
 
 
 def row_width(model: CompiledModel) -> tuple:
-    """The ``width`` argument of :func:`sweep` for ``model``: a tuple as long as its padded rows
+    """The ``width`` argument of `sweep` for ``model``: a tuple as long as its padded rows
     if the sweep is compiled for that width (a tuple's length is part of its type, so the compiled
     code has it as a constant), else the empty tuple (the width is read at run time)."""
     kp = int(model.unary.shape[1])
@@ -107,7 +107,7 @@ def sweep(x, u, order, cards, unary, log_unary, pair_ptr, pair_var, pair_off, pa
     each (variable, factor) incidence's metadata read once for all chains. Weights are products
     of linear tables scaled to a maximum of 1 (pairwise rows padded to a fixed length so the
     state loop vectorises); where a product underflows, the log tables are used instead.
-    ``width`` gives the padded row length as a compile-time constant (:func:`row_width`).
+    ``width`` gives the padded row length as a compile-time constant (`row_width`).
     Returns the number of updates that changed a state.
     """
     n_chains = x.shape[0]

@@ -19,7 +19,8 @@ def _states_of(factor: Any, var: str, card: int) -> list:
 
 
 def from_pgmpy(model: Any) -> ChainGraph:
-    """Build a :class:`ChainGraph` from a pgmpy ``DiscreteBayesianNetwork`` or ``DiscreteMarkovNetwork``.
+    """Build a [`ChainGraph`][chainsearch.ChainGraph] from a pgmpy ``DiscreteBayesianNetwork`` or
+    ``DiscreteMarkovNetwork``.
 
     State names survive; variables without state names get ``0 .. card-1``. A Markov network's
     factors become potentials (its connected parts become chain components).
@@ -186,7 +187,7 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
 
 
 def read_bif(path: str | os.PathLike) -> ChainGraph:
-    """Read a BIF file through pgmpy's reader into a :class:`ChainGraph`.
+    """Read a BIF file through pgmpy's reader into a [`ChainGraph`][chainsearch.ChainGraph].
 
     Parameters
     ----------

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from chainsearch._utils import check_output_path
+from chainsearch._utils import check_output_path, optional_module
 from chainsearch.exceptions import FormatError, OutputError
 from chainsearch.maps.grid import OccupancyGrid
 from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, stamp, typestore
@@ -79,7 +79,8 @@ class BagFrame:
 
 @dataclass(frozen=True)
 class SearchBag:
-    """What :func:`read_search_bag` found: the frames, the decisions, the recorded settings.
+    """What [`read_search_bag`][chainsearch.interop.read_search_bag] found: the frames, the decisions, the recorded
+    settings.
 
     Parameters
     ----------
@@ -148,7 +149,7 @@ class BagWriter:
         self.store = typestore(distro)
         self._tmp = Path(tempfile.mkdtemp(dir=self.path.parent if str(self.path.parent) else ".",
                                           prefix=f".{self.path.name}."))
-        from rosbags.rosbag2 import Writer
+        Writer = optional_module("rosbags.rosbag2", extra="ros", what="writing a ROS 2 bag").Writer
 
         self._writer = Writer(self._tmp / "bag", version=9)
         self._writer.open()
@@ -191,7 +192,7 @@ class BagWriter:
         time_s : float
             The time of the frame it answers.
         decision : Decision
-            What :meth:`chainsearch.search.Searcher.update` returned.
+            What [`chainsearch.search.Searcher.update`][chainsearch.search.Searcher.update] returned.
         """
         t = self.store.types
         status = {"status": decision.status, "reason": decision.reason, "sighting": int(decision.sighting)}
@@ -240,7 +241,7 @@ _ORDER = {"/map": 0, "/pose": 1, "/detections": 2, "/search/status": 3, "/goal_p
 
 
 def read_search_bag(path) -> SearchBag:
-    """Read the frames (and any decisions) of a ROS 2 bag with the topics of :data:`TOPICS`.
+    """Read the frames (and any decisions) of a ROS 2 bag with the topics of `TOPICS`.
 
     A bag from a real robot needs ``/map``, ``/pose`` and ``/detections`` only (the detections
     as JSON, a list of names or an object of confidences); other topics are ignored.
@@ -269,7 +270,7 @@ def read_search_bag(path) -> SearchBag:
     ...
     chainsearch.exceptions.FormatError: bag no-such-bag: not a ROS 2 bag (no such directory)
     """
-    from rosbags.rosbag2 import Reader
+    Reader = optional_module("rosbags.rosbag2", extra="ros", what="reading a ROS 2 bag").Reader
     from rosbags.rosbag2.errors import ReaderError
 
     path = Path(path)

@@ -1,5 +1,8 @@
-"""Parameter learning: counting labelled image pairs for the search model and tables of any chain graph, and
-potentials fitted by pseudo-likelihood or likelihood on loopy graphs."""
+"""Parameter learning: counting estimators for any chain graph and for the search model;
+potentials fitted by pseudo-likelihood or likelihood on loopy graphs
+([`fit_potentials`][chainsearch.learning.fit_potentials]); the search model's room links learned
+on whole labelled viewpoint graphs ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials],
+[`LinkPotentials`][chainsearch.learning.LinkPotentials]); labelled-pair files."""
 
 from chainsearch.learning.counting import fit_counts
 from chainsearch.learning.link_potentials import LabelledViewpoints, LinkPotentials, fit_link_potentials

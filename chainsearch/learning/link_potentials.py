@@ -7,17 +7,18 @@ where they are used: on the viewpoint graphs of fully labelled houses (every vie
 known), as one pairwise Markov network per house with
 
 - one unary table over rooms, shared by every viewpoint (it replaces ``P(V)``);
-- one table per kind of link (:data:`~chainsearch.maps.LINK_KINDS`: two headings of one node,
+- one table per kind of link (`LINK_KINDS`: two headings of one node,
   connected nodes in open space, connected nodes through a door or narrow passage), shared by
   every link of that kind;
 
-fitted by maximum pseudo-likelihood with :func:`~chainsearch.learning.fit_potentials`. Each link
+fitted by maximum pseudo-likelihood with [`fit_potentials`][chainsearch.fit_potentials]. Each link
 enters the fit in both orientations with one tied table ``T``, so the link's potential is
 ``T T^T``: symmetric by construction, as the link is (which of its two viewpoints is "first" is
 an accident of numbering); the antisymmetric part of ``log T`` is left to the L2 penalty, which
 sets it to zero.
 
-:class:`LinkPotentials` holds the result, saves and loads it as JSON with a checksum, and gives
+[`LinkPotentials`][chainsearch.learning.LinkPotentials] holds the result, saves and loads it as JSON with a
+checksum, and gives
 the table of each kind to the search model (``SearchOptions(pairwise="learned")``).
 """
 
@@ -91,7 +92,7 @@ class LinkPotentials:
     Parameters
     ----------
     rooms : tuple of str
-        The room categories, R of them (the order of :attr:`SearchParameters.rooms`).
+        The room categories, R of them (the order of `SearchParameters.rooms`).
     kinds : tuple of str
         The kinds of link, K of them.
     prior : ndarray (R,)
@@ -189,7 +190,7 @@ class LinkPotentials:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "LinkPotentials":
-        """Read a file written by :meth:`save`.
+        """Read a file written by [`save`][chainsearch.learning.LinkPotentials.save].
 
         Raises
         ------
@@ -227,16 +228,16 @@ def fit_link_potentials(
         The kinds of link to fit (default: those found, sorted); a link of another kind is an
         error, and a kind with no link in the data keeps a table of ones (no tie).
     l2 : float
-        The L2 penalty's weight (see :func:`~chainsearch.learning.fit_potentials`); it also sets
+        The L2 penalty's weight (see [`fit_potentials`][chainsearch.fit_potentials]); it also sets
         the unidentified parts (a constant moved between the unary and the links, the
         antisymmetric part of each table) to zero. At least 0.
     method : {"pseudo-likelihood", "likelihood"}
-        The objective (see :func:`~chainsearch.learning.fit_potentials`); likelihood needs
+        The objective (see [`fit_potentials`][chainsearch.fit_potentials]); likelihood needs
         ``inference="sampling"`` on graphs this large.
     max_iter : int
         The optimiser's limit.
     **likelihood
-        Passed to :func:`~chainsearch.learning.fit_potentials` (``inference``, ``n_iter``,
+        Passed to [`fit_potentials`][chainsearch.fit_potentials] (``inference``, ``n_iter``,
         ``n_chains``, ``seed``, ...).
 
     Returns

@@ -15,7 +15,8 @@ column          type            meaning
 ==============  ==============  ==========================================================
 
 CSV files store the list columns as JSON arrays (``["mug", "cup"]``); Parquet stores them as
-list columns. Both round-trip exactly through :func:`read_pairs` and :func:`write_pairs`.
+list columns. Both round-trip exactly through [`read_pairs`][chainsearch.read_pairs] and
+[`write_pairs`][chainsearch.write_pairs].
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def validate_pairs(
     Parameters
     ----------
     pairs : pandas.DataFrame
-        One row per image, the columns of :data:`PAIR_COLUMNS` (``docs/reference/labelled-pairs.md``).
+        One row per image, the columns of `PAIR_COLUMNS` (``docs/reference/labelled-pairs.md``).
     rooms, categories : sequence of str, optional
         Vocabularies to check the rooms and object categories against.
     source : str, optional
@@ -207,7 +208,7 @@ def read_pairs(
     Returns
     -------
     pandas.DataFrame
-        The validated table (see :func:`validate_pairs`).
+        The validated table (see [`validate_pairs`][chainsearch.validate_pairs]).
 
     Raises
     ------

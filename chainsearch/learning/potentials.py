@@ -1,11 +1,11 @@
 """Potentials learned from complete data, for any chain graph: maximum pseudo-likelihood and
 maximum likelihood.
 
-Counting (:func:`~chainsearch.learning.counting.fit_counts`) is the maximum-likelihood estimate
+Counting ([`fit_counts`][chainsearch.fit_counts]) is the maximum-likelihood estimate
 of a CPD, and of a potential only when the potential is the whole of its chain component. Where a
 component holds several potentials that share variables (a loopy undirected part, like the
 search model's room variables), the counted joints multiply along every path and the fitted
-model is not the data's. :func:`fit_potentials` fits them properly.
+model is not the data's. [`fit_potentials`][chainsearch.fit_potentials] fits them properly.
 
 The model is the LWF chain graph ``p(x) = prod_tau p(x_tau | x_pa(tau))``, each component's
 conditional the normalised product of its potentials and of the CPDs that point into it. With
@@ -50,7 +50,7 @@ from chainsearch.model.chain_graph import ChainGraph
 
 __all__ = ["fit_potentials", "METHODS", "INFERENCE"]
 
-#: The objectives :func:`fit_potentials` maximises.
+#: The objectives ``fit_potentials`` maximises.
 METHODS = ("pseudo-likelihood", "likelihood")
 #: How the likelihood's expectations are computed: by enumeration where a component has at most
 #: ``max_states`` joint states (``"auto"``), always exactly, or always by sampling.
@@ -374,7 +374,7 @@ def fit_potentials(
     """A new model of ``g``'s structure with its potentials fitted to complete data.
 
     See the module docstring for the objectives. CPDs are counted as by
-    :func:`~chainsearch.learning.counting.fit_counts` (with ``pseudocount``); every potential
+    [`fit_counts`][chainsearch.fit_counts] (with ``pseudocount``); every potential
     is fitted, its zero entries kept as structural zeros.
 
     Parameters
@@ -390,7 +390,7 @@ def fit_potentials(
         Which potentials share one table: none (None); those whose tables in ``g`` are equal
         entry for entry, as the potentials of a family built from one named table are
         (``"tables"``); or a function of a potential (a
-        :class:`~chainsearch.model.factor.Factor`) returning a group key (None: its own).
+        [`Factor`][chainsearch.Factor]) returning a group key (None: its own).
     l2 : float
         Weight of the L2 penalty ``l2 / 2 * ||theta||^2`` on the objective per unit weight.
         With 0, a configuration the data never show has no finite estimate (an error).
@@ -398,7 +398,7 @@ def fit_potentials(
         For the counted CPDs.
     inference : {"auto", "exact", "sampling"}
         For ``"likelihood"``: how the model's expected counts are computed (see
-        :data:`INFERENCE`). Sampling needs components without parents.
+        `INFERENCE`). Sampling needs components without parents.
     max_states : int
         With ``"auto"``, components of at most this many joint states are enumerated.
     max_iter, tol

@@ -1,7 +1,7 @@
 """The search model's parameters, fitted by counting labelled image pairs (paper section 4).
 
 From images taken in pairs at adjacent viewpoints, with the room each shows, the objects truly in
-view and what the detector reported, :func:`fit_search_parameters` counts
+view and what the detector reported, [`fit_search_parameters`][chainsearch.fit_search_parameters] counts
 
 - ``room``: images of each room category (for ``P(V)``);
 - ``room_pair``: the two views' rooms of each pair, symmetrised (for ``P(Vi, Vj)``);
@@ -47,7 +47,8 @@ def _normalise(counts: np.ndarray, pseudocount: float, axis) -> np.ndarray:
 class SearchParameters:
     """Fitted parameters of the search model, with the counts they came from.
 
-    Made by :func:`fit_search_parameters` (or :meth:`from_counts`); saved and loaded as JSON
+    Made by [`fit_search_parameters`][chainsearch.fit_search_parameters] (or
+    [`from_counts`][chainsearch.learning.SearchParameters.from_counts]); saved and loaded as JSON
     with a format version and a checksum. Fits merge exactly, by adding counts (``a + b``).
 
     Parameters
@@ -249,7 +250,8 @@ class SearchParameters:
         }
 
     def digest(self) -> str:
-        """A SHA-256 hex digest of the parameters' content (the checksum :meth:`save` writes):
+        """A SHA-256 hex digest of the parameters' content (the checksum
+        [`save`][chainsearch.learning.SearchParameters.save] writes):
         equal parameters, equal digests, whatever object or file they came from."""
         return document_checksum(self._payload())
 
@@ -259,7 +261,7 @@ class SearchParameters:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "SearchParameters":
-        """Read a file written by :meth:`save`.
+        """Read a file written by [`save`][chainsearch.learning.SearchParameters.save].
 
         Raises
         ------
@@ -296,12 +298,12 @@ def fit_search_parameters(
     categories: Sequence[str] | None = None,
     pseudocount: float = 1.0,
 ) -> SearchParameters:
-    """Fit :class:`SearchParameters` by counting labelled image pairs.
+    """Fit [`SearchParameters`][chainsearch.SearchParameters] by counting labelled image pairs.
 
     Parameters
     ----------
     pairs : DataFrame or path
-        A labelled-pair table (see :mod:`chainsearch.learning.pairs`) or a CSV / Parquet file.
+        A labelled-pair table (see `chainsearch.learning.pairs`) or a CSV / Parquet file.
     rooms, categories : sequence of str, optional
         The vocabularies; by default the sorted names found in the data. Given, they also
         validate the data (an unknown name is an error) and may include names never seen.

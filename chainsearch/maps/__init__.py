@@ -1,4 +1,5 @@
-"""Occupancy grids, ROS map files, skeleton node maps and their viewpoints."""
+"""Occupancy grids with ROS map_server files, skeleton node maps, viewpoints, room segments and
+the kinds of link between viewpoints."""
 
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from chainsearch.maps.nodemap import build_node_map, node_id, safe_space

@@ -1,9 +1,9 @@
 """The multigraph the node map traces its skeleton into, merges and prunes: the part of
-:class:`networkx.MultiGraph` those steps use, on the same dictionaries.
+`networkx.MultiGraph` those steps use, on the same dictionaries.
 
 Tracing a floor's skeleton makes a few thousand edges and the pruning walks them again and again,
 asking each end's degree; networkx answers through its views, some 15 microseconds a question.
-:class:`Multigraph` keeps networkx's own layout (an adjacency dict of neighbour dicts of key dicts
+`Multigraph` keeps networkx's own layout (an adjacency dict of neighbour dicts of key dicts
 of data dicts, filled and emptied by the same operations in the same order), so every iteration
 visits nodes, neighbours and keys in networkx's order and the node map is the same node for node,
 edge for edge; it only answers without the views. ``tests/maps/test_multigraph.py`` runs random
@@ -22,7 +22,7 @@ class Multigraph:
 
     Nodes exist while they have an edge or until removed (there is no ``add_node``); each edge
     has an integer key (the first unused from the number of edges between its ends, as
-    networkx's ``new_edge_key``) and a data dict. A self-loop counts twice in :meth:`degree`.
+    networkx's ``new_edge_key``) and a data dict. A self-loop counts twice in `degree`.
 
     Examples
     --------

@@ -215,7 +215,7 @@ class OccupancyGrid:
     @classmethod
     def from_msg(cls, msg) -> "OccupancyGrid":
         """The grid of a ``nav_msgs/msg/OccupancyGrid`` shaped message (``rclpy``, ``rosbags`` or
-        any object with its fields); see :func:`chainsearch.maps.ros.grid_from_msg`.
+        any object with its fields); see `chainsearch.maps.ros.grid_from_msg`.
 
         Parameters
         ----------
@@ -244,7 +244,7 @@ class OccupancyGrid:
 
     def to_msg(self, *, time_s: float = 0.0, frame_id: str = "map", store=None):
         """This grid as a ``nav_msgs/msg/OccupancyGrid`` (a ``rosbags`` message, which ``rosbags``
-        writes into bags); see :func:`chainsearch.maps.ros.grid_to_msg`.
+        writes into bags); see `chainsearch.maps.ros.grid_to_msg`.
 
         Parameters
         ----------

@@ -412,7 +412,7 @@ def build_node_map(
     Returns
     -------
     networkx.Graph
-        Nodes keyed by :func:`node_id`, with ``xy`` (metres, map frame), ``kind`` (``"end"``,
+        Nodes keyed by [`node_id`][chainsearch.maps.node_id], with ``xy`` (metres, map frame), ``kind`` (``"end"``,
         ``"branch"`` or ``"waypoint"``), ``frontier`` (bool), ``cell`` (row, col) and ``region``
         (index of the free region, largest first). Edges carry ``length`` (metres along the
         skeleton) and ``polyline`` ((k, 2) metres). ``graph.graph`` holds the inputs.

@@ -60,7 +60,7 @@ def plot_node_map(grid: OccupancyGrid, node_map, ax=None, *, path=None, crop: bo
     grid : OccupancyGrid
         The map the node map was built from.
     node_map : networkx.Graph
-        From :func:`~chainsearch.build_node_map`.
+        From [`build_node_map`][chainsearch.build_node_map].
     ax : matplotlib Axes, optional
         Draw into these axes (default: a new figure).
     path : path-like, optional

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from chainsearch._utils import optional_module
 from chainsearch.exceptions import MapError
 
 __all__ = ["grid_from_msg", "grid_to_msg", "pose_from_msg", "pose_to_msg", "yaw_from_quaternion",
@@ -24,7 +25,7 @@ def typestore(distro: str = "ros2_humble"):
     Parameters
     ----------
     distro : str
-        A name of :class:`rosbags.typesys.Stores` (``"ros2_humble"``, ``"ros2_jazzy"``, ...).
+        A name of `rosbags.typesys.Stores` (``"ros2_humble"``, ``"ros2_jazzy"``, ...).
 
     Returns
     -------
@@ -42,7 +43,8 @@ def typestore(distro: str = "ros2_humble"):
     >>> "nav_msgs/msg/OccupancyGrid" in typestore().types
     True
     """
-    from rosbags.typesys import Stores, get_typestore
+    typesys = optional_module("rosbags.typesys", extra="ros", what="ROS 2 messages")
+    Stores, get_typestore = typesys.Stores, typesys.get_typestore
 
     try:
         return get_typestore(Stores(distro))
@@ -102,7 +104,7 @@ def stamp(time_s: float, store=None):
     time_s : float
         Seconds (at least 0).
     store : Typestore, optional
-        The type store (default :func:`typestore`).
+        The type store (default `typestore`).
 
     Returns
     -------
@@ -187,7 +189,7 @@ def pose_to_msg(pose, *, time_s: float | None = None, frame_id: str = "map", sto
     frame_id : str
         The header's frame.
     store : Typestore, optional
-        The type store (default :func:`typestore`).
+        The type store (default `typestore`).
 
     Returns
     -------
@@ -217,7 +219,7 @@ def _resolution(value) -> float:
 
 
 def grid_from_msg(msg):
-    """An :class:`~chainsearch.maps.OccupancyGrid` from a ``nav_msgs/msg/OccupancyGrid`` shaped ``msg``.
+    """An [`OccupancyGrid`][chainsearch.OccupancyGrid] from a ``nav_msgs/msg/OccupancyGrid`` shaped ``msg``.
 
     The cells are the message's row-major ``data`` (row 0 at the origin, as in ROS); the
     resolution, a float32 in the message, is read as the shortest decimal that gives it back.
@@ -276,7 +278,7 @@ def grid_to_msg(grid, *, time_s: float = 0.0, frame_id: str = "map", store=None)
     frame_id : str
         The header's frame.
     store : Typestore, optional
-        The type store (default :func:`typestore`).
+        The type store (default `typestore`).
 
     Returns
     -------

@@ -21,7 +21,7 @@ def viewpoint_id(node: str, k: int) -> str:
     Parameters
     ----------
     node : str
-        A node map's node id (:func:`~chainsearch.maps.node_id`).
+        A node map's node id ([`node_id`][chainsearch.maps.node_id]).
     k : int
         The heading's index, 0 facing along +x, counting anticlockwise.
 
@@ -63,12 +63,12 @@ def heading_index(yaw: float, *, n: int = HEADINGS) -> int:
 
 __all__ = ["Viewpoints", "viewpoints", "room_segments", "LINK_KINDS", "PASSAGE_WIDTH"]
 
-#: The kinds of link :meth:`Viewpoints.link_kinds` tells apart: two headings of one node; two
-#: viewpoints of connected nodes in one room of :func:`room_segments`; and two in different ones
+#: The kinds of link ``Viewpoints.link_kinds`` tells apart: two headings of one node; two
+#: viewpoints of connected nodes in one room of ``room_segments``; and two in different ones
 #: (the connection passes a door or a narrow passage).
 LINK_KINDS = ("heading", "open", "door")
 
-#: Metres: free space narrower than this separates rooms (:func:`room_segments`). Interior doors
+#: Metres: free space narrower than this separates rooms (``room_segments``). Interior doors
 #: are 0.7 to 1 m wide; the 0.05 m over 1 m is a grid cell of rounding at their frames.
 PASSAGE_WIDTH = 1.05
 
@@ -136,7 +136,7 @@ def room_segments(grid, *, passage_width: float = PASSAGE_WIDTH, min_area: float
 
 @dataclass(frozen=True)
 class Viewpoints:
-    """``n`` viewpoints per node of a node map, one every ``2 pi / n`` radians (:func:`viewpoints`
+    """``n`` viewpoints per node of a node map, one every ``2 pi / n`` radians ([`viewpoints`][chainsearch.viewpoints]
     makes them).
 
     Parameters
@@ -211,10 +211,10 @@ class Viewpoints:
         return list(zip(lo.tolist(), hi.tolist()))
 
     def link_kinds(self, grid, mode: str = "all", *, passage_width: float = PASSAGE_WIDTH) -> np.ndarray:
-        """The kind of each link of :meth:`links` (same ``mode``), one of :data:`LINK_KINDS`.
+        """The kind of each link of [`links`][chainsearch.maps.Viewpoints.links] (same ``mode``), one of `LINK_KINDS`.
 
         ``"heading"`` for two headings of one node; for viewpoints of connected nodes, ``"door"``
-        when the two nodes stand in different rooms of :func:`room_segments` (the connection
+        when the two nodes stand in different rooms of [`room_segments`][chainsearch.maps.room_segments] (the connection
         passes a door or a passage narrower than ``passage_width``), else ``"open"``.
 
         Parameters
@@ -262,7 +262,7 @@ class Viewpoints:
         return kinds.astype(str)
 
     def neighbours(self, mode: str = "all") -> list[np.ndarray]:
-        """Adjacency lists over viewpoints, from :meth:`links`."""
+        """Adjacency lists over viewpoints, from [`links`][chainsearch.maps.Viewpoints.links]."""
         adj: list[list[int]] = [[] for _ in self.ids]
         for i, j in self.links(mode):
             adj[i].append(j)
@@ -271,7 +271,7 @@ class Viewpoints:
 
     def _node_table(self) -> tuple[np.ndarray, np.ndarray, int]:
         """The shortest node-to-node distances, each viewpoint's node, and ``k`` when the viewpoints
-        are node-major with ``k`` headings each (as :func:`viewpoints` makes them), else 0."""
+        are node-major with ``k`` headings each (as [`viewpoints`][chainsearch.viewpoints] makes them), else 0."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import shortest_path
 
@@ -294,7 +294,7 @@ class Viewpoints:
         """(N, N) metres along the node map between the viewpoints' nodes (inf if unreachable)."""
         node_dist, which, k = self._node_table()
         if k:
-            # node-major with k headings each (as :func:`viewpoints` makes them): blocks of k
+            # node-major with k headings each (as ``viewpoints`` makes them): blocks of k
             return np.repeat(np.repeat(node_dist, k, axis=0), k, axis=1)
         return node_dist[np.ix_(which, which)]
 
@@ -337,7 +337,7 @@ def viewpoints(node_map: nx.Graph, *, n: int = HEADINGS) -> Viewpoints:
     Parameters
     ----------
     node_map : networkx.Graph
-        From :func:`~chainsearch.build_node_map`: nodes with an ``xy`` attribute.
+        From [`build_node_map`][chainsearch.build_node_map]: nodes with an ``xy`` attribute.
     n : int
         Headings per node (the paper's 8: one every 45 degrees).
 

@@ -1,6 +1,7 @@
-"""The chain-graph DSL: variables, CPDs, potentials and the declarative document form.
+"""The chain-graph DSL: discrete variables, directed CPDs and undirected potentials, validated as
+they are added, and the declarative document form with templated families.
 
-pgmpy models and BIF files come in and go out through :mod:`chainsearch.interop`.
+pgmpy models and BIF files come in and go out through `chainsearch.interop`.
 """
 
 from chainsearch.model.chain_graph import CPD_TOLERANCE, ChainGraph

@@ -11,7 +11,7 @@ where each ``p(x_tau | x_pa(tau))`` is the product of the component's potentials
 whose child lies in tau, normalised for every configuration of the component's parents.
 
 Every ``add_*`` call is checked before anything changes: a rejected call raises
-:class:`~chainsearch.exceptions.ModelError` and leaves the model exactly as it was.
+[`ModelError`][chainsearch.ModelError] and leaves the model exactly as it was.
 """
 
 from __future__ import annotations
@@ -217,7 +217,7 @@ class ChainGraph:
         """Fill an empty model in one pass: the same checks as the ``add_*`` calls, amortised.
 
         For builders of large models (the document builder). Tables are validated once per
-        object. Raises :class:`ModelError` without naming the entry; callers that need the
+        object. Raises [`ModelError`][chainsearch.ModelError] without naming the entry; callers that need the
         entry redo the build one call at a time. The model is left empty on error.
         """
         if self._states:
@@ -282,8 +282,9 @@ class ChainGraph:
         self._rebuild([f for f in self._factors if doomed.isdisjoint(f.variables)])
 
     def remove_factors(self, factors: Iterable[Factor]) -> None:
-        """Remove these CPDs and potentials (the objects :meth:`factors`, :meth:`cpd` and
-        :attr:`potentials` give), in place; the variables stay.
+        """Remove these CPDs and potentials (the objects [`factors`][chainsearch.model.ChainGraph.factors],
+        [`cpd`][chainsearch.model.ChainGraph.cpd] and
+        [`potentials`][chainsearch.model.ChainGraph.potentials] give), in place; the variables stay.
 
         Parameters
         ----------
@@ -415,7 +416,7 @@ class ChainGraph:
             )
 
     def validate(self) -> None:
-        """Check the whole model; raise :class:`ModelError` naming the offending variables.
+        """Check the whole model; raise [`ModelError`][chainsearch.ModelError] naming the offending variables.
 
         Checks that tables have the right shapes and entries, that CPD rows sum to 1, and that
         no cycle contains a directed edge. Every ``add_*`` call already enforces these, so a
@@ -461,7 +462,8 @@ class ChainGraph:
 
     @property
     def positions(self) -> Mapping[str, int]:
-        """Every variable's position in :attr:`variables`, ``{name: index}`` (a read-only view)."""
+        """Every variable's position in [`variables`][chainsearch.model.ChainGraph.variables], ``{name: index}`` (a
+        read-only view)."""
         return MappingProxyType(self._position)
 
     @property
@@ -658,7 +660,7 @@ class ChainGraph:
 
 def _potential_counts(potentials: Sequence[Factor]) -> Counter:
     """Each potential as (sorted variables, its table's shape and bytes laid out in that order),
-    counted: what :meth:`ChainGraph.equivalent` compares."""
+    counted: what [`ChainGraph.equivalent`][chainsearch.model.ChainGraph.equivalent] compares."""
     out: Counter = Counter()
     for f in potentials:
         order = sorted(range(len(f.variables)), key=f.variables.__getitem__)

@@ -20,11 +20,11 @@ A document is a mapping (from Python, JSON or YAML) with these keys, all optiona
 
 An entry with ``for`` is a *family*: it stands for one entry per element of the Cartesian product
 of the index sets it names (in the order given), with every ``{placeholder}`` in its names and in
-its ``"@table"`` reference filled in by :meth:`str.format`. ``for`` values are the names of index
+its ``"@table"`` reference filled in by `str.format`. ``for`` values are the names of index
 sets or inline lists. ``states`` may also be ``"@name"``, naming an index set.
 
-:func:`to_document` writes the expanded form (one entry per variable and factor), which
-:func:`build_model` reads back into an equal model: the round trip is lossless.
+[`to_document`][chainsearch.to_document] writes the expanded form (one entry per variable and factor), which
+[`build_model`][chainsearch.build_model] reads back into an equal model: the round trip is lossless.
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ def build_model(
     index: Mapping[str, Any] | None = None,
     tables: Mapping[str, Any] | None = None,
 ) -> ChainGraph:
-    """Build a :class:`ChainGraph` from its declarative document.
+    """Build a [`ChainGraph`][chainsearch.ChainGraph] from its declarative document.
 
     Parameters
     ----------
@@ -225,7 +225,7 @@ def _fill_names(texts, bindings, where: str) -> list[tuple[str, ...]]:
     """``texts`` filled in for every binding: one tuple of names per binding.
 
     The common case runs as plain ``str.format_map`` calls; on any failure the names are filled
-    again one by one through :func:`_fill`, whose error names the entry and the template.
+    again one by one through `_fill`, whose error names the entry and the template.
     """
     if not all(isinstance(t, str) for t in texts) or any(not b for b in bindings):
         return [tuple(_fill(t, b, where) for t in texts) for b in bindings]
@@ -297,7 +297,7 @@ def _plain_state(s: Any, var: str) -> Any:
 
 
 def to_document(g: ChainGraph) -> dict[str, Any]:
-    """The expanded declarative document of ``g``; :func:`build_model` reads it back exactly.
+    """The expanded declarative document of ``g``; [`build_model`][chainsearch.build_model] reads it back exactly.
 
     Parameters
     ----------
@@ -388,7 +388,7 @@ def load_model(
     index: Mapping[str, Any] | None = None,
     tables: Mapping[str, Any] | None = None,
 ) -> ChainGraph:
-    """Read a document (JSON or YAML, by suffix) and build the model; see :func:`build_model`.
+    """Read a document (JSON or YAML, by suffix) and build the model; see [`build_model`][chainsearch.build_model].
 
     Parameters
     ----------

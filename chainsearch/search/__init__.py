@@ -1,5 +1,5 @@
-"""Active object search: the online searcher and its methods, the environment model, viewpoint
-values, and the simulated trial."""
+"""Active object search: the online searcher and its methods, search bags, the environment model,
+viewpoint values, and the simulated trial."""
 
 from chainsearch.search.bags import Replay, record, replay
 from chainsearch.search.baselines import CoverageSearcher, OracleSearcher, RandomSearcher

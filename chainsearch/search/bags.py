@@ -1,5 +1,5 @@
-"""A search in ROS 2 bags: :func:`record` writes a simulated search as a bag a real robot would
-have written, :func:`replay` feeds a bag's frames to a searcher and keeps its decisions.
+"""A search in ROS 2 bags: [`record`][chainsearch.search.record] writes a simulated search as a bag a real robot would
+have written, [`replay`][chainsearch.search.replay] feeds a bag's frames to a searcher and keeps its decisions.
 
 A recorded bag replays to the same decisions: the recording's searcher sees each frame as the bag
 holds it (the map, the pose and the time through their messages), draws from a stream of its own
@@ -45,8 +45,8 @@ def record(house, path, *, target: str, method: str = "chain-graph", seed: int =
 
     Each frame writes ``/map`` (when it changed), ``/pose`` and ``/detections``, and the
     searcher's answer ``/search/status``, ``/goal_pose`` and ``/plan``
-    (:data:`chainsearch.interop.TOPICS`). The bag keeps the settings (``custom_data``), so
-    :func:`replay` needs only the path.
+    (`chainsearch.interop.TOPICS`). The bag keeps the settings (``custom_data``), so
+    [`replay`][chainsearch.search.replay] needs only the path.
 
     Parameters
     ----------
@@ -57,7 +57,7 @@ def record(house, path, *, target: str, method: str = "chain-graph", seed: int =
     target : str
         The category to find.
     method : str
-        One of :func:`~chainsearch.search.methods`.
+        One of [`methods`][chainsearch.search.methods].
     seed : int
         The world's and the searcher's streams are drawn from it.
     time_limit : float
@@ -132,7 +132,7 @@ def record(house, path, *, target: str, method: str = "chain-graph", seed: int =
 
 @dataclass(frozen=True)
 class Replay:
-    """What :func:`replay` did: each frame's decision, and the searcher at the end.
+    """What [`replay`][chainsearch.search.replay] did: each frame's decision, and the searcher at the end.
 
     Parameters
     ----------
@@ -151,7 +151,7 @@ class Replay:
 
     Examples
     --------
-    See :func:`replay`, which makes one; ``r.table()`` gives one row per frame.
+    See [`replay`][chainsearch.search.replay], which makes one; ``r.table()`` gives one row per frame.
     """
 
     decisions: list
@@ -167,18 +167,18 @@ class Replay:
         Returns
         -------
         pandas.DataFrame
-            See :func:`decision_table`.
+            See `decision_table`.
         """
         return decision_table(self)
 
 
 def decision_table(result: Replay) -> pd.DataFrame:
-    """The decisions of a :class:`Replay` as a table, one row per frame.
+    """The decisions of a [`Replay`][chainsearch.search.Replay] as a table, one row per frame.
 
     Parameters
     ----------
     result : Replay
-        What :func:`replay` returned.
+        What [`replay`][chainsearch.search.replay] returned.
 
     Returns
     -------
@@ -203,14 +203,15 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
            ) -> Replay:
     """Feed the frames of the ROS 2 bag at ``path`` to a searcher, and keep its decisions.
 
-    By default the searcher is the one the bag was recorded with (:func:`record` keeps its
+    By default the searcher is the one the bag was recorded with ([`record`][chainsearch.search.record] keeps its
     settings); a bag from elsewhere needs ``target``. The frames after the search ended are not
     fed.
 
     Parameters
     ----------
     path : str or PathLike
-        The bag (``/map``, ``/pose`` and ``/detections``; see :func:`chainsearch.interop.read_search_bag`).
+        The bag (``/map``, ``/pose`` and ``/detections``; see
+        [`chainsearch.interop.read_search_bag`][chainsearch.interop.read_search_bag]).
     target : str, optional
         The category to find (default: the recorded one).
     method : str, optional
@@ -226,9 +227,9 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
     output : str or PathLike, optional
         Write the frames and the new decisions as a bag here.
     table : str or PathLike, optional
-        Write :func:`decision_table` here (``.csv``).
+        Write `decision_table` here (``.csv``).
     plot : str or PathLike, optional
-        Draw the search's end (:func:`~chainsearch.search.plot.plot_searcher`) here.
+        Draw the search's end ([`plot_searcher`][chainsearch.search.plot_searcher]) here.
 
     Returns
     -------

@@ -52,8 +52,8 @@ class CoverageSearcher(Searcher):
     Eight looks a node, a turn of 45 degrees after each; then to the nearest frontier node not
     visited yet (or any node not visited); once every node of the robot's part of the node map
     has been visited, out to another part if there is one (back along its track,
-    :func:`~chainsearch.search.moves.retrace`, or across free cells,
-    :func:`~chainsearch.search.moves.cross`), else it starts over.
+    `retrace`, or across free cells,
+    `cross`), else it starts over.
 
     Examples
     --------
@@ -66,8 +66,7 @@ class CoverageSearcher(Searcher):
     ('turn', 0.7854)
     """
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def _start(self) -> None:
         self._visited: set = set()
         self._looks_here = 0
 
@@ -169,8 +168,7 @@ class OracleSearcher(Searcher):
     #: metres: the clearance the simulator keeps a moving robot at (``search.simulation``)
     SQUEEZE = MOVE_CLEARANCE
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def _start(self) -> None:
         self._eye = Camera(fov=self.camera.fov, range_m=self.camera.range_m, height=self.camera.height,
                            vertical=self.camera.vertical, false_negative=0.0, false_positive=0.0)
         self._ready = False

@@ -4,7 +4,7 @@ Counting labelled pairs gives ``P(Vi, Vj)`` for two adjacent viewpoints, but the
 viewpoint to several others, around loops, so the counted ratio ``P(Vi, Vj) / (P(Vi) P(Vj))``
 multiplies along every path of links: at full strength the room variables of a whole map fall
 into one room together, and what the robot saw in one room decides the rooms of all the others.
-Counting cannot see this; held-out prediction can. :func:`link_strength_scores` lets a robot
+Counting cannot see this; held-out prediction can. `link_strength_scores` lets a robot
 "look" from the viewpoints around a random place of a fully mapped house (the noisy camera at the
 true poses), infers the model at each strength (the potential raised to that power, with the
 search's own sampler settings), and scores what it predicts at the viewpoints it did not look
@@ -17,7 +17,7 @@ from against the truth:
 
 Both are computed for the viewpoints ``near`` the looks (within ``ring`` metres along the node
 map, where the search chooses its next moves) and for ``all`` unobserved viewpoints.
-:func:`fit_link_strength` picks the strength with the best object score, averaged over the two.
+`fit_link_strength` picks the strength with the best object score, averaged over the two.
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def link_strength_scores(
     progress : bool
         A tqdm bar over houses.
     potentials : LinkPotentials, optional
-        Learned links (:func:`~chainsearch.learning.fit_link_potentials`) to score as well, on
+        Learned links ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials]) to score as well, on
         the same looks, as the model with ``pairwise="learned"`` (their strength 1).
 
     Returns
@@ -155,7 +155,7 @@ def link_strength_scores(
 def _held_out_scores(res, ids, rest, near, room_of, present, object_given_room) -> list[dict]:
     """The held-out scores of one sampled model at the viewpoints not looked from.
 
-    ``res`` is the :class:`~chainsearch.inference.SampleResult` of the environment model;
+    ``res`` is the [`SampleResult`][chainsearch.SampleResult] of the environment model;
     ``rest`` the indices (into ``ids``) of the viewpoints not looked from, ``near`` which of
     them are within the ring; ``room_of`` each viewpoint's true room (-1 for none) and
     ``present`` the categories truly in its view (V, C). Returns a row per region (``"near"``,
@@ -204,13 +204,13 @@ def _house_truth(house, rooms: Sequence[str], cats: Sequence[str], rng):
 
 def labelled_viewpoints(house, rooms: Sequence[str], *, links: str = "aligned") -> LabelledViewpoints:
     """The viewpoint graph of a house's true map with the room each viewpoint truly shows, for
-    :func:`~chainsearch.learning.fit_link_potentials`.
+    [`fit_link_potentials`][chainsearch.learning.fit_link_potentials].
 
     The node map and viewpoints are the search's (0.2 m robot, 1.5 m waypoints, eight headings),
     on the house's true occupancy grid; each viewpoint's room is the room category that fills
     most of its rendered view (None where that is none of ``rooms``); the links are
-    :meth:`~chainsearch.maps.Viewpoints.links` with their
-    :meth:`~chainsearch.maps.Viewpoints.link_kinds`.
+    [`links`][chainsearch.maps.Viewpoints.links] with their
+    [`link_kinds`][chainsearch.maps.Viewpoints.link_kinds].
 
     Parameters
     ----------
@@ -239,7 +239,7 @@ def labelled_viewpoints(house, rooms: Sequence[str], *, links: str = "aligned") 
 
 def fit_link_strength(scores: pd.DataFrame) -> float:
     """The strength with the best mean ``object_score``, the ``near`` and ``all`` regions weighted
-    equally, from a table of :func:`link_strength_scores`.
+    equally, from a table of `link_strength_scores`.
 
     >>> table = pd.DataFrame({"strength": [0.1, 0.1, 1.0, 1.0], "region": ["near", "all"] * 2,
     ...                       "object_score": [-6.5, -6.7, -7.6, -8.4]})

@@ -1,5 +1,6 @@
-"""What a searcher answers after a frame (:class:`Decision`, its route as :class:`Leg` s) and what a
-picture of a search needs (:class:`SearcherState`)."""
+"""What a searcher answers after a frame ([`Decision`][chainsearch.search.Decision], its route as
+[`Leg`][chainsearch.search.Leg] s) and what a
+picture of a search needs ([`SearcherState`][chainsearch.search.SearcherState])."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from chainsearch.maps.grid import OccupancyGrid
 __all__ = ["Decision", "Leg", "SearcherState", "STATUSES"]
 
 
-#: What :attr:`Decision.status` can be.
+#: What `Decision.status` can be.
 STATUSES = ("searching", "found", "exhausted", "timed out")
 
 
@@ -20,9 +21,9 @@ STATUSES = ("searching", "found", "exhausted", "timed out")
 class Leg:
     """One move: drive through ``waypoints`` (metres, map frame) and end facing ``yaw``.
 
-    No waypoints is a turn in place. A robot that follows the legs of a :class:`Decision` in
+    No waypoints is a turn in place. A robot that follows the legs of a [`Decision`][chainsearch.search.Decision] in
     order drives what the searcher planned (the simulator does, with
-    :meth:`chainsearch.world.Robot.move`).
+    [`chainsearch.world.Robot.move`][chainsearch.world.Robot.move]).
 
     Parameters
     ----------
@@ -52,7 +53,7 @@ class Leg:
         Returns
         -------
         (x, y, yaw)
-            The last waypoint (or ``pose``'s place, for a turn) facing :attr:`yaw`.
+            The last waypoint (or ``pose``'s place, for a turn) facing `yaw`.
         """
         x, y = self.waypoints[-1] if self.waypoints else pose[:2]
         return float(x), float(y), float(self.yaw)
@@ -65,13 +66,13 @@ def _leg(waypoints, yaw) -> Leg:
 
 @dataclass(frozen=True)
 class Decision:
-    """What a searcher decided after a frame (:meth:`Searcher.update` returns one).
+    """What a searcher decided after a frame ([`Searcher.update`][chainsearch.search.Searcher.update] returns one).
 
     Parameters
     ----------
     status : {'searching', 'found', 'exhausted', 'timed out'}
         ``"found"``: a sighting of a target was confirmed; ``"exhausted"``: nothing is left to
-        look at (or the robot's map leaves it nowhere to go, see :attr:`reason`); ``"timed
+        look at (or the robot's map leaves it nowhere to go, see `reason`); ``"timed
         out"``: the searcher's time limit has passed.
     goal : (x, y, yaw) or None
         Where to drive next (None once the search has ended). With the goal at the robot's pose,
@@ -121,7 +122,7 @@ class Decision:
 
 @dataclass(frozen=True)
 class SearcherState:
-    """What a plot of a search needs (:meth:`Searcher.state`).
+    """What a plot of a search needs ([`Searcher.state`][chainsearch.search.Searcher.state]).
 
     Parameters
     ----------

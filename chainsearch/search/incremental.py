@@ -2,16 +2,18 @@
 
 Between two decisions of a search most of the model stays: the node map's ids are positions, so
 a viewpoint that did not move keeps its name, its room variable, its links and its look. An
-:class:`IncrementalModel` takes each decision's viewpoints, links and looks, works out what
+[`IncrementalModel`][chainsearch.search.IncrementalModel] takes each decision's viewpoints, links and looks, works
+out what
 changed (viewpoints and links added or removed, looks new, changed or gone) and applies only
 that:
 
-- its :class:`~chainsearch.model.chain_graph.ChainGraph` (the DSL form, option ``graph``) loses
+- its [`ChainGraph`][chainsearch.ChainGraph] (the DSL form, option ``graph``) loses
   the variables and factors of what went and gains those of what came, in place
-  (:meth:`ChainGraph.remove_variables`, :meth:`ChainGraph.remove_factors`, the ``add_*`` calls);
+  ([`ChainGraph.remove_variables`][chainsearch.model.ChainGraph.remove_variables],
+  [`ChainGraph.remove_factors`][chainsearch.model.ChainGraph.remove_factors], the ``add_*`` calls);
 - the tables it made before (each look's likelihood row, the link tables of each kind) are kept
   and only the changed ones computed, and the compiled form is laid out from them
-  (:meth:`IncrementalModel.compiled`).
+  ([`IncrementalModel.compiled`][chainsearch.search.IncrementalModel.compiled]).
 
 The result is the model built from scratch: ``model.graph.equivalent(environment_model(...))``
 and ``model.compiled()`` equals ``compiled_environment(...)`` array for array, in the order of
@@ -40,7 +42,7 @@ __all__ = ["IncrementalModel", "ModelChange"]
 
 @dataclass(frozen=True)
 class ModelChange:
-    """What one :meth:`IncrementalModel.update` changed.
+    """What one [`IncrementalModel.update`][chainsearch.search.IncrementalModel.update] changed.
 
     Parameters
     ----------
@@ -78,9 +80,9 @@ class IncrementalModel:
     target : str
         The target category.
     pairwise, strength, potentials
-        The link potentials, as for :func:`~chainsearch.search.environment_model`.
+        The link potentials, as for [`environment_model`][chainsearch.search.environment_model].
     graph : bool
-        Keep the :class:`~chainsearch.model.chain_graph.ChainGraph` too (default). The searcher
+        Keep the [`ChainGraph`][chainsearch.ChainGraph] too (default). The searcher
         samples the compiled form only, and turns it off.
 
     Raises
@@ -136,7 +138,8 @@ class IncrementalModel:
 
     @property
     def links(self) -> np.ndarray:
-        """``(P, 2)``: the links of the last update, as indices into :attr:`viewpoint_ids`."""
+        """``(P, 2)``: the links of the last update, as indices into
+        [`viewpoint_ids`][chainsearch.search.IncrementalModel.viewpoint_ids]."""
         return self._pairs.copy()
 
     @property
@@ -153,7 +156,8 @@ class IncrementalModel:
 
     @property
     def graph(self) -> ChainGraph:
-        """The chain graph (built with option ``graph``), as :func:`environment_model` with
+        """The chain graph (built with option ``graph``), as
+        [`environment_model`][chainsearch.search.environment_model] with
         ``detections=`` builds it, up to the order of its parts."""
         if self._graph is None:
             raise ModelError("graph: this IncrementalModel was made with graph=False")
@@ -270,7 +274,7 @@ class IncrementalModel:
 
     def compiled(self) -> CompiledModel:
         """The compiled model of the last update, laid out from the tables kept: array for array
-        :func:`~chainsearch.search.compiled_environment` of the same viewpoints, links and looks.
+        [`compiled_environment`][chainsearch.search.compiled_environment] of the same viewpoints, links and looks.
 
         Examples
         --------

@@ -1,6 +1,6 @@
 """The paper's environment model (section 4, Fig. 3), written in the declarative DSL.
 
-For the viewpoints of the current node map and fitted :class:`SearchParameters`:
+For the viewpoints of the current node map and fitted [`SearchParameters`][chainsearch.SearchParameters]:
 
 - a room variable ``V[v]`` per viewpoint, with the unary potential ``P(V)``;
 - a symmetric potential between linked viewpoints (the viewpoints of one node, and those of
@@ -12,7 +12,7 @@ Observed viewpoints carry ``E``/``O`` for every category (their detections are e
 seen = 1, not seen = 0); unobserved viewpoints carry only the target's ``E`` (the quantity to
 infer). The other categories' ``E``/``O`` at unobserved viewpoints would be barren leaves whose
 sum is one, so leaving them out changes no posterior; the mutual-information term of the value
-is computed from the same tables in :mod:`chainsearch.search.value`.
+is computed from the same tables in `chainsearch.search.value`.
 
 **Detections as likelihoods.** Given the detections themselves (``detections=``), each look
 enters instead as one potential on its room variable, the likelihood of what it saw:
@@ -20,7 +20,7 @@ enters instead as one potential on its room variable, the likelihood of what it 
     look_v(r) = prod_c sum_e P(E_c = e | V = r) P(O_c = o_c | E_c = e)
 
 This is the same model with each look's ``E``/``O`` leaves summed out in advance (what the
-compiler does to them anyway, :mod:`chainsearch.inference.compile`): the posterior of every room
+compiler does to them anyway, `chainsearch.inference.compile`): the posterior of every room
 variable and of the target's ``E`` at the unobserved viewpoints is the same, with ``2 C`` fewer
 variables per look (80 with the shipped parameters). The search uses this form; a model of 150
 looks drops from some 12,500 variables to some 600.
@@ -171,18 +171,19 @@ def environment_model(
         The target category (must be one of ``params.categories``).
     observed : sequence of str
         Viewpoints with detections: they get ``E`` and ``O`` for every category, and the
-        detections are evidence on ``O`` (:func:`detection_evidence`).
+        detections are evidence on ``O`` ([`detection_evidence`][chainsearch.search.detection_evidence]).
     detections : mapping of str to a set of str, optional
         Instead of ``observed``: the categories seen from each viewpoint looked from. Each look
         becomes a likelihood potential on its room variable (see the module docstring), and the
         model needs no evidence.
     pairwise, strength
-        The link potential (see :func:`pairwise_table`), or ``"learned"``: the learned tables of
+        The link potential (see [`pairwise_table`][chainsearch.search.pairwise_table]), or ``"learned"``: the
+        learned tables of
         ``potentials``, one per kind of link, with its unary table in place of ``P(V)``.
     potentials : LinkPotentials, optional
-        For ``pairwise="learned"`` (:func:`~chainsearch.learning.fit_link_potentials`).
+        For ``pairwise="learned"`` ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials]).
     link_kinds : sequence of str, optional
-        For ``pairwise="learned"``: each link's kind (:meth:`~chainsearch.maps.Viewpoints.link_kinds`).
+        For ``pairwise="learned"``: each link's kind ([`link_kinds`][chainsearch.maps.Viewpoints.link_kinds]).
 
     Returns
     -------
@@ -258,13 +259,13 @@ def compiled_environment(
     """``compile_model(environment_model(..., detections=detections))``, made from arrays.
 
     The same compiled model, array for array (so the same seed gives the same draws), without
-    the chain graph: :func:`~chainsearch.inference.compile_pairwise` lays it out in
+    the chain graph: [`compile_pairwise`][chainsearch.inference.compile_pairwise] lays it out in
     vectorised steps. The searcher compiles its model this way at every decision.
 
     Parameters
     ----------
     viewpoint_ids, links, params, target, detections, pairwise, strength, potentials, link_kinds
-        As for :func:`environment_model` (the looks given as ``detections``).
+        As for [`environment_model`][chainsearch.search.environment_model] (the looks given as ``detections``).
 
     Returns
     -------
@@ -274,7 +275,7 @@ def compiled_environment(
     Raises
     ------
     ModelError
-        As :func:`environment_model`.
+        As [`environment_model`][chainsearch.search.environment_model].
 
     Examples
     --------
@@ -324,8 +325,8 @@ def environment_inputs(
     potentials=None,
     link_kinds: Sequence[str] | None = None,
 ) -> tuple[dict, dict]:
-    """The index sets and tables that fill :data:`ENVIRONMENT_TEMPLATE` (arguments as for
-    :func:`environment_model`)."""
+    """The index sets and tables that fill `ENVIRONMENT_TEMPLATE` (arguments as for
+    [`environment_model`][chainsearch.search.environment_model])."""
     if target not in params.categories:
         raise ModelError(f"target: {target!r} is not one of the {len(params.categories)} categories of the parameters")
     ids = list(viewpoint_ids)
@@ -410,7 +411,7 @@ def detection_evidence(observations: Mapping[str, frozenset], categories: Sequen
     -------
     dict
         ``{"O[<category>,<viewpoint>]": 1 if reported else 0}``, evidence for
-        :func:`environment_model` with ``observed=``.
+        [`environment_model`][chainsearch.search.environment_model] with ``observed=``.
 
     Examples
     --------

@@ -1,6 +1,7 @@
 """The paper's method and its two ablations as searchers: map, model, sample, value, plan.
 
-After each look, :class:`ChainGraphSearcher` builds the node map of the robot's map and its
+After each look, [`ChainGraphSearcher`][chainsearch.search.ChainGraphSearcher] builds the node map of the robot's
+map and its
 viewpoints, the chain graph over them with every look as evidence, samples its rooms, values each
 viewpoint (the target's probability plus the mean mutual information, weighed by the share of its
 view no look has seen) and plans a path of looks with the ant colony; it drives to the first.
@@ -30,7 +31,7 @@ __all__ = ["ChainGraphSearcher", "ProbabilityOnlySearcher", "GreedySearcher", "k
            "DEFAULT_UNKNOWN", "DEFAULT_RECOUNT", "RECOUNT_BELOW"]
 
 
-#: Hysteresis between plans (option ``commit``, see :func:`keep_to_plan`): off, as measured.
+#: Hysteresis between plans (option ``commit``, see `keep_to_plan`): off, as measured.
 DEFAULT_COMMIT = SearchOptions.commit
 
 
@@ -50,21 +51,21 @@ DEFAULT_PERSIST = SearchOptions.persist
 
 #: Whether a robot with nothing worth a move and no pocket to leave crosses to another part of
 #: the node map along free cells, or else drives to its part's place farthest from every look,
-#: before it turns in place (option ``wander``; :func:`~chainsearch.search.moves.cross`, :func:`~chainsearch.search.moves.wander`); what it
+#: before it turns in place (option ``wander``; `cross`, `wander`); what it
 #: changed is in docs/design-decisions.md.
 DEFAULT_WANDER = SearchOptions.wander
 
 
 #: What the novelty's rays make of cells the robot's map does not know (option ``unknown``, see
-#: :func:`~chainsearch.search.value.view_novelty`): an obstacle. Counted as unseen floor, the
+#: `view_novelty`): an obstacle. Counted as unseen floor, the
 #: unknown inside furniture and past gaps in the lidar's walls kept looks toward them valuable
 #: however often they were taken (docs/design-decisions.md).
 DEFAULT_UNKNOWN = SearchOptions.unknown
 
 
-#: Whether, once no look would add :data:`RECOUNT_BELOW` of its view under the ``unknown`` rule,
+#: Whether, once no look would add `RECOUNT_BELOW` of its view under the ``unknown`` rule,
 #: the novelty counts unknown cells as unseen floor (option ``recount``; ``recount_below`` of
-#: :func:`~chainsearch.search.value.view_novelty`): the camera, above the lidar, may see floor
+#: `view_novelty`): the camera, above the lidar, may see floor
 #: the lidar never mapped (behind a bed). It changes only searches that have seen all they can.
 DEFAULT_RECOUNT = SearchOptions.recount
 
@@ -98,7 +99,7 @@ def keep_to_plan(rest, new, values, times, *, commit: float, objective: str = "e
 
 def load_link_potentials(path: str, params):
     """The learned link potentials of option ``link_potentials`` (empty: the shipped ones), over
-    ``params``' rooms; an unreadable file or another set of rooms is an :class:`OptionError`."""
+    ``params``' rooms; an unreadable file or another set of rooms is an [`OptionError`][chainsearch.OptionError]."""
     from chainsearch._datasets import dataset_path
     from chainsearch.learning.link_potentials import LinkPotentials
 
@@ -138,7 +139,8 @@ class ChainGraphSearcher(Searcher):
     """The paper's method (``"chain-graph"``): value each viewpoint with the chain graph's
     posterior and plan the looks with the ant colony.
 
-    Made by ``Searcher(method="chain-graph", ...)``; the parameters are :class:`Searcher`'s. With
+    Made by ``Searcher(method="chain-graph", ...)``; the parameters are [`Searcher`][chainsearch.search.Searcher]'s.
+    With
     nothing worth a move it backs out of a pocket along its track, crosses to another part of
     the node map, looks from its part's place farthest from every look (option ``wander``), or
     turns to the next heading; after a full turn in place with nothing worth a move the search
@@ -159,8 +161,7 @@ class ChainGraphSearcher(Searcher):
     use_mi = True
     use_aco = True
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def _start(self) -> None:
         self._potentials = None
         if self.options.pairwise == "learned":
             self._potentials = load_link_potentials(self.options.link_potentials, self.params)
@@ -171,7 +172,7 @@ class ChainGraphSearcher(Searcher):
         self._turns = 0  # turns in place in a row with nothing worth a move
         self._models: dict[bool, IncrementalModel] = {}  # option ``incremental``: by ``local``
         #: with option ``incremental``, the environment model of the last decision (its square's
-        #: or the whole map's), an :class:`~chainsearch.search.incremental.IncrementalModel`
+        #: or the whole map's), an ``IncrementalModel``
         self.model: IncrementalModel | None = None
 
     def _observed(self, vp) -> dict[str, frozenset]:

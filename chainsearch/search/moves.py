@@ -1,6 +1,6 @@
 """The moves a searcher plans on its node map: a route to a node, and the ways on when nothing is
 worth a move (back out of a pocket, across to another part of the map, to the place farthest from
-every look). Each returns the :class:`~chainsearch.search.decision.Leg` s to drive, or None."""
+every look). Each returns the [`Leg`][chainsearch.search.Leg] s to drive, or None."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     """The part of node map ``nm`` the robot at ``xy`` is in (in place), and the node nearest it.
 
     The places of the nodes cut off are kept as ``nm.graph["elsewhere"]`` ((k, 2) metres), the
-    way out of a pocket (:func:`retrace`). The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
+    way out of a pocket (`retrace`). The nodes keep their order in ``nm``. (``nm.subgraph(component).copy()`` would not: when the
     component is under half the graph, networkx copies it in the order of the component's set,
     which for string nodes changes with Python's hash seed, and so would a search's course.)
 
@@ -35,7 +35,7 @@ def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:
     cut = np.array([n not in keep for n in nodes], dtype=bool)
     gone = [n for n, c in zip(nodes, cut) if c]
     nm.graph["elsewhere"] = pts[cut]
-    # how many nodes the part of each of those places has (see :func:`retrace`)
+    # how many nodes the part of each of those places has (see `retrace`)
     size = {}
     for part in nx.connected_components(nm.subgraph(gone)):
         size.update(dict.fromkeys(part, len(part)))
@@ -85,7 +85,7 @@ def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
 def retrace(track, nm: nx.Graph) -> Leg | None:
     """Back along the robot's own ``track`` ((x, y) places, the last one where it stands) to the
     nearest place of it whose nearest node is another part's of the node map, not the robot's part
-    ``nm`` (their places are ``nm.graph["elsewhere"]``, see :func:`robot_component`); None if
+    ``nm`` (their places are ``nm.graph["elsewhere"]``, see `robot_component`); None if
     there is none.
 
     The way out of a pocket: the robot can end up in a small part of the node map (a gap it
@@ -130,7 +130,7 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
 
 def cross(nm: nx.Graph, here, grid, reach: float = 3.0) -> tuple[Leg, Leg] | None:
     """From the robot's part ``nm`` to the nearest place of another part (see
-    :func:`robot_component`) that a node of it sees within ``reach`` metres along a straight
+    `robot_component`) that a node of it sees within ``reach`` metres along a straight
     line of free cells of ``grid``: to that node, then straight on; None if there is none.
 
     A doorway the lidar saw through only from one side can leave the space beyond it a part of

@@ -1,5 +1,6 @@
-"""A searcher's settings, typed and checked once: :class:`SearchOptions` (what the methods read)
-and :class:`RobotModel` (the robot it plans for)."""
+"""A searcher's settings, typed and checked once: [`SearchOptions`][chainsearch.search.SearchOptions] (what the
+methods read)
+and [`RobotModel`][chainsearch.search.RobotModel] (the robot it plans for)."""
 
 from __future__ import annotations
 
@@ -44,32 +45,32 @@ class SearchOptions:
     """The settings of the built-in search methods, checked when made.
 
     Every method reads the ones it uses; a name that is not a field is refused by
-    :func:`options_from` (and by ``run_trial`` and :class:`~chainsearch.search.Searcher`, which
+    `options_from` (and by ``run_trial`` and [`Searcher`][chainsearch.search.Searcher], which
     take their options through it). The defaults are the measured best (the figures are in
     ``docs/design-decisions.md``).
 
     Parameters
     ----------
     sampler : str
-        The MCMC sampler (one of :func:`chainsearch.samplers`).
+        The MCMC sampler (one of [`chainsearch.samplers`][chainsearch.samplers]).
     n_samples, chains, burn_in : int
         Draws per chain, chains, and burn-in sweeps per replan.
     persist : bool
         Each replan's chains go on from the last replan's final states.
     incremental : bool
         Keep the environment model from one decision to the next and change only what changed
-        (:class:`~chainsearch.search.incremental.IncrementalModel`): the same model, array for
+        ([`IncrementalModel`][chainsearch.search.IncrementalModel]): the same model, array for
         array, so the same decisions as without it. Needs ``evidence="likelihood"``.
     links : {'aligned', 'all'}
-        Which viewpoints the model links (:meth:`~chainsearch.maps.Viewpoints.links`).
+        Which viewpoints the model links ([`links`][chainsearch.maps.Viewpoints.links]).
     pairwise : {'ratio', 'joint', 'learned'}
-        The link potential: counted (:func:`~chainsearch.search.pairwise_table`), or learned on
+        The link potential: counted ([`pairwise_table`][chainsearch.search.pairwise_table]), or learned on
         whole viewpoint graphs, one table per kind of link
-        (:func:`~chainsearch.learning.fit_link_potentials`).
+        ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials]).
     strength : float
         The link potential's exponent (> 0).
     link_potentials : str
-        With ``pairwise="learned"``: a file of :class:`~chainsearch.learning.LinkPotentials`
+        With ``pairwise="learned"``: a file of [`LinkPotentials`][chainsearch.learning.LinkPotentials]
         (empty: the shipped ``datasets/params/links.json``, learned on the training houses).
     evidence : {'likelihood', 'variables'}
         Each look as one likelihood potential on its room, or as ``E``/``O`` variables with the
@@ -83,11 +84,11 @@ class SearchOptions:
     horizon : int
         Looks per plan (at least 1).
     objective : {'expected-time', 'ratio', 'best-prefix'}
-        What the planner optimises (:func:`chainsearch.aco.plan_search_path`).
+        What the planner optimises ([`chainsearch.aco.plan_search_path`][chainsearch.aco.plan_search_path]).
     leftover : float
         With ``"expected-time"``: seconds charged for the mass a plan leaves off.
     commit : float
-        Hysteresis between plans (:func:`~chainsearch.search.model_based.keep_to_plan`); 0 is off.
+        Hysteresis between plans (`keep_to_plan`); 0 is off.
     candidates : int
         Moves a plan considers from each viewpoint.
     warm_start : bool
@@ -118,7 +119,7 @@ class SearchOptions:
         (``HEADINGS``, 8) when set.
     waypoints : {'even', 'anchored'}
         Where the node map puts its waypoints along an edge
-        (:func:`~chainsearch.maps.build_node_map`): spaced evenly (the default) or anchored at
+        ([`build_node_map`][chainsearch.build_node_map]): spaced evenly (the default) or anchored at
         whole spacings from the edge's more lasting end, so that more of them keep their keys
         from one decision to the next.
 
@@ -264,12 +265,12 @@ def option_from_text(text: str) -> tuple[str, object]:
 
 def options_from(cls: type, options, *, method: str):
     """``options`` (None, a mapping of names, or an instance of ``cls``) as an instance of the
-    options dataclass ``cls``; an unknown name is an :class:`OptionError` naming it and ``method``.
+    options dataclass ``cls``; an unknown name is an [`OptionError`][chainsearch.OptionError] naming it and ``method``.
 
     Parameters
     ----------
     cls : type
-        A frozen dataclass of options (:class:`SearchOptions` or a method's own).
+        A frozen dataclass of options ([`SearchOptions`][chainsearch.search.SearchOptions] or a method's own).
     options : None, mapping or cls
         The options given.
     method : str

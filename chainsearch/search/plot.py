@@ -17,7 +17,7 @@ def plot_trial(house, result, *, path=None):
     house : House
         The house the trial ran in.
     result : TrialResult
-        What :func:`~chainsearch.search.run_trial` returned.
+        What [`run_trial`][chainsearch.search.run_trial] returned.
     path : str or PathLike, optional
         Save the figure here (PNG, atomically).
 

@@ -1,11 +1,12 @@
-"""The online searcher: a robot (or the simulator) calls :meth:`Searcher.update` once per camera
+"""The online searcher: a robot (or the simulator) calls [`Searcher.update`][chainsearch.search.Searcher.update]
+once per camera
 frame with its map, its pose and what the camera reported, and drives to the goal it returns.
 
-A :class:`Searcher` keeps what a search needs between frames: the floor the camera has seen
+A [`Searcher`][chainsearch.search.Searcher] keeps what a search needs between frames: the floor the camera has seen
 (from the grid, the poses and the camera model, or from the robot's own floor segmentation), the
 looks it has taken, the robot's track, the confirmation of a sighting, and what its method keeps
 (warm chains, the last plan). Every method is a subclass, registered by name
-(:func:`register_method`); ``Searcher(method=name, ...)`` makes the registered one.
+([`register_method`][chainsearch.search.register_method]); ``Searcher(method=name, ...)`` makes the registered one.
 """
 
 from __future__ import annotations
@@ -44,18 +45,18 @@ _METHODS: dict[str, type] = {}
 
 
 def register_method(name: str, searcher: type, *, overwrite: bool = False) -> None:
-    """Register a search method: a subclass of :class:`Searcher` that implements ``decide``.
+    """Register a search method: a subclass of [`Searcher`][chainsearch.search.Searcher] that implements ``decide``.
 
-    Like :func:`chainsearch.register_sampler`, a name is registered once unless ``overwrite``.
-    The class's ``Options`` (a frozen dataclass, :class:`SearchOptions` by default) are the
+    Like [`chainsearch.register_sampler`][chainsearch.register_sampler], a name is registered once unless ``overwrite``.
+    The class's ``Options`` (a frozen dataclass, [`SearchOptions`][chainsearch.search.SearchOptions] by default) are the
     options ``run_trial`` and ``Searcher`` accept for it.
 
     Parameters
     ----------
     name : str
-        The name :class:`Searcher`, ``run_trial`` and the experiments will know it by.
+        The name [`Searcher`][chainsearch.search.Searcher], ``run_trial`` and the experiments will know it by.
     searcher : type
-        A subclass of :class:`Searcher`.
+        A subclass of [`Searcher`][chainsearch.search.Searcher].
     overwrite : bool
         Replace a method already registered under ``name``.
 
@@ -63,7 +64,7 @@ def register_method(name: str, searcher: type, *, overwrite: bool = False) -> No
     ------
     OptionError
         If ``name`` is taken and ``overwrite`` is False, ``name`` is not a non-empty string, or
-        ``searcher`` is not a subclass of :class:`Searcher`.
+        ``searcher`` is not a subclass of [`Searcher`][chainsearch.search.Searcher].
 
     Examples
     --------
@@ -118,7 +119,7 @@ def default_parameters() -> SearchParameters:
 
 
 def check_category(target: str, params: SearchParameters) -> None:
-    """Raise :class:`OptionError` unless ``target`` is a category of ``params`` (what a method
+    """Raise [`OptionError`][chainsearch.OptionError] unless ``target`` is a category of ``params`` (what a method
     that models the house needs of its targets)."""
     if target not in params.categories:
         shown = ", ".join(repr(c) for c in params.categories[:3])
@@ -127,7 +128,8 @@ def check_category(target: str, params: SearchParameters) -> None:
 
 
 def method_class(method: str) -> type:
-    """The registered :class:`Searcher` subclass of ``method``, or an :class:`OptionError`."""
+    """The registered [`Searcher`][chainsearch.search.Searcher] subclass of ``method``, or an
+    [`OptionError`][chainsearch.OptionError]."""
     try:
         return _METHODS[method]
     except (KeyError, TypeError):
@@ -148,7 +150,7 @@ class Searcher:
     """An object search, one camera frame at a time: ``update`` after each frame, drive to the goal.
 
     ``Searcher(method=name, ...)`` makes the searcher registered under ``name`` (see
-    :func:`methods`); each is a subclass that decides where to look next from what the base
+    [`methods`][chainsearch.search.methods]); each is a subclass that decides where to look next from what the base
     class keeps.
 
     Parameters
@@ -159,7 +161,7 @@ class Searcher:
         The fitted parameters (default: the shipped ones, ``cs.datasets.default_parameters()``).
         Targets and reported categories must be among their categories.
     method : str
-        One of :func:`methods` (default ``"chain-graph"``, the paper's method).
+        One of [`methods`][chainsearch.search.methods] (default ``"chain-graph"``, the paper's method).
     camera : chainsearch.world.Camera, optional
         The camera model: field of view, range, height and vertical view (default ``Camera()``:
         45 degrees, 4 m, at 1.105 m).
@@ -168,7 +170,8 @@ class Searcher:
     seed : int, Generator or None
         The same seed and the same frames give the same decisions.
     options : SearchOptions or mapping, optional
-        The method's options (its ``Options`` dataclass, :class:`SearchOptions` for the built-in
+        The method's options (its ``Options`` dataclass, [`SearchOptions`][chainsearch.search.SearchOptions] for the
+        built-in
         methods); a name that is not an option is refused.
     time_limit : float, optional
         Seconds of the robot's clock after which the search ends ``"timed out"`` (a sighting
@@ -285,6 +288,14 @@ class Searcher:
         self._sighting = 0   # frames of the current sighting, the first one included
         self._hits = self._misses = 0
         self._ended: Decision | None = None
+        self._start()
+
+    def _start(self) -> None:
+        """Set up what the method keeps between frames (a method's own state; the base keeps none).
+
+        Called once at the end of ``__init__``, after every argument is checked, so that a method
+        keeps the searcher's one signature instead of overriding ``__init__``.
+        """
 
     def __repr__(self) -> str:
         return (f"<Searcher {self.method!r} for {', '.join(map(repr, self.targets))}: {len(self.looks)} looks, "
@@ -360,7 +371,8 @@ class Searcher:
             The robot's clock (seconds, never going back).
         floor : (H, W) ndarray of bool, optional
             The floor cells of ``grid`` this frame saw, if the robot knows them (a depth camera's
-            floor segmentation, or the simulator's ray cast); by default :func:`camera_floor`.
+            floor segmentation, or the simulator's ray cast); by default
+            [`camera_floor`][chainsearch.search.camera_floor].
 
         Returns
         -------
@@ -554,19 +566,19 @@ Searcher.__signature__ = inspect.signature(Searcher.__init__).replace(
 
 
 def _parameters_section() -> str:
-    """The Parameters and Raises sections of :class:`Searcher`'s docstring."""
+    """The Parameters and Raises sections of [`Searcher`][chainsearch.search.Searcher]'s docstring."""
     doc = Searcher.__doc__
     return doc[doc.index("    Parameters\n"):doc.index("    Examples\n")]
 
 
 def searcher_docstring(cls: type) -> type:
-    """Give the docstring of a :class:`Searcher` subclass the base class's Parameters (a class
+    """Give the docstring of a [`Searcher`][chainsearch.search.Searcher] subclass the base class's Parameters (a class
     decorator for methods that take the same parameters).
 
     Parameters
     ----------
     cls : type
-        A subclass of :class:`Searcher` whose docstring has an Examples section.
+        A subclass of [`Searcher`][chainsearch.search.Searcher] whose docstring has an Examples section.
 
     Returns
     -------

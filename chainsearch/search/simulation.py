@@ -1,5 +1,6 @@
-"""The simulated search: :func:`run_trial` drives a :class:`~chainsearch.search.Searcher` with the
-world's sensors, frame by frame, and says what the trial did (:class:`TrialResult`).
+"""The simulated search: [`run_trial`][chainsearch.search.run_trial] drives a
+[`Searcher`][chainsearch.search.Searcher] with the
+world's sensors, frame by frame, and says what the trial did ([`TrialResult`][chainsearch.search.TrialResult]).
 
 Each frame: the lidar scans and maps, the camera's floor in view is ray cast, the camera reports
 (with its misses and false reports), the searcher updates, and the robot drives the legs of its
@@ -33,7 +34,7 @@ __all__ = ["TrialResult", "run_trial", "simulate", "Simulated", "check_trial", "
 
 @dataclass
 class TrialResult:
-    """What one search trial did (:func:`run_trial` returns one).
+    """What one search trial did ([`run_trial`][chainsearch.search.run_trial] returns one).
 
     Parameters
     ----------
@@ -113,7 +114,7 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     """Check a trial's method, target, parameters and (when given) start and options, before
     anything runs.
 
-    :func:`run_trial` calls it first; the command line calls it before it prints anything.
+    [`run_trial`][chainsearch.search.run_trial] calls it first; the command line calls it before it prints anything.
 
     Parameters
     ----------
@@ -122,7 +123,7 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     target : str
         The object category to find.
     method : str
-        One of :func:`methods`.
+        One of [`methods`][chainsearch.search.methods].
     start : (x, y, yaw), optional
         A start pose to check (free, inside a room).
     params : SearchParameters, optional
@@ -130,7 +131,7 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     clearance : float
         Metres a start must keep from walls and furniture.
     options : mapping, optional
-        Method options to check (see :func:`run_trial`).
+        Method options to check (see [`run_trial`][chainsearch.search.run_trial]).
 
     Returns
     -------
@@ -141,7 +142,7 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     ------
     OptionError
         For an unknown method or option, a bad option value, or a target that is not a category
-        of the parameters (for the methods that model the house: :data:`MODEL_BASED` and any
+        of the parameters (for the methods that model the house: `MODEL_BASED` and any
         searcher with ``model_based``).
     WorldError
         For a target that is not a non-empty string, or a start that is not free.
@@ -187,7 +188,7 @@ def run_trial(
     options=None,
     **more_options,
 ) -> TrialResult:
-    """Search ``house`` for ``target`` with ``method``; see :func:`methods` for the names.
+    """Search ``house`` for ``target`` with ``method``; see [`methods`][chainsearch.search.methods] for the names.
 
     Parameters
     ----------
@@ -199,7 +200,7 @@ def run_trial(
     start : (x, y, yaw), optional
         A random free pose by default.
     method : str
-        One of :func:`methods`.
+        One of [`methods`][chainsearch.search.methods].
     params : SearchParameters, optional
         The model's parameters (default: the shipped ones).
     seed : int, Generator or None
@@ -218,28 +219,28 @@ def run_trial(
         Called as ``on_look(robot, searcher, detection)`` after every look (a frame that is not
         confirming a sighting), for progress lines.
     options : SearchOptions or mapping, optional
-        The method's options (:class:`~chainsearch.search.SearchOptions` for the built-in
+        The method's options ([`SearchOptions`][chainsearch.search.SearchOptions] for the built-in
         methods, a registered searcher's ``Options``).
     **more_options
         More options by name, on top of ``options``: ``sampler``, ``n_samples``, ``chains`` (2), ``links``, ``pairwise``, ``strength`` (the
-        link potential's exponent, :data:`~chainsearch.search.model_based.DEFAULT_STRENGTH` by default), ``persist`` (each
+        link potential's exponent, `DEFAULT_STRENGTH` by default), ``persist`` (each
         replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
         the default: each look is one potential on its room; ``"variables"``: ``E``/``O``
         variables with the detections as evidence, the same posterior), ``horizon``,
         ``objective``, ``leftover`` (with ``"expected-time"``: the seconds a plan's left-off mass
-        is charged beyond the plan's own time, :data:`~chainsearch.search.model_based.DEFAULT_LEFTOVER`), ``commit``
-        (hysteresis between plans, see :func:`keep_to_plan`), ``wander`` (with nothing worth a
+        is charged beyond the plan's own time, `DEFAULT_LEFTOVER`), ``commit``
+        (hysteresis between plans, see `keep_to_plan`), ``wander`` (with nothing worth a
         move, cross to another part of the node map or look from elsewhere in the robot's part
-        before turning in place, :data:`~chainsearch.search.model_based.DEFAULT_WANDER`), ``novelty`` (weigh each value by the
+        before turning in place, `DEFAULT_WANDER`), ``novelty`` (weigh each value by the
         share of its view no look has seen, on by default), ``unknown`` (what the novelty makes
-        of cells the map does not know, :data:`~chainsearch.search.model_based.DEFAULT_UNKNOWN`), ``recount`` (once no look would
-        add anything, count the unknown cells as floor, :data:`~chainsearch.search.model_based.DEFAULT_RECOUNT`),
+        of cells the map does not know, `DEFAULT_UNKNOWN`), ``recount`` (once no look would
+        add anything, count the unknown cells as floor, `DEFAULT_RECOUNT`),
         ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
         ``aco_relocate`` (the planner's settings of the same names; 0 or off by default),
         ``burn_in`` (the sampler's, 20), ``candidates`` (the moves a plan considers from each
         viewpoint, 16), ``warm_start`` (each plan starts from the last one's rest), and for
         ``"random"``, ``step`` (metres per forward move, 0.5).
-        :meth:`SearchOptions.names <chainsearch.search.SearchOptions.names>` lists them; any
+        [`SearchOptions.names`][chainsearch.search.SearchOptions.names] lists them; any
         other name is refused.
 
     Returns
@@ -335,7 +336,7 @@ def run_trial(
 
 @dataclass
 class Simulated:
-    """What :func:`simulate` ends with: the last decision, the map, the floor seen, and the frames
+    """What `simulate` ends with: the last decision, the map, the floor seen, and the frames
     of the last sighting (for the truth of a report)."""
 
     decision: object
@@ -349,7 +350,8 @@ def simulate(house, searcher: Searcher, robot: Robot, *, world=None, seed=None, 
     """Drive ``searcher`` with ``robot`` in ``house`` until it ends: each frame the lidar maps,
     the camera reports, the searcher updates and the robot drives its decision's legs.
 
-    The loop of :func:`run_trial` (and of ``chainsearch record``), for a searcher and robot made
+    The loop of [`run_trial`][chainsearch.search.run_trial] (and of ``chainsearch record``), for a searcher and
+    robot made
     by the caller.
 
     Parameters
@@ -370,8 +372,8 @@ def simulate(house, searcher: Searcher, robot: Robot, *, world=None, seed=None, 
         ``update(grid, pose, detections, time_s, floor)`` instead of ``searcher.update`` (to record
         or transform the frames); it returns the decision.
     own_floor : bool
-        Leave the floor seen to the searcher (:func:`~chainsearch.search.camera_floor`) rather
-        than the world's ray cast (:func:`chainsearch.world.seen_floor`).
+        Leave the floor seen to the searcher ([`camera_floor`][chainsearch.search.camera_floor]) rather
+        than the world's ray cast ([`chainsearch.world.seen_floor`][chainsearch.world.seen_floor]).
 
     Returns
     -------
@@ -415,7 +417,7 @@ def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float
 
 
 def check_time_limit(time_limit) -> float:
-    """``time_limit`` (simulated seconds) as a finite positive float, else a :class:`WorldError`."""
+    """``time_limit`` (simulated seconds) as a finite positive float, else a [`WorldError`][chainsearch.WorldError]."""
     return _number(time_limit, "time_limit")
 
 

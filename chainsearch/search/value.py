@@ -21,7 +21,7 @@ from chainsearch.learning.search_parameters import SearchParameters
 
 __all__ = ["viewpoint_values", "mutual_information_2x2", "view_novelty", "NOVELTY_UNKNOWN"]
 
-#: What :func:`view_novelty`'s rays can make of a cell the map does not know (its ``unknown``).
+#: What `view_novelty`'s rays can make of a cell the map does not know (its ``unknown``).
 NOVELTY_UNKNOWN = ("count", "skip", "block")
 
 
@@ -70,7 +70,7 @@ def _mi_term(p, a, b):
 
 @nb.njit(cache=True)
 def _mi_joint(x11, x10, x01, x00):
-    """The MI of one 2 x 2 joint: the sum of :func:`_mi_term` over its entries in the order
+    """The MI of one 2 x 2 joint: the sum of `_mi_term` over its entries in the order
     (11, 10, 01, 00), floored at 0."""
     pe1, pe0, po1, po0 = x11 + x10, x01 + x00, x11 + x01, x10 + x00
     s = _mi_term(x11, pe1, po1) + _mi_term(x10, pe1, po0) + _mi_term(x01, pe0, po1) + _mi_term(x00, pe0, po0)
@@ -79,7 +79,7 @@ def _mi_joint(x11, x10, x01, x00):
 
 @nb.njit(cache=True)
 def _mi_2x2(p11, p10, p01, p00):
-    """The MI of each joint (:func:`_mi_joint`); one pass, no temporaries."""
+    """The MI of each joint (`_mi_joint`); one pass, no temporaries."""
     out = np.empty(p11.size)
     for k in range(p11.size):
         out[k] = _mi_joint(p11[k], p10[k], p01[k], p00[k])
@@ -107,7 +107,7 @@ def _pair_joints(draws, pairs, R):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, nogil=True)
 def _joint_mi(joints, k, S, q, g, R, a, b):  # pragma: no cover - compiled
-    """For joint ``k`` of :func:`_pair_joints`: the sum over categories ``c`` of the MI between
+    """For joint ``k`` of `_pair_joints`: the sum over categories ``c`` of the MI between
     the target's ``E`` at ``v`` and ``O_c`` at ``i``, in a fixed order of operations (no BLAS:
     the same bits on any CPU); ``a`` and ``b`` are scratch of ``R``."""
     C = g.shape[1]
@@ -196,7 +196,7 @@ def viewpoint_values(
     result : SampleResult
         Posterior of the environment model (room variables sampled).
     viewpoint_ids, links
-        As given to :func:`~chainsearch.search.model.environment_model`.
+        As given to [`environment_model`][chainsearch.search.environment_model].
     params : SearchParameters
         The parameters the model was built with.
     target : str or sequence of str

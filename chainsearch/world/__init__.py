@@ -1,4 +1,5 @@
-"""A lightweight ray-cast world: houses, lidar, an occluding logical camera, robot motion."""
+"""A lightweight ray-cast world: generated houses and large floors, trimesh ray casting, lidar,
+an occluding logical camera, robot motion."""
 
 from chainsearch.world.geometry import World
 from chainsearch.world.generate import FLOOR_ROOMS, STRUCTURES, generate_floor, generate_house, object_table

@@ -29,7 +29,7 @@ def _wall_boxes(grid: OccupancyGrid) -> list[tuple[tuple[float, float], ...]]:
 
 
 def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped house") -> House:
-    """See :meth:`House.from_ros_map`.
+    """See [`House.from_ros_map`][chainsearch.world.House.from_ros_map].
 
     Raises
     ------

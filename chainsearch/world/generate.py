@@ -226,7 +226,7 @@ def generate_house(structure: int, *, seed=None, n_objects: int | None = None, n
     Parameters
     ----------
     structure : int
-        0 to 4, the paper's five layouts (:data:`STRUCTURES`).
+        0 to 4, the paper's five layouts (`STRUCTURES`).
     seed : int, Generator or None
         Decides doors and placement.
     n_objects : int, optional
@@ -274,7 +274,8 @@ def generate_floor(seed=None, *, size: tuple[float, float] = (40.0, 22.0), corri
     width (each ``unit_width`` metres wide, drawn), and every unit into a room by the corridor,
     with the floor's only door to the corridor, and the rooms behind it side by side, each with
     a door to the front room (the unit types are in ``_UNITS``). Furniture and objects follow
-    the commonsense table as in :func:`generate_house`; the corridor's column is written by hand.
+    the commonsense table as in [`generate_house`][chainsearch.world.generate_house]; the corridor's column is
+    written by hand.
 
     Parameters
     ----------
@@ -294,7 +295,7 @@ def generate_floor(seed=None, *, size: tuple[float, float] = (40.0, 22.0), corri
     Returns
     -------
     House
-        With room categories from :data:`FLOOR_ROOMS` and ``structure`` None.
+        With room categories from `FLOOR_ROOMS` and ``structure`` None.
 
     Raises
     ------

@@ -7,8 +7,8 @@ furniture and objects are boxes. Rays go through trimesh's embree intersector wh
 imports, else through its exact numpy intersector.
 
 The two backends see the same world because no sensor ray runs in the plane of a face: a
-horizontal ray within :data:`PLANE_CLEARANCE` of a horizontal face (the top of a 0.25 m object
-for a lidar at 0.25 m) is refused with a :class:`~chainsearch.exceptions.WorldError`, since
+horizontal ray within `PLANE_CLEARANCE` of a horizontal face (the top of a 0.25 m object
+for a lidar at 0.25 m) is refused with a [`WorldError`][chainsearch.WorldError], since
 embree (32-bit) and the numpy intersector (64-bit) decide such grazing rays differently. The
 shipped sensors sit half a centimetre off the centimetre grid of the object catalogue's sizes.
 ``benchmarks/backends.py`` measures the agreement over the evaluation houses.
@@ -60,7 +60,7 @@ def provenance(backend: str | None = None) -> dict[str, str]:
 
 @functools.lru_cache(maxsize=1)
 def _versions() -> dict[str, str]:
-    """The versions :func:`provenance` reports, read from the installed metadata once per process."""
+    """The versions `provenance` reports, read from the installed metadata once per process."""
     from importlib import metadata
 
     out = {}
@@ -98,7 +98,7 @@ def _box(obj):
 
 
 class World:
-    """Ray casting in a :class:`~chainsearch.world.house.House`.
+    """Ray casting in a [`House`][chainsearch.world.House].
 
     One trimesh mesh of the floors, walls and objects; rays go through embree when it imports,
     else trimesh's numpy intersector, and both give the same hits. ``house.world`` builds one
@@ -178,7 +178,7 @@ class World:
         self._plane_owner = np.concatenate([[-1], self.face_instance[flat[first]], [-1]])
 
     def _check_grazing(self, origins: np.ndarray, unit: np.ndarray) -> None:
-        """Refuse horizontal rays that run within :data:`PLANE_CLEARANCE` of a horizontal face."""
+        """Refuse horizontal rays that run within `PLANE_CLEARANCE` of a horizontal face."""
         flat = np.flatnonzero(np.abs(unit[:, 2]) < 1e-12)
         if not flat.size:
             return
@@ -220,7 +220,7 @@ class World:
         Raises
         ------
         WorldError
-            For a horizontal ray within :data:`PLANE_CLEARANCE` of the plane of a horizontal
+            For a horizontal ray within `PLANE_CLEARANCE` of the plane of a horizontal
             face, or a ray with a non-finite origin or a zero or non-finite direction.
         """
         origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)

@@ -32,7 +32,7 @@ class Room:
     Parameters
     ----------
     category : str
-        One of :data:`ROOMS` for generated houses; any name for a house from a map.
+        One of `ROOMS` for generated houses; any name for a house from a map.
     polygon : tuple of (x, y)
         The floor's corners in metres, counter-clockwise.
 
@@ -135,7 +135,8 @@ class WorldObject:
 class House:
     """A house: rooms, walls (shapely polygons, extruded to ``WALL_HEIGHT``), doors and objects.
 
-    Made by :func:`generate_house`, :meth:`from_ros_map` or :meth:`load`; ``house.world`` is
+    Made by [`generate_house`][chainsearch.world.generate_house],
+    [`from_ros_map`][chainsearch.world.House.from_ros_map] or `load`; ``house.world`` is
     its ray-cast world, built on first use.
 
     Parameters
@@ -214,7 +215,7 @@ class House:
 
     def world_for(self, backend: str | None):
         """The ray-casting world of this house with ``backend`` (one of
-        :data:`~chainsearch.world.geometry.BACKENDS`, None for embree when it imports), built
+        `BACKENDS`, None for embree when it imports), built
         once per backend."""
         from chainsearch.world.geometry import World, default_backend
 

@@ -73,7 +73,7 @@ def sample_free_pose(house, rng, *, clearance: float = 0.3, headings: int = 8, m
     """A random pose (x, y, yaw) with free space around it; yaw one of ``headings`` directions.
 
     A robot of radius ``clearance`` fits there: inside a room, clear of walls and furniture
-    (:func:`is_free`) and of the objects standing on the floor (:func:`clear_of_floor_objects`).
+    ([`is_free`][chainsearch.world.is_free]) and of the objects standing on the floor (`clear_of_floor_objects`).
 
     Parameters
     ----------

@@ -22,7 +22,8 @@ def _turn(a: float, b: float) -> float:
 def move_time(pose, waypoints, yaw: float, *, linear_speed: float, angular_speed: float) -> tuple[float, float]:
     """(seconds, metres) to drive from ``pose`` through ``waypoints`` ((k, 2) metres) and end
     facing ``yaw``: the path length at ``linear_speed`` plus the heading change at
-    ``angular_speed`` (the paper's motion model; :meth:`Robot.move_time` and the oracle's plans).
+    ``angular_speed`` (the paper's motion model; [`Robot.move_time`][chainsearch.world.Robot.move_time] and the
+    oracle's plans).
 
     >>> move_time((1.0, 2.5, 0.0), [(3.0, 2.5)], math.radians(45), linear_speed=1.0, angular_speed=math.radians(45))
     (3.0, 2.0)

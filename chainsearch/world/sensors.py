@@ -55,7 +55,7 @@ def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> Occup
 
 
 def true_grid(house, like: OccupancyGrid | None = None) -> OccupancyGrid:
-    """The house's true occupancy on the grid ``like`` (default :func:`empty_grid`): walls and
+    """The house's true occupancy on the grid ``like`` (default [`empty_grid`][chainsearch.world.empty_grid]): walls and
     furniture occupied, the rest of the rooms free, outside unknown. What a complete mapping run
     would give, for the oracle and for fitting on known houses.
 
@@ -106,7 +106,7 @@ class Lidar:
 
     The default height, 0.245 m, is half a centimetre off the centimetre grid of the object
     catalogue's sizes, so the beams never graze the top of an object (a 0.25 m kettle is seen);
-    a height within :data:`~chainsearch.world.geometry.PLANE_CLEARANCE` of a horizontal face of
+    a height within `PLANE_CLEARANCE` of a horizontal face of
     the world is refused when the scan is cast.
 
     Parameters
@@ -208,7 +208,8 @@ class Camera:
         Objects farther than this are not reported.
     height : float
         Camera height, metres (1.105 by default: off the catalogue's centimetre grid, so the
-        horizontal rays of :meth:`floor_polygon` never run in the plane of an object's top).
+        horizontal rays of [`floor_polygon`][chainsearch.world.Camera.floor_polygon] never run in the plane of an
+        object's top).
     vertical : (float, float)
         Lowest and highest elevation seen, radians from the horizontal.
     false_negative, false_positive : float
