@@ -1,6 +1,7 @@
 """Grids and poses to and from ROS messages, checked against rosbags' own message classes and CDR."""
 
 import math
+import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -73,3 +74,14 @@ def test_a_pose_survives_a_cdr_round_trip():
     assert pose_from_msg(tilted)[2] == pytest.approx(0.0)
     with pytest.raises(cs.MapError, match="expected a geometry_msgs/msg/Pose"):
         pose_from_msg(object())
+
+
+@pytest.mark.parametrize("module, call", [
+    ("rosbags.typesys", lambda: __import__("chainsearch.maps.ros", fromlist=["typestore"]).typestore()),
+    ("rosbags.rosbag2", lambda: cs.interop.read_search_bag(".")),
+])
+def test_without_the_ros_extra_a_bag_or_message_names_the_extra(monkeypatch, module, call):
+    monkeypatch.setitem(sys.modules, module, None)   # what an install without rosbags gives
+    with pytest.raises(cs.DependencyError, match=r'rosbags, which is not installed.*pip install "chainsearch\[ros\]"'):
+        call()
+    assert issubclass(cs.DependencyError, ImportError)
