@@ -49,7 +49,7 @@ def searches(names, n: int, time_limit: float, *, params=None, **options) -> pd.
                 d = searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
                 wall = time.perf_counter() - t0
                 if d.timings:
-                    m = getattr(searcher, "model", None)  # option incremental: what changed
+                    m = getattr(getattr(searcher, "policy", searcher), "model", None)  # option incremental
                     change = {} if m is None else {
                         "added": len(m.change.added), "removed": len(m.change.removed),
                         "links": len(m.links), "links_added": m.change.links_added,
@@ -70,7 +70,7 @@ def main() -> None:
     ap.add_argument("--searches", type=int, default=2)
     ap.add_argument("--time-limit", type=float, default=300.0)
     ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
-                    help="a searcher option (SearchOptions); VALUE a Python literal or a bare string")
+                    help="a searcher option (ChainGraphOptions); VALUE a Python literal or a bare string")
     args = ap.parse_args()
     options = parse_options(args.option)
     names = cs.datasets.house_names()

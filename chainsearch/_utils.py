@@ -51,10 +51,12 @@ def check_random_state(seed: int | np.random.Generator | None) -> np.random.Gene
     """
     if isinstance(seed, np.random.Generator):
         return seed
-    if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-        return np.random.default_rng(seed)
     from chainsearch.exceptions import OptionError
 
+    if seed is None or isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if seed is not None and seed < 0:
+            raise OptionError(f"seed: expected None, an int of at least 0 or a numpy.random.Generator, got {seed!r}")
+        return np.random.default_rng(seed)
     raise OptionError(f"seed: expected None, an int or a numpy.random.Generator, got {type(seed).__name__}")
 
 
@@ -123,17 +125,21 @@ def name_list(names, what: str, error: type[Exception], *, known=None) -> tuple[
     return out
 
 
-def check_number(value, what: str, error: type[Exception], *, low: float = 0.0, strict: bool = False) -> float:
-    """``value`` as a finite float at least ``low`` (above it with ``strict``), or ``error``.
+def check_number(value, what: str, *, low: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a finite float at least ``low`` (above it with ``strict``), else an
+    ``OptionError`` naming ``what``: a bad number given as an argument is one kind of mistake,
+    wherever it is given.
 
-    >>> check_number(2, "pseudocount", ValueError)
+    >>> check_number(2, "pseudocount")
     2.0
-    >>> check_number("1", "pseudocount", ValueError)
+    >>> check_number("1", "pseudocount")
     Traceback (most recent call last):
     ...
-    ValueError: pseudocount: expected a finite number of at least 0, got '1'
+    chainsearch.exceptions.OptionError: pseudocount: expected a finite number of at least 0, got '1'
     """
     import math
+
+    from chainsearch.exceptions import OptionError as error
 
     rel = "above" if strict else "of at least"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):

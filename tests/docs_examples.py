@@ -135,7 +135,16 @@ class PageSybil(Sybil):
         return document
 
 
+def _registries() -> list[dict]:
+    """The registries a page may add to (a method or a sampler of its own): restored after it."""
+    from chainsearch.inference import sampling
+    from chainsearch.search import policy
+
+    return [policy._METHODS, sampling._REGISTRY]
+
+
 def setup(namespace: dict) -> None:
+    namespace["__docs_registries__"] = [dict(r) for r in _registries()]
     namespace["__docs_home__"] = os.getcwd()
     namespace[CWD] = tempfile.mkdtemp(prefix="chainsearch-docs-")
     os.chdir(namespace[CWD])
@@ -169,6 +178,9 @@ def check_pictures(page: Path, written: Path) -> list[str]:
 
 
 def teardown(namespace: dict) -> None:
+    for registry, before in zip(_registries(), namespace["__docs_registries__"]):
+        registry.clear()
+        registry.update(before)
     os.chdir(namespace["__docs_home__"])
     written = Path(namespace[CWD])
     page = namespace[PAGE]

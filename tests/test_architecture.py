@@ -110,3 +110,22 @@ def test_the_sort_check_finds_an_unstable_sort():
             "@nb.njit\ndef g(x):\n    return np.argsort(x)\n")
     assert [s.split(": ", 1)[1] for s in _unstable_sorts(ast.parse(code), "m")] == \
         ["np.argsort(x)", "np.sort(x, kind='quicksort')"]
+
+
+#: Modules allowed over the size limit, each with its reason.
+LONG_MODULES = {
+    "model/chain_graph.py": "one class, the chain graph: its building, checks and read interface are the model's "
+                            "own methods; split into mixins they would leave its API page and its one place",
+}
+#: Non-blank lines a module may have (DESIGN.md: modules under about 500 lines, one topic each).
+MODULE_LINES = 500
+
+
+def test_no_module_is_over_the_size_limit_without_a_stated_reason():
+    sizes = {path.relative_to(PACKAGE).as_posix(): sum(1 for line in path.read_text().splitlines() if line.strip())
+             for path in sorted(PACKAGE.rglob("*.py"))}
+    over = {name: n for name, n in sizes.items() if n > MODULE_LINES and name not in LONG_MODULES}
+    assert over == {}
+    assert set(LONG_MODULES) <= set(sizes)   # a reason for a module that is gone goes too
+    stale = [name for name in LONG_MODULES if sizes[name] <= MODULE_LINES]
+    assert stale == [], "these are under the limit now: take them off LONG_MODULES"

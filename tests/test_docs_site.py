@@ -68,12 +68,13 @@ def test_the_api_pages_link_their_cross_references(site):
                      r'<a [^>]*href="maps\.html#chainsearch\.maps\.build_node_map"', html)
 
 
-def test_every_searcher_class_shows_its_real_signature(site):
+def test_the_searcher_and_every_policy_show_their_real_signatures(site):
     html = (site / "api" / "search.html").read_text(encoding="utf-8")
     text = re.sub(r"<[^>]+>", "", html)
-    for name in ("Searcher", "ChainGraphSearcher", "CoverageSearcher", "RandomSearcher", "OracleSearcher",
-                 "GreedySearcher", "ProbabilityOnlySearcher"):
-        assert re.search(rf"\b{name}\(\s*target", text), name
+    assert re.search(r"\bSearcher\(\s*target", text)
+    for name in ("Policy", "ChainGraphPolicy", "ProbabilityOnlyPolicy", "GreedyPolicy", "CoveragePolicy",
+                 "RandomPolicy", "OraclePolicy"):
+        assert re.search(rf"\b{name}\(\s*searcher,\s*options\)", text), name
     assert "*args" not in text
 
 

@@ -7,7 +7,7 @@ links the search uses) with the room every viewpoint truly shows is one pairwise
 a unary table and one table per kind of link (two headings of one node, connected nodes in open
 space, connected nodes through a door or narrow passage) are fitted on all of them at once by
 pseudo-likelihood (``chainsearch.learning.fit_link_potentials``). The search uses them with
-``SearchOptions(pairwise="learned")``; ``training/fit_strength.py`` scores them against the
+``ChainGraphOptions(pairwise="learned")``; ``training/fit_strength.py`` scores them against the
 counted links.
 """
 

@@ -11,6 +11,10 @@ import numpy as np
 
 from chainsearch.aco._path_kernels import path_score
 
+#: A move is taken only if it improves the path's score by more than this: rounding is no improvement
+#: (and a tie never moves the path).
+IMPROVEMENT = 1e-12
+
 __all__ = ["improve_path", "relocate_path", "perturb_path", "reroute_path"]
 
 
@@ -43,7 +47,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                     continue
                 path[i] = j
                 s = path_score(path, length, values, times, objective, include_start, mass, leftover)
-                if s > best + 1e-12:
+                if s > best + IMPROVEMENT:
                     best = s
                     used[old] = False
                     used[j] = True
@@ -63,7 +67,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                     if k + 1 < length and not allowed[path[k], path[k + 1]]:
                         ok = False
                 s = path_score(path, length, values, times, objective, include_start, mass, leftover) if ok else -np.inf
-                if s > best + 1e-12:
+                if s > best + IMPROVEMENT:
                     best = s
                     improved = True
                 else:
@@ -79,7 +83,7 @@ def improve_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                             ok = False
                             break
                 s = path_score(path, length, values, times, objective, include_start, mass, leftover) if ok else -np.inf
-                if s > best + 1e-12:
+                if s > best + IMPROVEMENT:
                     best = s
                     improved = True
                 else:
@@ -162,7 +166,7 @@ def relocate_path(path, length, values, times, cand_ptr, cand, allowed, blocked,
                     else:
                         _drop_insert(path, length, i, j, w, scratch)
                         s = path_score(scratch, length, values, times, objective, include_start, mass, leftover)
-                    if s > b_s + 1e-12:
+                    if s > b_s + IMPROVEMENT:
                         b_s, b_i, b_j, b_w = s, i, j, w
             used[x] = True
         if b_i < 0:
@@ -322,7 +326,7 @@ def reroute_path(path, length, values, times, cand_ptr, cand, allowed, blocked, 
                             c_end_new = c_end + dt if not tail else c_new
                             s = _window_score(objective, v_total, e_total, c_end, c_end_new, dt, p_rest,
                                               av[depth] - old_v, apc[depth] - old_pc, leftover)
-                        if s > best_here + 1e-12:
+                        if s > best_here + IMPROVEMENT:
                             best_here = s
                             found = True
                             for k in range(1, free + 1):

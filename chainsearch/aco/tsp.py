@@ -19,6 +19,9 @@ import numpy as np
 from chainsearch.aco import _tsp_kernels as K
 from chainsearch.aco._common import ACOError, check_seed
 
+#: A tour replaces the best only if it is shorter by more than this (rounding is no improvement).
+IMPROVEMENT = 1e-12
+
 __all__ = ["solve_tsp", "read_tsplib", "tour_length", "TourResult", "nearest_neighbours"]
 
 
@@ -265,12 +268,12 @@ def solve_tsp(
         lengths = K.tour_lengths(tours, d)
         ib = int(np.argmin(lengths))
         ib_len = float(lengths[ib])
-        if ib_len < best_len - 1e-12:
+        if ib_len < best_len - IMPROVEMENT:
             best_len, best_tour = ib_len, tours[ib].copy()
             last_improve = it
             history.append((it, time.perf_counter() - t0, best_len))
             tau_min, tau_max = bounds(best_len)
-        if ib_len < restart_best_len - 1e-12:
+        if ib_len < restart_best_len - IMPROVEMENT:
             restart_best_len, restart_best = ib_len, tours[ib].copy()
         # ACOTSP's schedule: the best tour since the last restart deposits more and more often.
         since = it - restart_iter

@@ -48,13 +48,13 @@ def root_seed(seed) -> int:
     """An experiment's seed as a non-negative int: an int as is, a Generator's next draw, fresh
     entropy for None."""
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer, np.random.Generator, type(None))):
-        raise DataError(f"seed: expected a non-negative int, a numpy Generator or None, got {seed!r}")
+        raise OptionError(f"seed: expected a non-negative int, a numpy Generator or None, got {seed!r}")
     if isinstance(seed, np.random.Generator):
         return int(seed.integers(2**63))
     if seed is None:
         return int(np.random.SeedSequence().entropy % 2**63)
     if seed < 0:
-        raise DataError(f"seed: expected a non-negative int, got {seed}")
+        raise OptionError(f"seed: expected a non-negative int, got {seed}")
     return int(seed)
 
 
@@ -99,7 +99,7 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     if not house.objects:
         raise DataError(f"house {house.name!r}: it has no objects to search for")
     if isinstance(trial, (bool, np.bool_)) or not isinstance(trial, (int, np.integer)) or trial < 0:
-        raise DataError(f"trial: expected a non-negative int, got {trial!r}")
+        raise OptionError(f"trial: expected a non-negative int, got {trial!r}")
     name_key = int.from_bytes(hashlib.sha256(house.name.encode()).digest()[:8], "little")
     rng = np.random.default_rng(np.random.SeedSequence([root_seed(seed), name_key, int(trial)]))
     target = house.objects[int(rng.integers(len(house.objects)))].category
@@ -151,6 +151,14 @@ def _settings(time_limit: float, options: dict, params, trial_settings: dict) ->
             "robot": trial_settings, "lidar": asdict(Lidar()), "camera": asdict(Camera())}
 
 
+def _options_of(method: str, options: dict) -> dict:
+    """The options of a run that ``method`` reads."""
+    from chainsearch.search.policy import method_policy
+
+    names = method_policy(method).Options.names()
+    return {k: v for k, v in options.items() if k in names}
+
+
 def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: dict, params, backend,
          settings: str) -> dict:
     from chainsearch.search.simulation import run_trial
@@ -159,7 +167,7 @@ def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: d
 
     house = House.from_dict(house_doc)
     r = run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
-                  time_limit=time_limit, params=params, backend=backend, **options)
+                  time_limit=time_limit, params=params, backend=backend, **_options_of(method, options))
     prov = provenance(r.backend)
     return {"house": house.name, "trial": plan["trial"], "target": plan["target"],
             "start": [float(v) for v in plan["start"]], "seed": plan["seed"], "method": method,
@@ -334,7 +342,9 @@ def run(
         Called with the number of trials left to run once every argument and the checkpoint
         have been checked, before the first trial (the command line prints its header there).
     **options
-        Passed to [`chainsearch.search.run_trial`][chainsearch.search.run_trial] (method options).
+        Method options, each passed to [`run_trial`][chainsearch.search.run_trial] for every method
+        of the run that reads it (``horizon=6`` reaches the paper's method, not coverage); a name
+        no method of the run reads is refused.
 
     Returns
     -------
@@ -346,11 +356,11 @@ def run(
     Raises
     ------
     OptionError
-        For unknown or repeated methods or an unknown method option.
+        For unknown or repeated methods, an option no method of the run reads or a bad option
+        value, a bad ``n_trials``, ``n_jobs``, ``time_limit`` or ``seed``.
     DataError
-        For a bad ``n_trials``,
-        ``n_jobs`` or ``time_limit``, no houses or two of one name, or a checkpoint whose rows
-        were computed with other settings (checked before any trial runs).
+        For no houses or two of one name, or a checkpoint whose rows were computed with other
+        settings (checked before any trial runs).
     OutputError
         If the checkpoint cannot be written.
 
@@ -368,26 +378,32 @@ def run(
     from tqdm.auto import tqdm
 
     from chainsearch.search.options import options_from
-    from chainsearch.search.searcher import method_class
-    from chainsearch.search.searcher import methods as known
-    from chainsearch.search.searcher import default_parameters
-    from chainsearch.search.simulation import check_time_limit, run_trial
+    from chainsearch.search.policy import method_policy
+    from chainsearch.search.policy import methods as known
+    from chainsearch.search.searcher import check_time_limit, default_parameters
+    from chainsearch.search.simulation import run_trial
 
     methods = list(methods) if not isinstance(methods, str) else methods
     if isinstance(methods, str) or not methods:
-        raise DataError(f"methods: expected a non-empty sequence of method names, got {methods!r}")
+        raise OptionError(f"methods: expected a non-empty sequence of method names, got {methods!r}")
     bad = [m for m in methods if m not in known()]
     if bad:
         raise OptionError(f"methods: unknown {bad}; expected names from {known()}")
     repeated = sorted({m for m in methods if methods.count(m) > 1})
     if repeated:
         raise OptionError(f"methods: each method once, got {repeated} more than once")
-    for m in methods:  # a misspelt option fails here, before any trial runs
-        options_from(method_class(m).Options, options, method=m)
+    # each option reaches the methods that read it; a misspelt one, read by none, fails here
+    read = set().union(*(method_policy(m).Options.names() for m in methods))
+    unread = sorted(set(options) - read)
+    if unread:
+        raise OptionError(f"option {unread[0]}: no method of the run reads it ({', '.join(methods)}); they read "
+                          f"{', '.join(sorted(read)) or 'none'}")
+    for m in methods:  # a bad value fails here, before any trial runs
+        options_from(method_policy(m).Options, _options_of(m, options), method=m)
     if isinstance(n_trials, (bool, np.bool_)) or not isinstance(n_trials, (int, np.integer)) or n_trials < 1:
-        raise DataError(f"n_trials: expected an int of at least 1, got {n_trials!r}")
+        raise OptionError(f"n_trials: expected an int of at least 1, got {n_trials!r}")
     if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0 or n_jobs < -1:
-        raise DataError(f"n_jobs: expected a positive int or -1 (all cores), got {n_jobs!r}")
+        raise OptionError(f"n_jobs: expected a positive int or -1 (all cores), got {n_jobs!r}")
     check_time_limit(time_limit)
     if not len(houses):
         raise DataError("houses: expected at least one house, got none")

@@ -103,6 +103,7 @@ def compare_samplers(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
     >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> df = cs.compare_samplers(g, ["gibbs", "suwa-todo"], n_samples=2000, seed=0)
     >>> list(df.index), bool((df["max_abs_error"] < 0.05).all())
     (['gibbs', 'suwa-todo'], True)

@@ -96,7 +96,9 @@ class CompiledModel:
     >>> for v in "abc":
     ...     g.add_variable(v, ["off", "on"])
     >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> g.add_cpd("c", parents=["b"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(c | b) shape=(2, 2)>
     >>> m = cs.inference.compile_model(g, {"c": "on"})
     >>> [m.variables[i] for i in m.kept], [m.variables[i] for i in m.absorbed]   # c is summed out
     (['a', 'b'], ['c'])
@@ -292,6 +294,7 @@ def compile_model(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
     >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> m = cs.inference.compile_model(g, {"a": "on"})
     >>> [m.variables[i] for i in m.kept], m.evidence
     (['b'], {0: 1})

@@ -54,8 +54,11 @@ class LWFFactorisation:
     >>> for v in "pab":
     ...     g.add_variable(v, [0, 1])
     >>> g.add_cpd("p", table=[0.5, 0.5])
+    <CPD P(p) shape=(2,)>
     >>> g.add_potential(["a", "b"], [[4.0, 1.0], [1.0, 1.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> g.add_cpd("a", parents=["p"], table=[[0.9, 0.1], [0.2, 0.8]])   # into {a, b}: Z(p) varies
+    <CPD P(a | p) shape=(2, 2)>
     >>> lwf = cs.inference.lwf_factorisation(g)
     >>> len(lwf.factors), [f[0] for f in lwf.normalisers], lwf.component_parents
     (4, [('p',)], (frozenset(), frozenset({0})))
@@ -100,7 +103,9 @@ def lwf_factorisation(g: ChainGraph, *, max_factor_size: int = DEFAULT_MAX_FACTO
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> [(i, f[0]) for i, f in cs.inference.lwf_factorisation(g).factors]
     [(0, ('rain',)), (1, ('rain', 'wet'))]
     """
@@ -255,7 +260,9 @@ def exact_marginals(
     >>> g.add_variable("rain", ["no", "yes"])
     >>> g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> cs.exact_marginals(g, evidence={"wet": "yes"})["rain"].round(4)
     array([0.3333, 0.6667])
     """
@@ -319,7 +326,9 @@ def exact_joint(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> cs.exact_joint(g, ["rain", "wet"]).round(2)
     array([[0.72, 0.08],
            [0.04, 0.16]])
@@ -370,7 +379,9 @@ def log_probability_of_evidence(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> round(cs.log_probability_of_evidence(g, {"wet": "yes"}), 4)
     -1.4271
     """
@@ -425,7 +436,9 @@ def probability_of_evidence(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> round(cs.probability_of_evidence(g, {"wet": "yes"}), 3)     # 0.8 x 0.1 + 0.2 x 0.8
     0.24
     """

@@ -106,8 +106,9 @@ def compile_pairwise(
     >>> g = cs.ChainGraph()
     >>> for v in "abc":
     ...     g.add_variable(v, [0, 1])
-    >>> g.add_potential(["a"], [1.0, 3.0]); g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    >>> _ = g.add_potential(["a"], [1.0, 3.0]); _ = g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
     >>> g.add_cpd("c", parents=["b"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(c | b) shape=(2, 2)>
     >>> bool(np.array_equal(cs.inference.compile_model(g).pair_tables, m.pair_tables))
     True
     """

@@ -70,6 +70,7 @@ def plot_sampler_comparison(
     >>> g = cs.ChainGraph()
     >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
     >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> df = cs.compare_samplers(g, ["gibbs", "suwa-todo"], n_samples=500, seed=0)
     >>> fig = cs.plot_sampler_comparison(df.attrs["results"], variable="a",
     ...                                  exact=df.attrs["exact"]["a"], states=g.states("a"))

@@ -121,6 +121,7 @@ class SampleResult:
     >>> g = cs.ChainGraph()
     >>> g.add_variable("a", ["off", "on"]); g.add_variable("b", ["off", "on"])
     >>> g.add_potential(["a", "b"], [[3.0, 1.0], [1.0, 3.0]])
+    <Potential phi(a, b) shape=(2, 2)>
     >>> r = cs.sample(g, n_samples=1000, n_chains=2, seed=0)
     >>> r.draws.shape, r.kept_variables, r.marginals()["a"].round(1)
     ((2, 1000, 2), ('a', 'b'), array([0.5, 0.5]))
@@ -367,7 +368,7 @@ def sample(
     burn_in: int = 200,
     thin: int = 1,
     seed: int | np.random.Generator | None = None,
-    rao_blackwell: bool = True,
+    rao_blackwell: bool | None = None,
     initial: Mapping[str, int] | Sequence[Mapping[str, int]] | None = None,
 ) -> SampleResult:
     """Sample the posterior of ``g`` given ``evidence`` by MCMC.
@@ -385,10 +386,12 @@ def sample(
         Draws kept per chain, independent chains, sweeps discarded first, sweeps per kept draw.
     seed : int, Generator or None
         The same seed gives identical draws.
-    rao_blackwell : bool
+    rao_blackwell : bool, optional
         Record the full conditional of every sampled variable at each kept draw (memory
         ``4 * n_chains * n_samples * n_sampled * max_card`` bytes) and estimate marginals by
-        their average; with False, marginals are state frequencies.
+        their average; with False, marginals are state frequencies. None (the default): True for
+        a kernel that records conditionals (one with a compiled ``run``: every built-in one),
+        False for one that only steps; True for such a kernel is refused.
     initial : mapping or sequence of mappings, optional
         Where the chains start: ``{variable: state index}`` for every chain, or one mapping per
         chain, e.g. [`SampleResult.last_states`][chainsearch.inference.SampleResult.last_states] of a run on a
@@ -417,7 +420,9 @@ def sample(
     >>> g.add_variable("rain", ["no", "yes"])
     >>> g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> r = cs.sample(g, evidence={"wet": "yes"}, n_samples=2000, seed=0)
     >>> r.marginals()["rain"].round(2)    # exact: [0.333, 0.667]
     array([0.33, 0.67])
@@ -441,6 +446,10 @@ def sample(
         raise EvidenceError(f"evidence {dict(evidence or {})!r:.200}: it has probability zero under the model "
                             f"({model.impossible})")
     kernel = _REGISTRY[sampler](model)
+    if rao_blackwell and not hasattr(kernel, "run"):
+        raise OptionError(f"rao_blackwell: sampler {sampler!r} only steps (its kernel has no run that records the "
+                          "conditionals); pass rao_blackwell=False or None")
+    rao_blackwell = hasattr(kernel, "run") if rao_blackwell is None else bool(rao_blackwell)
     state = kernel.init(rng, n_chains)
     if initial is not None:
         state = _start_from(state, model, initial, n_chains, sampler)

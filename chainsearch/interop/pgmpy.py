@@ -129,7 +129,9 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> bn = cs.to_pgmpy(g)
     >>> type(bn).__name__, VariableElimination(bn).query(["rain"], evidence={"wet": "yes"}).values.round(3)
     ('DiscreteBayesianNetwork', array([0.333, 0.667]))
@@ -212,7 +214,9 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "wet.bif"
     >>> BIFWriter(cs.to_pgmpy(g)).write(str(path))
     >>> cs.read_bif(path).cpd("wet").table.tolist()

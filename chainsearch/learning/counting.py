@@ -102,7 +102,9 @@ def fit_counts(
     >>> g.add_variable("rain", ["no", "yes"])
     >>> g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.5, 0.5])
+    <CPD P(rain) shape=(2,)>
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.5, 0.5], [0.5, 0.5]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> df = pd.DataFrame({"rain": ["no", "yes", "yes"], "wet": ["no", "yes", "no"], "n": [6, 3, 1]})
     >>> fit_counts(g, df, weights="n").cpd("wet").table
     array([[1.  , 0.  ],
@@ -112,7 +114,7 @@ def fit_counts(
         raise DataError(f"fit_counts: expected a pandas DataFrame, got {type(data).__name__}")
     if len(data) == 0:
         raise DataError("fit_counts: the data table is empty")
-    pseudocount = check_number(pseudocount, "fit_counts: pseudocount", DataError)
+    pseudocount = check_number(pseudocount, "fit_counts: pseudocount")
     w = _weights(data, weights, "fit_counts")
     codes = _codes(g, data, g.variables)
     cards = {v: g.cardinality(v) for v in g.variables}

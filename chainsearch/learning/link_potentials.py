@@ -19,7 +19,7 @@ sets it to zero.
 
 [`LinkPotentials`][chainsearch.learning.LinkPotentials] holds the result, saves and loads it as JSON with a
 checksum, and gives
-the table of each kind to the search model (``SearchOptions(pairwise="learned")``).
+the table of each kind to the search model (``ChainGraphOptions(pairwise="learned")``).
 """
 
 from __future__ import annotations
@@ -265,7 +265,7 @@ def fit_link_potentials(
     rooms = tuple(rooms)
     if not len(graphs):
         raise DataError("graphs: expected at least one labelled viewpoint graph, got none")
-    l2 = check_number(l2, "l2", DataError)
+    l2 = check_number(l2, "l2")
     found = sorted({str(k) for g in graphs for k in g.kinds})
     kinds = tuple(found if kinds is None else kinds)
     code = {r: i for i, r in enumerate(rooms)}

@@ -437,7 +437,7 @@ def fit_potentials(
     ...     g.add_variable(v, [0, 1])
     >>> same = np.array([[3.0, 1.0], [1.0, 3.0]])
     >>> for a, b in ["ab", "bc", "ac"]:
-    ...     g.add_potential([a, b], same)
+    ...     _ = g.add_potential([a, b], same)
     >>> rows = cs.exact_joint(g, ["a", "b", "c"])          # the exact joint, as weights
     >>> grid = pd.MultiIndex.from_product([[0, 1]] * 3, names=list("abc")).to_frame(index=False)
     >>> grid["n"] = 10000 * rows.ravel()
@@ -456,13 +456,13 @@ def fit_potentials(
         raise DataError(f"fit_potentials: expected a pandas DataFrame, got {type(data).__name__}")
     if len(data) == 0:
         raise DataError("fit_potentials: the data table is empty")
-    l2 = check_number(l2, "l2", OptionError)
+    l2 = check_number(l2, "l2")
     for name, value in (("max_states", max_states), ("max_iter", max_iter), ("n_iter", n_iter),
                         ("n_chains", n_chains), ("sweeps", sweeps)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
             raise OptionError(f"{name}: expected an integer >= 1, got {value!r}")
-    check_number(learning_rate, "learning_rate", OptionError, strict=True)
-    check_number(tol, "tol", OptionError, strict=True)
+    check_number(learning_rate, "learning_rate", strict=True)
+    check_number(tol, "tol", strict=True)
     w = _weights(data, weights, "fit_potentials")
     if not (w > 0).any():
         raise DataError("fit_potentials: every row has weight 0")
@@ -495,7 +495,9 @@ def fit_potentials(
                            method="L-BFGS-B", options={"maxiter": max_iter, "gtol": tol, "ftol": tol * 1e-3})
             x = res.x
         else:
-            x = _stochastic(pr, exact, sampled, x0, l2=l2, n_iter=n_iter, n_chains=n_chains, sweeps=sweeps,
+            from chainsearch.learning._stochastic import stochastic_fit
+
+            x = stochastic_fit(pr, exact, sampled, x0, l2=l2, n_iter=n_iter, n_chains=n_chains, sweeps=sweeps,
                             learning_rate=learning_rate, sampler=sampler, seed=seed, progress=progress)
     theta = pr.full(x)
     for grp in pr.groups:
@@ -505,65 +507,3 @@ def fit_potentials(
         for m in grp.members:
             tables[m] = table
     return counted.with_tables(tables)
-
-
-def _stochastic(pr: _Problem, exact, sampled, x0, *, l2, n_iter, n_chains, sweeps, learning_rate, sampler, seed,
-                progress) -> np.ndarray:
-    """Adam on the likelihood, the sampled components' expectations from persistent chains;
-    returns the average of the iterates over the second half."""
-    from tqdm.auto import tqdm
-
-    from chainsearch.inference.sampling import sample
-
-    rng = check_random_state(seed)
-    sub = ChainGraph()  # the sampled components as one Markov network
-    names = [v for c in sampled for v in c.variables]
-    for v in names:
-        sub.add_variable(v, pr.g.states(v))
-    members = [i for c in sampled for i in c.potentials]
-    for i in members:
-        sub.add_potential(pr.factors[i].variables, np.ones(pr.factors[i].table.shape))
-    data_counts = np.zeros(pr.n_theta)
-    for i in members:
-        data_counts += np.bincount(pr.flat_index(i), weights=pr.w, minlength=pr.n_theta)
-    data_counts /= pr.W
-    free = pr.free
-    x = x0.copy()
-    m1 = np.zeros_like(x)
-    m2 = np.zeros_like(x)
-    avg = np.zeros_like(x)
-    n_avg = 0
-    last = None
-    beta1, beta2 = 0.9, 0.999
-    for it in tqdm(range(n_iter), desc="fit_potentials", disable=not progress):
-        theta = pr.full(x)
-        tables = []
-        for i in members:
-            t = pr.table(theta, i)
-            peak = t[np.isfinite(t)].max(initial=0.0)
-            tables.append(np.exp(t - peak))
-        model = sub.with_tables(tables)
-        r = sample(model, sampler=sampler, n_samples=sweeps, n_chains=n_chains, burn_in=0 if last else 20 * sweeps,
-                   seed=rng, initial=last, rao_blackwell=False)
-        last = r.last_states()
-        draws = r.draws.reshape(-1, len(r.variables))
-        pos = {v: k for k, v in enumerate(r.variables)}
-        expect = np.zeros(pr.n_theta)
-        for i in members:
-            f = pr.factors[i]
-            grp = pr.group_of[i]
-            idx = grp.offset + np.ravel_multi_index(tuple(draws[:, pos[v]] for v in f.variables), grp.shape)
-            expect += np.bincount(idx, minlength=pr.n_theta)
-        expect /= len(draws)
-        grad = expect - data_counts
-        if exact:
-            grad = grad + pr.exact_part(theta, exact)[1]
-        grad = grad[free] + l2 * x
-        m1 = beta1 * m1 + (1 - beta1) * grad
-        m2 = beta2 * m2 + (1 - beta2) * grad * grad
-        step = learning_rate / math.sqrt(1 + it / 50)
-        x = x - step * (m1 / (1 - beta1 ** (it + 1))) / (np.sqrt(m2 / (1 - beta2 ** (it + 1))) + 1e-8)
-        if it >= n_iter // 2:
-            avg += x
-            n_avg += 1
-    return avg / max(n_avg, 1)

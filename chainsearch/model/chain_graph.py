@@ -47,6 +47,7 @@ class ChainGraph:
     >>> g.add_variable("rain", ["no", "yes"])
     >>> g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> g.parents("wet")
     ('rain',)
     >>> g
@@ -146,7 +147,7 @@ class ChainGraph:
         self._components.add(name)
         self._version += 1
 
-    def add_cpd(self, child: str, parents: Sequence[str] = (), table: Any = None) -> None:
+    def add_cpd(self, child: str, parents: Sequence[str] = (), table: Any = None) -> Factor:
         """Add the conditional table ``P(child | parents)``.
 
         Parameters
@@ -157,6 +158,11 @@ class ChainGraph:
             Known, distinct variables other than ``child``.
         table : array_like, shape ``(*parent_cards, child_card)``
             Finite, non-negative; the last axis sums to 1 (within ``CPD_TOLERANCE``).
+
+        Returns
+        -------
+        Factor
+            The CPD added (the model's own: ``remove_factors`` takes it).
 
         Raises
         ------
@@ -183,13 +189,25 @@ class ChainGraph:
             )
         for p in parents:
             self._check_no_cycle_through(p, child)
-        self._commit(Factor("cpd", variables, arr, child))
+        return self._commit(Factor("cpd", variables, arr, child))
 
-    def add_potential(self, variables: Sequence[str], table: Any) -> None:
+    def add_potential(self, variables: Sequence[str], table: Any) -> Factor:
         """Add a non-negative undirected potential over ``variables``.
 
         The variables become pairwise linked by undirected edges and so join one chain
         component.
+
+        Parameters
+        ----------
+        variables : sequence of str
+            Known, distinct variables.
+        table : array_like, shape ``(*cards)``
+            Finite and non-negative, not all zero; its axes follow ``variables``.
+
+        Returns
+        -------
+        Factor
+            The potential added (the model's own: ``remove_factors`` takes it).
 
         Raises
         ------
@@ -206,7 +224,7 @@ class ChainGraph:
         if not arr.any():
             raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
         self._check_merge(variables, what)
-        self._commit(Factor("potential", variables, arr))
+        return self._commit(Factor("potential", variables, arr))
 
     def _add_many(
         self,
@@ -228,7 +246,7 @@ class ChainGraph:
             self.__init__()  # type: ignore[misc]
             raise
 
-    def _commit(self, factor: Factor) -> None:
+    def _commit(self, factor: Factor) -> Factor:
         # Only reached once every check has passed: the model changes here and nowhere else.
         self._factors.append(factor)
         if factor.kind == "cpd":
@@ -244,6 +262,7 @@ class ChainGraph:
                     self._graph.add_edge(b, a, undirected=True)
                     self._components.union(a, b)
         self._version += 1
+        return factor
 
     # ------------------------------------------------------------------ removing
     def remove_variables(self, names: Iterable[str]) -> None:
@@ -269,7 +288,9 @@ class ChainGraph:
         >>> for v in "abc":
         ...     g.add_variable(v, [0, 1])
         >>> g.add_potential(["a", "b"], [[2.0, 1.0], [1.0, 2.0]])
+        <Potential phi(a, b) shape=(2, 2)>
         >>> g.add_cpd("c", parents=["b"], table=[[0.9, 0.1], [0.2, 0.8]])
+        <CPD P(c | b) shape=(2, 2)>
         >>> g.remove_variables(["b"])
         >>> g.variables, g.cpd("c"), len(g.potentials), len(g.chain_components())
         (('a', 'c'), None, 0, 2)
@@ -300,7 +321,7 @@ class ChainGraph:
         --------
         >>> g = ChainGraph()
         >>> g.add_variable("a", [0, 1]); g.add_variable("b", [0, 1])
-        >>> g.add_potential(["a"], [1.0, 3.0]); g.add_potential(["a", "b"], [[2.0, 1.0], [1.0, 2.0]])
+        >>> _ = g.add_potential(["a"], [1.0, 3.0]); _ = g.add_potential(["a", "b"], [[2.0, 1.0], [1.0, 2.0]])
         >>> g.remove_factors([g.potentials[1]])
         >>> [f.variables for f in g.potentials], g.neighbours("a")
         ([('a',)], ())
@@ -348,8 +369,8 @@ class ChainGraph:
         >>> a, b = ChainGraph(), ChainGraph()
         >>> for g in (a, b):
         ...     g.add_variable("x", [0, 1]); g.add_variable("y", [0, 1])
-        >>> a.add_potential(["x"], [1.0, 2.0]); a.add_potential(["x", "y"], [[1.0, 2.0], [3.0, 4.0]])
-        >>> b.add_potential(["y", "x"], [[1.0, 3.0], [2.0, 4.0]]); b.add_potential(["x"], [1.0, 2.0])
+        >>> _ = a.add_potential(["x"], [1.0, 2.0]); _ = a.add_potential(["x", "y"], [[1.0, 2.0], [3.0, 4.0]])
+        >>> _ = b.add_potential(["y", "x"], [[1.0, 3.0], [2.0, 4.0]]); _ = b.add_potential(["x"], [1.0, 2.0])
         >>> a.equivalent(b), a == b
         (True, False)
         """

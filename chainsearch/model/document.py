@@ -316,6 +316,7 @@ def to_document(g: ChainGraph) -> dict[str, Any]:
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"])
     >>> g.add_cpd("rain", table=[0.8, 0.2])
+    <CPD P(rain) shape=(2,)>
     >>> doc = cs.to_document(g)
     >>> doc["variables"], doc["cpds"]
     ([{'name': 'rain', 'states': ['no', 'yes']}], [{'child': 'rain', 'parents': [], 'table': [0.8, 0.2]}])

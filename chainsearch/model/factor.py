@@ -34,6 +34,7 @@ class Factor:
     >>> g = cs.ChainGraph()
     >>> g.add_variable("rain", ["no", "yes"]); g.add_variable("wet", ["no", "yes"])
     >>> g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    <CPD P(wet | rain) shape=(2, 2)>
     >>> f = g.cpd("wet")
     >>> f.kind, f.variables, f.parents, f.child, f.table.flags.writeable
     ('cpd', ('rain', 'wet'), ('rain',), 'wet', False)

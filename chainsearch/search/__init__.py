@@ -1,18 +1,20 @@
-"""Active object search: the online searcher and its methods, search bags, the environment model,
-viewpoint values, and the simulated trial."""
+"""Active object search: the online searcher and the policies of its methods, search bags, the
+environment model, viewpoint values, and the simulated trial."""
 
+# the methods register as their modules load: the paper's method and its ablations first, then the baselines
+from chainsearch.search.model_based import ChainGraphPolicy, GreedyPolicy, MapStage, ProbabilityOnlyPolicy
+from chainsearch.search.baselines import CoveragePolicy, OraclePolicy, RandomPolicy
 from chainsearch.search.bags import Replay, record, replay
-from chainsearch.search.baselines import CoverageSearcher, OracleSearcher, RandomSearcher
 from chainsearch.search.model import (ENVIRONMENT_TEMPLATE, compiled_environment, detection_evidence, environment_model,
                                       pairwise_table)
-from chainsearch.search.model_based import ChainGraphSearcher, GreedySearcher, ProbabilityOnlySearcher
 from chainsearch.search.plot import plot_searcher, plot_trial
-from chainsearch.search.options import RobotModel, SearchOptions
+from chainsearch.search.options import ChainGraphOptions, ModelOptions, NoOptions, RandomOptions, RobotModel
 from chainsearch.search.decision import Decision, Leg, SearcherState
 from chainsearch.search.floor import camera_floor
 from chainsearch.search.incremental import IncrementalModel, ModelChange
-from chainsearch.search.searcher import Searcher, default_parameters, methods, register_method
-from chainsearch.search.simulation import TrialResult, run_trial
+from chainsearch.search.policy import Policy, methods, register_method
+from chainsearch.search.searcher import Searcher, default_parameters
+from chainsearch.search.simulation import TrialResult, run_trial, simulate
 from chainsearch.search.value import mutual_information_2x2, viewpoint_values
 
 __all__ = [
@@ -20,25 +22,31 @@ __all__ = [
     "Decision",
     "Leg",
     "SearcherState",
-    "SearchOptions",
+    "Policy",
+    "register_method",
+    "methods",
+    "ChainGraphOptions",
+    "ModelOptions",
+    "RandomOptions",
+    "NoOptions",
     "RobotModel",
     "camera_floor",
     "run_trial",
+    "simulate",
     "record",
     "replay",
     "Replay",
     "plot_searcher",
     "plot_trial",
-    "methods",
-    "register_method",
     "TrialResult",
     "default_parameters",
-    "ChainGraphSearcher",
-    "ProbabilityOnlySearcher",
-    "GreedySearcher",
-    "CoverageSearcher",
-    "RandomSearcher",
-    "OracleSearcher",
+    "ChainGraphPolicy",
+    "ProbabilityOnlyPolicy",
+    "GreedyPolicy",
+    "MapStage",
+    "CoveragePolicy",
+    "RandomPolicy",
+    "OraclePolicy",
     "environment_model",
     "compiled_environment",
     "IncrementalModel",

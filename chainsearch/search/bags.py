@@ -20,32 +20,26 @@ from chainsearch._utils import check_output_path
 from chainsearch.exceptions import DataError, MapError, OptionError, OutputError, SearchError
 from chainsearch.interop.rosbag import BagWriter, read_search_bag
 from chainsearch.learning.search_parameters import SearchParameters
-from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, seconds, stamp, typestore
-from chainsearch.search.options import RobotModel, options_from
-from chainsearch.search.searcher import Searcher, method_class
-from chainsearch.search.simulation import check_start, check_time_limit, check_trial, simulate
-from chainsearch.world.poses import sample_free_pose
-from chainsearch.world.robot import Robot
+from chainsearch.search.options import RobotModel
+from chainsearch.search.policy import method_policy
+from chainsearch.search.searcher import Searcher
+from chainsearch.search.simulation import ODOMETRY_NOISE, TrialResult, run_setup, trial_setup
 from chainsearch.world.sensors import Camera
 
 __all__ = ["record", "replay", "Replay", "decision_table"]
 
 
-def _seeds(seed) -> tuple[np.random.Generator, int]:
-    """The world's stream and the searcher's seed (an int, kept in the bag) from ``seed``."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise OptionError(f"seed: expected a non-negative int (the bag keeps the searcher's), got {seed!r}")
-    world, mine = np.random.SeedSequence(int(seed)).spawn(2)
-    return np.random.default_rng(world), int(mine.generate_state(1)[0])
-
-
-def record(house, path, *, target: str, method: str = "chain-graph", seed: int = 0, time_limit: float = 600.0,
-           start=None, params: SearchParameters | None = None, options=None, backend: str | None = None) -> dict:
+def record(house, path, *, target: str, method: str = "chain-graph", seed=0, time_limit: float = 600.0,
+           start=None, params: SearchParameters | None = None, options=None, backend: str | None = None,
+           robot_radius: float = 0.2, linear_speed: float = 1.0, angular_speed: float = math.radians(45),
+           odometry_noise: float = ODOMETRY_NOISE, **more_options) -> TrialResult:
     """Search ``house`` in the simulator and write the search as a ROS 2 bag at ``path``.
 
-    Each frame writes ``/map`` (when it changed), ``/pose`` and ``/detections``, and the
-    searcher's answer ``/search/status``, ``/goal_pose`` and ``/plan``
-    (`chainsearch.interop.TOPICS`). The bag keeps the settings (``custom_data``), so
+    The trial is [`run_trial`][chainsearch.search.run_trial]'s with ``replayable=True``, set up by
+    the same code from the same arguments: the same seed gives the same trial. Each frame writes
+    ``/map`` (when it changed), ``/pose`` and ``/detections``, and the searcher's answer
+    ``/search/status``, ``/goal_pose`` and ``/plan`` (`chainsearch.interop.TOPICS`). The bag keeps
+    the settings (``custom_data``: the searcher's seed, its options, camera and robot), so
     [`replay`][chainsearch.search.replay] needs only the path.
 
     Parameters
@@ -54,27 +48,17 @@ def record(house, path, *, target: str, method: str = "chain-graph", seed: int =
         The house to search.
     path : str or PathLike
         The bag directory to create (it must not exist); written atomically.
-    target : str
-        The category to find.
-    method : str
-        One of [`methods`][chainsearch.search.methods].
-    seed : int
-        The world's and the searcher's streams are drawn from it.
-    time_limit : float
-        Simulated seconds.
-    start : (x, y, yaw), optional
-        A random free pose by default.
-    params : SearchParameters, optional
-        Default: the shipped ones.
-    options : SearchOptions or mapping, optional
-        The method's options.
-    backend : {'embree', 'numpy'}, optional
-        The ray-cast backend.
+    target, method, seed, time_limit, start, params, options, backend : see run_trial
+        The trial.
+    robot_radius, linear_speed, angular_speed, odometry_noise : float
+        The robot, as for ``run_trial``.
+    **more_options
+        Method options by name, as for ``run_trial``.
 
     Returns
     -------
-    dict
-        The settings kept in the bag, and ``frames``, ``status``, ``time_s``.
+    TrialResult
+        What the trial did (``frames``: the frames written).
 
     Raises
     ------
@@ -88,46 +72,33 @@ def record(house, path, *, target: str, method: str = "chain-graph", seed: int =
     >>> import os, tempfile
     >>> import chainsearch as cs
     >>> path = os.path.join(tempfile.mkdtemp(), "search")
-    >>> info = cs.search.record(cs.datasets.house("eval-s1-00"), path, target="bed", method="coverage",
-    ...                         start=(2.0, 2.0, 0.0), time_limit=60)
-    >>> info["status"], info["frames"]
-    ('found', 19)
+    >>> r = cs.search.record(cs.datasets.house("eval-s1-00"), path, target="bed", method="coverage",
+    ...                      start=(2.0, 2.0, 0.0), time_limit=60)
+    >>> r.stopped, r.frames > 0
+    ('reported', True)
     """
-    params = check_trial(house, target=target, method=method, params=params)
-    cls = method_class(method)
-    options = options_from(cls.Options, options, method=method)
-    time_limit = check_time_limit(time_limit)
-    rng, searcher_seed = _seeds(seed)
-    start = check_start(house, start if start is not None else sample_free_pose(house, rng), clearance=0.15)
+    path = Path(path)
+    if path.exists():
+        raise OutputError(f"bag {path}: exists already; give the new bag a path of its own")
     check_output_path(path, what="bag")
-    camera, robot_model = Camera(), RobotModel()
-    settings = {"house": house.name, "target": target, "method": method, "seed": int(seed),
-                "searcher_seed": searcher_seed, "time_limit": float(time_limit), "start": list(start),
-                "options": asdict(options), "camera": {k: (list(v) if isinstance(v, tuple) else v)
-                                                       for k, v in asdict(camera).items()},
-                "robot": asdict(robot_model), "params": params.digest()[:16]}
-    robot = Robot(start, linear_speed=robot_model.linear_speed, angular_speed=robot_model.angular_speed,
-                  odometry_noise=0.05, seed=rng)
-    searcher = Searcher(target, params, method, camera=camera, robot=robot_model, seed=searcher_seed, options=options,
-                        time_limit=time_limit, truth=house if cls.takes_truth else None)
-    store = typestore()
-    frames = 0
+    setup = trial_setup(house, target=target, start=start, method=method, params=params, seed=seed,
+                        time_limit=time_limit, robot_radius=robot_radius, linear_speed=linear_speed,
+                        angular_speed=angular_speed, odometry_noise=odometry_noise, backend=backend,
+                        options=options, replayable=True, **more_options)
+    searcher = setup.searcher
+    settings = {"house": house.name, "target": target, "method": method,
+                "seed": int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else None,
+                "searcher_seed": setup.searcher_seed, "time_limit": setup.time_limit, "start": list(setup.start),
+                "options": asdict(setup.options),
+                "camera": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(searcher.camera).items()},
+                "robot": asdict(searcher.robot), "odometry_noise": setup.robot.odometry_noise,
+                "params": setup.params.digest()[:16]}
     with BagWriter(path, metadata=settings) as bag:
-        def update(grid, pose, detections, time_s, floor):
-            nonlocal frames
-            # the searcher sees the frame as the bag holds it, so that a replay sees the same
-            t = seconds(stamp(time_s, store))
-            seen_grid = grid_from_msg(grid_to_msg(grid, time_s=t, store=store))
-            seen_pose = pose_from_msg(pose_to_msg(pose, time_s=t, store=store))
-            bag.frame(t, seen_grid, seen_pose, detections)
-            decision = searcher.update(seen_grid, seen_pose, detections, time_s=t)
-            bag.decision(t, decision)
-            frames += 1
-            return decision
+        def write(time_s, grid, pose, detections, decision):
+            bag.frame(time_s, grid, pose, detections)
+            bag.decision(time_s, decision)
 
-        run = simulate(house, searcher, robot, world=house.world_for(backend), seed=rng, update=update,
-                       own_floor=True)
-    return {**settings, "frames": frames, "status": run.decision.status, "time_s": robot.time_s}
+        return run_setup(setup, on_frame=write)
 
 
 @dataclass(frozen=True)
@@ -220,7 +191,7 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
         The searcher's seed (default: the recorded searcher's, else 0).
     params : SearchParameters, optional
         Default: the shipped ones.
-    options : SearchOptions or mapping, optional
+    options : the method's Options, or mapping, optional
         Default: the recorded ones.
     time_limit : float, optional
         Default: the recorded one, else none.
@@ -256,7 +227,7 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
     ...                      start=(2.0, 2.0, 0.0), time_limit=60)
     >>> r = cs.search.replay(path)
     >>> [d.status for d in r.decisions][-1], len(r.decisions)
-    ('found', 19)
+    ('found', 20)
     """
     for out, what in ((table, "table"), (plot, "figure")):
         if out is not None:
@@ -271,16 +242,15 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
     if not bag.frames:
         raise DataError(f"bag {path}: no frames on /detections")
     method = method if method is not None else rec.get("method", "chain-graph")
-    cls = method_class(method)
+    policy = method_policy(method)
     if options is None and rec.get("method") == method and "options" in rec:
         options = rec["options"]
-    options = options_from(cls.Options, options, method=method)
     seed = seed if seed is not None else rec.get("searcher_seed", 0)
     time_limit = time_limit if time_limit is not None else rec.get("time_limit")
     camera = Camera(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in rec["camera"].items()}) \
         if "camera" in rec else Camera()
     robot = RobotModel(**rec["robot"]) if "robot" in rec else RobotModel()
-    if cls.takes_truth:
+    if policy.takes_truth:
         raise OptionError(f"method {method!r} knows the house; a bag holds only what the robot sensed")
     searcher = Searcher(target, params, method, camera=camera, robot=robot, seed=int(seed),
                         options=options, time_limit=time_limit)

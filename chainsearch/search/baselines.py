@@ -1,4 +1,4 @@
-"""The baselines as searchers: frontier coverage with 360-degree looks, a random walk, and the oracle."""
+"""The baselines as policies: frontier coverage with 360-degree looks, a random walk, and the oracle."""
 
 from __future__ import annotations
 
@@ -9,17 +9,17 @@ import networkx as nx
 import numpy as np
 
 from chainsearch.exceptions import MapError
-from chainsearch.maps.nodemap import build_node_map
+from chainsearch.maps.nodemap import WAYPOINT_SPACING, build_node_map
 from chainsearch.maps.views import HEADINGS
-from chainsearch.search.model_based import HEADING_STEP
-from chainsearch.search.moves import cross, retrace, robot_component, route
 from chainsearch.search.decision import Decision, _leg
-from chainsearch.search.searcher import Searcher, register_method, searcher_docstring
-from chainsearch.search.simulation import MOVE_CLEARANCE
+from chainsearch.search.moves import HEADING_STEP, cross, retrace, robot_component, route
+from chainsearch.search.options import RandomOptions
+from chainsearch.search.policy import Policy, register_method
+from chainsearch.search.loop import MOVE_CLEARANCE
 from chainsearch.world.robot import move_time
 from chainsearch.world.sensors import Camera, true_grid
 
-__all__ = ["CoverageSearcher", "RandomSearcher", "OracleSearcher", "free_at"]
+__all__ = ["CoveragePolicy", "RandomPolicy", "OraclePolicy", "free_at"]
 
 
 def free_at(grid, xy, radius: float) -> bool:
@@ -44,8 +44,7 @@ def free_at(grid, xy, radius: float) -> bool:
     return bool(grid.free()[cells[:, 0], cells[:, 1]].all())
 
 
-@searcher_docstring
-class CoverageSearcher(Searcher):
+class CoveragePolicy(Policy):
     """Frontier exploration with 360-degree looks (after Yamauchi, and Shubina & Tsotsos):
     ``"coverage"``.
 
@@ -54,6 +53,13 @@ class CoverageSearcher(Searcher):
     has been visited, out to another part if there is one (back along its track,
     `retrace`, or across free cells,
     `cross`), else it starts over.
+
+    Parameters
+    ----------
+    searcher : Searcher
+        The searcher it serves.
+    options : NoOptions
+        The method's options (it reads none).
 
     Examples
     --------
@@ -66,11 +72,12 @@ class CoverageSearcher(Searcher):
     ('turn', 0.7854)
     """
 
-    def _start(self) -> None:
+    def __init__(self, searcher, options) -> None:
+        super().__init__(searcher, options)
         self._visited: set = set()
         self._looks_here = 0
 
-    def decide(self, grid, pose) -> Decision:
+    def decide(self, searcher, grid, pose) -> Decision:
         self._looks_here += 1
         spin = _leg((), pose[2] + HEADING_STEP)
         if self._looks_here < HEADINGS:
@@ -78,7 +85,7 @@ class CoverageSearcher(Searcher):
         self._looks_here = 0
         t0 = _time.perf_counter()
         try:
-            nm = build_node_map(grid, robot_radius=self.robot.radius, waypoint_spacing=1.5)
+            nm = build_node_map(grid, robot_radius=searcher.robot.radius, waypoint_spacing=WAYPOINT_SPACING)
         except MapError as exc:
             return Decision("exhausted", None, (), f"boxed in: {exc}")
         nm, here = robot_component(nm, pose[:2])
@@ -86,14 +93,14 @@ class CoverageSearcher(Searcher):
         dist = nx.single_source_dijkstra_path_length(nm, here, weight="length")
         frontier = [n for n, f in nm.nodes(data="frontier") if f and n not in self._visited]
         pool = frontier or [n for n in nm.nodes if n not in self._visited]
-        self.lap({}, "plan", t0)
-        self.replans += 1
-        self.node_map = nm
+        searcher.lap({}, "plan", t0)
+        searcher.replans += 1
+        searcher.node_map = nm
         if not pool:
             # all of the robot's part covered: if there are other parts of the node map (a
             # pocket that odometry noise or furniture closed behind it, a half-seen doorway),
             # back out along its track, or across free cells to one; else once more from here
-            back = retrace(self.track, nm)
+            back = retrace(searcher.track, nm)
             if back is not None:
                 return Decision("searching", back.end(pose), (spin, back), "retrace")
             over = cross(nm, here, grid)
@@ -109,11 +116,17 @@ class CoverageSearcher(Searcher):
         return Decision("searching", go.end(pose), (spin, go), "cover")
 
 
-@searcher_docstring
-class RandomSearcher(Searcher):
+class RandomPolicy(Policy):
     """Random turn-left / turn-right / forward actions, a look after each (the paper's baseline):
     ``"random"``. A forward move of ``step`` metres (option) needs free cells for the robot on the
     map; else it turns.
+
+    Parameters
+    ----------
+    searcher : Searcher
+        The searcher it serves.
+    options : RandomOptions
+        The method's options (``step``).
 
     Examples
     --------
@@ -125,20 +138,21 @@ class RandomSearcher(Searcher):
     'random'
     """
 
-    def decide(self, grid, pose) -> Decision:
+    Options = RandomOptions
+
+    def decide(self, searcher, grid, pose) -> Decision:
         step = self.options.step
-        a = int(self.rng.integers(3))
+        a = int(searcher.rng.integers(3))
         x, y, yaw = pose
         if a == 2:
             ahead = (x + step * math.cos(yaw), y + step * math.sin(yaw))
-            leg = _leg([ahead], yaw) if free_at(grid, ahead, self.robot.radius) else _leg((), yaw + HEADING_STEP)
+            leg = _leg([ahead], yaw) if free_at(grid, ahead, searcher.robot.radius) else _leg((), yaw + HEADING_STEP)
         else:
             leg = _leg((), yaw + (HEADING_STEP if a == 0 else -HEADING_STEP))
         return Decision("searching", leg.end(pose), (leg,), "random")
 
 
-@searcher_docstring
-class OracleSearcher(Searcher):
+class OraclePolicy(Policy):
     """Knows the house (``truth=``): the quickest way to a pose that sees the target (a lower
     bound): ``"oracle"``.
 
@@ -154,6 +168,13 @@ class OracleSearcher(Searcher):
     node map and the straight lines are taken again with the simulator's clearance,
     ``SQUEEZE`` (0.15 m).
 
+    Parameters
+    ----------
+    searcher : Searcher
+        The searcher it serves.
+    options : NoOptions
+        The method's options (it reads none).
+
     Examples
     --------
     >>> import chainsearch as cs
@@ -167,10 +188,16 @@ class OracleSearcher(Searcher):
     takes_truth = True
     #: metres: the clearance the simulator keeps a moving robot at (``search.simulation``)
     SQUEEZE = MOVE_CLEARANCE
+    #: metres between the waypoints of the oracle's node map: half the searchers' spacing, more places to look from
+    SPACING = WAYPOINT_SPACING / 2
 
-    def _start(self) -> None:
-        self._eye = Camera(fov=self.camera.fov, range_m=self.camera.range_m, height=self.camera.height,
-                           vertical=self.camera.vertical, false_negative=0.0, false_positive=0.0)
+    def __init__(self, searcher, options) -> None:
+        super().__init__(searcher, options)
+        # the truth belongs to the oracle: the house, and what it asks of the robot
+        self.truth, self.targets, self.robot = searcher.truth, searcher.targets, searcher.robot
+        cam = searcher.camera
+        self._eye = Camera(fov=cam.fov, range_m=cam.range_m, height=cam.height, vertical=cam.vertical,
+                           false_negative=0.0, false_positive=0.0)
         self._ready = False
         self._tried: set = set()
         self._arrived = self._turned = False
@@ -192,7 +219,7 @@ class OracleSearcher(Searcher):
         from skimage.morphology import isotropic_dilation
 
         self._radius = radius
-        self._nm = build_node_map(self._grid, robot_radius=radius, waypoint_spacing=0.75)
+        self._nm = build_node_map(self._grid, robot_radius=radius, waypoint_spacing=self.SPACING)
         self._nodes = list(self._nm.nodes)
         self._xy = np.array([self._nm.nodes[n]["xy"] for n in self._nodes])
         self._blocked = isotropic_dilation(self._grid.data != 0, radius=radius / self._grid.resolution)
@@ -224,7 +251,7 @@ class OracleSearcher(Searcher):
         return move_time(pose, pts, yaw, linear_speed=self.robot.linear_speed,
                          angular_speed=self.robot.angular_speed)[0]
 
-    def decide(self, grid, pose) -> Decision:
+    def decide(self, searcher, grid, pose) -> Decision:
         if not self._ready:
             self._start_yaw = pose[2]
             self._setup(grid)
@@ -272,6 +299,6 @@ class OracleSearcher(Searcher):
         return options
 
 
-register_method("coverage", CoverageSearcher)
-register_method("random", RandomSearcher)
-register_method("oracle", OracleSearcher)
+register_method("coverage", CoveragePolicy)
+register_method("random", RandomPolicy)
+register_method("oracle", OraclePolicy)

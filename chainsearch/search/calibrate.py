@@ -33,7 +33,7 @@ from chainsearch.exceptions import DataError
 from chainsearch.inference.sampling import sample
 from chainsearch.learning.link_potentials import LabelledViewpoints
 from chainsearch.learning.search_parameters import SearchParameters
-from chainsearch.maps.nodemap import build_node_map
+from chainsearch.maps.nodemap import WAYPOINT_SPACING, build_node_map
 from chainsearch.maps.views import HEADINGS, viewpoints
 from chainsearch.search.model import environment_model
 
@@ -187,7 +187,7 @@ def _house_truth(house, rooms: Sequence[str], cats: Sequence[str], rng):
     truth = Camera(false_negative=0.0, false_positive=0.0)
     world = house.world
     grid = true_grid(house)
-    nm = build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
+    nm = build_node_map(grid, robot_radius=0.2, waypoint_spacing=WAYPOINT_SPACING)
     vp = viewpoints(nm, n=HEADINGS)
     room_of = np.full(len(vp.ids), -1)
     present = np.zeros((len(vp.ids), len(cats)), dtype=bool)

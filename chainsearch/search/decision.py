@@ -96,6 +96,9 @@ class Decision:
         Frames of the current sighting of a target (0 if none).
     timings : dict
         Seconds of computing in this update, by phase.
+    goal_id : int
+        The goal's number in this search: it changes only when the goal does (a replan to the same
+        goal keeps it), so a navigation client preempts only then. The searcher numbers its decisions.
 
     Examples
     --------
@@ -118,6 +121,7 @@ class Decision:
     value: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     sighting: int = 0
     timings: dict = field(default_factory=dict, repr=False)
+    goal_id: int = 0
 
 
 @dataclass(frozen=True)

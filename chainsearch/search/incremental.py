@@ -265,12 +265,10 @@ class IncrementalModel:
                 g.add_variable(f"E[{t},{v}]", [0, 1])
                 g.add_cpd(f"E[{t},{v}]", parents=[f"V[{v}]"], table=self._leaf_cpd)
         for v, row in zip(came_looks, rows):
-            g.add_potential([f"V[{v}]"], row)
-            self._factor_of[("look", v)] = g._factors[-1]
+            self._factor_of[("look", v)] = g.add_potential([f"V[{v}]"], row)
         for code in came_links.tolist():
             a, b, k = self._link(code)
-            g.add_potential([f"V[{a}]", f"V[{b}]"], self._kind_tables[k])
-            self._factor_of[("link", code)] = g._factors[-1]
+            self._factor_of[("link", code)] = g.add_potential([f"V[{a}]", f"V[{b}]"], self._kind_tables[k])
 
     def compiled(self) -> CompiledModel:
         """The compiled model of the last update, laid out from the tables kept: array for array

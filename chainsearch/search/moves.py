@@ -9,9 +9,13 @@ import math
 import networkx as nx
 import numpy as np
 
+from chainsearch.maps.views import HEADINGS
 from chainsearch.search.decision import Leg, _leg
 
-__all__ = ["robot_component", "route", "retrace", "cross", "wander"]
+__all__ = ["robot_component", "route", "retrace", "cross", "wander", "HEADING_STEP"]
+
+#: The turn between neighbouring viewpoints of a node (45 degrees).
+HEADING_STEP = 2 * math.pi / HEADINGS
 
 
 def robot_component(nm: nx.Graph, xy) -> tuple[nx.Graph, object]:

@@ -1,6 +1,12 @@
-"""A searcher's settings, typed and checked once: [`SearchOptions`][chainsearch.search.SearchOptions] (what the
-methods read)
-and [`RobotModel`][chainsearch.search.RobotModel] (the robot it plans for)."""
+"""Each search method's settings as one frozen, typed value, checked once when made, and the
+robot a searcher plans for ([`RobotModel`][chainsearch.search.RobotModel]).
+
+A method's options are the fields it reads and nothing else: [`ChainGraphOptions`][chainsearch.search.ChainGraphOptions]
+for the paper's method and its ablation without mutual information, [`ModelOptions`][chainsearch.search.ModelOptions]
+(the same without the planner's) for the greedy ablation, [`RandomOptions`][chainsearch.search.RandomOptions] for the
+random walk, [`NoOptions`][chainsearch.search.NoOptions] for coverage and the oracle. A name a method does not read is
+refused, as a scikit-learn estimator refuses a parameter it does not have.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +19,8 @@ import numpy as np
 
 from chainsearch.exceptions import OptionError
 
-__all__ = ["SearchOptions", "RobotModel", "options_from", "option_from_text"]
+__all__ = ["NoOptions", "RandomOptions", "ModelOptions", "ChainGraphOptions", "RobotModel", "options_from",
+           "option_from_text", "CHOICES"]
 
 
 def _is_bool(v) -> bool:
@@ -39,142 +46,18 @@ CHOICES = {
     "waypoints": ("even", "anchored"),
 }
 
+#: The int options and their least values.
+AT_LEAST = {"n_samples": 1, "n_chains": 1, "burn_in": 0, "horizon": 1, "candidates": 1, "aco_iterations": 1,
+            "aco_beam": 0, "aco_reroute": 0, "aco_polish": 0, "aco_regrow": 0}
 
-@dataclass(frozen=True)
-class SearchOptions:
-    """The settings of the built-in search methods, checked when made.
+#: The number options that must be > 0.
+POSITIVE = ("strength", "step")
 
-    Every method reads the ones it uses; a name that is not a field is refused by
-    `options_from` (and by ``run_trial`` and [`Searcher`][chainsearch.search.Searcher], which
-    take their options through it). The defaults are the measured best (the figures are in
-    ``docs/design-decisions.md``).
 
-    Parameters
-    ----------
-    sampler : str
-        The MCMC sampler (one of [`chainsearch.samplers`][chainsearch.samplers]).
-    n_samples, chains, burn_in : int
-        Draws per chain, chains, and burn-in sweeps per replan.
-    persist : bool
-        Each replan's chains go on from the last replan's final states.
-    incremental : bool
-        Keep the environment model from one decision to the next and change only what changed
-        ([`IncrementalModel`][chainsearch.search.IncrementalModel]): the same model, array for
-        array, so the same decisions as without it. Needs ``evidence="likelihood"``.
-    links : {'aligned', 'all'}
-        Which viewpoints the model links ([`links`][chainsearch.maps.Viewpoints.links]).
-    pairwise : {'ratio', 'joint', 'learned'}
-        The link potential: counted ([`pairwise_table`][chainsearch.search.pairwise_table]), or learned on
-        whole viewpoint graphs, one table per kind of link
-        ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials]).
-    strength : float
-        The link potential's exponent (> 0).
-    link_potentials : str
-        With ``pairwise="learned"``: a file of [`LinkPotentials`][chainsearch.learning.LinkPotentials]
-        (empty: the shipped ``datasets/params/links.json``, learned on the training houses).
-    evidence : {'likelihood', 'variables'}
-        Each look as one likelihood potential on its room, or as ``E``/``O`` variables with the
-        detections as evidence (the same posterior).
-    novelty : bool
-        Weigh each value by the share of its view no look has seen.
-    unknown : {'block', 'count', 'skip'}
-        What the novelty's rays make of cells the map does not know.
-    recount : bool
-        Once no look would add anything, count the unknown cells as floor.
-    horizon : int
-        Looks per plan (at least 1).
-    objective : {'expected-time', 'ratio', 'best-prefix'}
-        What the planner optimises ([`chainsearch.aco.plan_search_path`][chainsearch.aco.plan_search_path]).
-    leftover : float
-        With ``"expected-time"``: seconds charged for the mass a plan leaves off.
-    commit : float
-        Hysteresis between plans (`keep_to_plan`); 0 is off.
-    candidates : int
-        Moves a plan considers from each viewpoint.
-    warm_start : bool
-        Each plan starts from the last one's rest.
-    aco_iterations, aco_beam, aco_reroute, aco_polish, aco_regrow : int
-        The planner's settings of the same names.
-    aco_relocate : bool
-        The planner's ``relocate``.
-    wander : bool
-        With nothing worth a move, cross to another part of the node map or look from elsewhere
-        in the robot's part before turning in place.
-    explored : {'continue', 'stop'}
-        Once the map is explored completely (no frontier node left, and no look would add
-        ``RECOUNT_BELOW`` of its view of known floor): look on (``"continue"``, the default, as
-        the experiments do: the camera misses 5% of what it sees) or end the search
-        ``"exhausted"`` (``"stop"``, what a robot that must give up wants).
-    step : float
-        Metres per forward move of the ``"random"`` method.
-    region : float
-        Metres: the side of the square around the robot that a model-based decision's node map,
-        model, values and plan cover, so that its work does not grow with the map (0, the
-        default: the whole map). With nothing worth a move inside it, the decision is taken
-        again on the whole map. At least 4 m when set.
-    max_viewpoints : int
-        With ``region``: the square's decision covers at most this many viewpoints, those of
-        the nodes nearest the robot along the node map (0, the default: all of the square's).
-        The decision taken again on the whole map is not capped. At least one node's
-        (``HEADINGS``, 8) when set.
-    waypoints : {'even', 'anchored'}
-        Where the node map puts its waypoints along an edge
-        ([`build_node_map`][chainsearch.build_node_map]): spaced evenly (the default) or anchored at
-        whole spacings from the edge's more lasting end, so that more of them keep their keys
-        from one decision to the next.
-
-    Raises
-    ------
-    OptionError
-        For a value of the wrong type or outside its range, naming the option.
-
-    Examples
-    --------
-    >>> from chainsearch.search import SearchOptions
-    >>> SearchOptions().sampler, SearchOptions(horizon=6).horizon
-    ('suwa-todo', 6)
-    >>> SearchOptions(persist="yes")
-    Traceback (most recent call last):
-    ...
-    chainsearch.exceptions.OptionError: option persist: expected True or False, got 'yes'
-    """
-
-    sampler: str = "suwa-todo"
-    n_samples: int = 60
-    chains: int = 2
-    burn_in: int = 20
-    persist: bool = False
-    incremental: bool = False
-    links: str = "aligned"
-    pairwise: str = "ratio"
-    strength: float = 1.0
-    link_potentials: str = ""
-    evidence: str = "likelihood"
-    novelty: bool = True
-    unknown: str = "block"
-    recount: bool = True
-    horizon: int = 12
-    objective: str = "expected-time"
-    leftover: float = 0.0
-    commit: float = 0.0
-    candidates: int = 16
-    warm_start: bool = False
-    aco_iterations: int = 40
-    aco_beam: int = 0
-    aco_reroute: int = 0
-    aco_polish: int = 0
-    aco_regrow: int = 0
-    aco_relocate: bool = False
-    wander: bool = True
-    explored: str = "continue"
-    step: float = 0.5
-    region: float = 0.0
-    max_viewpoints: int = 0
-    waypoints: str = "even"
+class _Options:
+    """What every method's options share: the checks of each field by its type, and ``names``."""
 
     def __post_init__(self) -> None:
-        from chainsearch.inference.sampling import samplers
-
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             kind = f.type if isinstance(f.type, str) else f.type.__name__
@@ -184,40 +67,14 @@ class SearchOptions:
                 raise OptionError(f"option {f.name}: expected an int, got {v!r}")
             if kind == "float" and not _is_number(v):
                 raise OptionError(f"option {f.name}: expected a finite number, got {v!r}")
-        if not isinstance(self.link_potentials, str):
-            raise OptionError(f"option link_potentials: expected a file name (a str), got {self.link_potentials!r}")
-        for name, allowed in CHOICES.items():
-            if getattr(self, name) not in allowed:
-                raise OptionError(f"option {name}: expected one of {allowed}, got {getattr(self, name)!r}")
-        if self.sampler not in samplers():
-            raise OptionError(f"option sampler: expected one of {samplers()}, got {self.sampler!r}")
-        for name, low in (("n_samples", 1), ("chains", 1), ("burn_in", 0), ("horizon", 1), ("candidates", 1),
-                          ("aco_iterations", 1), ("aco_beam", 0), ("aco_reroute", 0), ("aco_polish", 0),
-                          ("aco_regrow", 0)):
-            if getattr(self, name) < low:
-                raise OptionError(f"option {name}: expected an int of at least {low}, got {getattr(self, name)!r}")
-        for name in ("strength", "step"):
-            if getattr(self, name) <= 0:
-                raise OptionError(f"option {name}: expected a number > 0, got {getattr(self, name)!r}")
-        if self.region != 0 and not self.region >= 4:
-            raise OptionError(f"option region: expected 0 (the whole map) or at least 4 metres, got {self.region!r}")
-        if self.max_viewpoints != 0 and not (self.region > 0 and self.max_viewpoints >= 8):
-            raise OptionError("option max_viewpoints: expected 0 (all), or at least 8 with option region set, "
-                              f"got {self.max_viewpoints!r} with region={self.region!r}")
-        if self.incremental and self.evidence != "likelihood":
-            raise OptionError('option incremental: the kept model takes each look as a likelihood; expected '
-                              f'evidence="likelihood" with it, got evidence={self.evidence!r}')
-        if self.commit < 0:
-            raise OptionError(f"option commit: expected a number of at least 0, got {self.commit!r}")
-        # the planner's own checks (leftover only with "expected-time", and so on), on a problem
-        # of two viewpoints, so that a bad combination fails here and not at the first replan
-        from chainsearch import aco
-
-        try:
-            aco.plan_search_path(np.array([0.0, 1.0]), np.array([[0.0, 1.0], [1.0, 0.0]]), start=0, seed=0,
-                                 iterations=1, objective=self.objective, leftover_time=self.leftover)
-        except aco.ACOError as exc:
-            raise OptionError(f"option leftover (the planner's {exc})") from None
+            if kind == "str" and not isinstance(v, str):
+                raise OptionError(f"option {f.name}: expected a str, got {v!r}")
+            if f.name in CHOICES and v not in CHOICES[f.name]:
+                raise OptionError(f"option {f.name}: expected one of {CHOICES[f.name]}, got {v!r}")
+            if f.name in AT_LEAST and v < AT_LEAST[f.name]:
+                raise OptionError(f"option {f.name}: expected an int of at least {AT_LEAST[f.name]}, got {v!r}")
+            if f.name in POSITIVE and v <= 0:
+                raise OptionError(f"option {f.name}: expected a number > 0, got {v!r}")
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
@@ -230,11 +87,228 @@ class SearchOptions:
 
         Examples
         --------
-        >>> from chainsearch.search import SearchOptions
-        >>> SearchOptions.names()[:3]
-        ('sampler', 'n_samples', 'chains')
+        >>> from chainsearch.search import ChainGraphOptions, NoOptions
+        >>> ChainGraphOptions.names()[:3], NoOptions.names()
+        (('sampler', 'n_samples', 'n_chains'), ())
         """
         return tuple(f.name for f in dataclasses.fields(cls))
+
+
+@dataclass(frozen=True)
+class NoOptions(_Options):
+    """The options of a method that reads none (``"coverage"``, ``"oracle"``).
+
+    Examples
+    --------
+    >>> from chainsearch.search import NoOptions
+    >>> NoOptions()
+    NoOptions()
+    """
+
+
+@dataclass(frozen=True)
+class RandomOptions(_Options):
+    """The random walk's options (``"random"``).
+
+    Parameters
+    ----------
+    step : float
+        Metres per forward move (> 0).
+
+    Raises
+    ------
+    OptionError
+        For a value that is not a finite number > 0.
+
+    Examples
+    --------
+    >>> from chainsearch.search import RandomOptions
+    >>> RandomOptions().step
+    0.5
+    """
+
+    step: float = 0.5
+
+
+@dataclass(frozen=True)
+class ModelOptions(_Options):
+    """What every method that models the house reads (``"greedy"`` reads these alone): its node
+    map, model, sampler, values and fallbacks.
+
+    Parameters
+    ----------
+    sampler : str
+        The MCMC sampler (one of [`chainsearch.samplers`][chainsearch.samplers]).
+    n_samples, n_chains, burn_in : int
+        Draws per chain, chains, and burn-in sweeps per replan.
+    persist : bool
+        Each replan's chains go on from the last replan's final states.
+    incremental : bool
+        Keep the environment model from one decision to the next and change only what changed
+        ([`IncrementalModel`][chainsearch.search.IncrementalModel]): the same model, array for
+        array, so the same decisions as without it. Needs ``evidence="likelihood"``.
+    links : {'aligned', 'all'}
+        Which viewpoints the model links ([`links`][chainsearch.maps.Viewpoints.links]).
+    pairwise : {'ratio', 'joint', 'learned'}
+        The link potential: counted ([`pairwise_table`][chainsearch.search.pairwise_table]), or
+        learned on whole viewpoint graphs, one table per kind of link
+        ([`fit_link_potentials`][chainsearch.learning.fit_link_potentials]).
+    strength : float
+        The link potential's exponent (> 0).
+    link_potentials : str
+        With ``pairwise="learned"``: a file of [`LinkPotentials`][chainsearch.learning.LinkPotentials]
+        (empty: the shipped ``params/links.json``, learned on the training houses).
+    evidence : {'likelihood', 'variables'}
+        Each look as one likelihood potential on its room, or as ``E``/``O`` variables with the
+        detections as evidence (the same posterior).
+    novelty : bool
+        Weigh each value by the share of its view no look has seen.
+    unknown : {'block', 'count', 'skip'}
+        What the novelty's rays make of cells the map does not know.
+    recount : bool
+        Once no look would add anything, count the unknown cells as floor.
+    wander : bool
+        With nothing worth a move, cross to another part of the node map or look from elsewhere
+        in the robot's part before turning in place.
+    explored : {'continue', 'stop'}
+        Once the map is explored completely (no frontier node left, and no look would add
+        ``RECOUNT_BELOW`` of its view of known floor): look on (``"continue"``, the default, as
+        the experiments do: the camera misses 5% of what it sees) or end the search
+        ``"exhausted"`` (``"stop"``, what a robot that must give up wants).
+    region : float
+        Metres: the side of the square around the robot that a decision's node map, model,
+        values and plan cover, so that its work does not grow with the map (0, the default: the
+        whole map). With nothing worth a move inside it, the decision is taken again on the
+        whole map. At least 4 m when set.
+    max_viewpoints : int
+        With ``region``: the square's decision covers at most this many viewpoints, those of
+        the nodes nearest the robot along the node map (0, the default: all of the square's).
+        At least one node's (``HEADINGS``, 8) when set.
+    waypoints : {'even', 'anchored'}
+        Where the node map puts its waypoints along an edge
+        ([`build_node_map`][chainsearch.build_node_map]).
+
+    Raises
+    ------
+    OptionError
+        For a value of the wrong type or outside its range, naming the option.
+
+    Examples
+    --------
+    >>> from chainsearch.search import ModelOptions
+    >>> ModelOptions().sampler
+    'suwa-todo'
+    >>> ModelOptions(persist="yes")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: option persist: expected True or False, got 'yes'
+    """
+
+    sampler: str = "suwa-todo"
+    n_samples: int = 60
+    n_chains: int = 2
+    burn_in: int = 20
+    persist: bool = False
+    incremental: bool = False
+    links: str = "aligned"
+    pairwise: str = "ratio"
+    strength: float = 1.0
+    link_potentials: str = ""
+    evidence: str = "likelihood"
+    novelty: bool = True
+    unknown: str = "block"
+    recount: bool = True
+    wander: bool = True
+    explored: str = "continue"
+    region: float = 0.0
+    max_viewpoints: int = 0
+    waypoints: str = "even"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        from chainsearch.inference.sampling import samplers
+
+        if self.sampler not in samplers():
+            raise OptionError(f"option sampler: expected one of {samplers()}, got {self.sampler!r}")
+        if self.region != 0 and not self.region >= 4:
+            raise OptionError(f"option region: expected 0 (the whole map) or at least 4 metres, got {self.region!r}")
+        if self.max_viewpoints != 0 and not (self.region > 0 and self.max_viewpoints >= 8):
+            raise OptionError("option max_viewpoints: expected 0 (all), or at least 8 with option region set, "
+                              f"got {self.max_viewpoints!r} with region={self.region!r}")
+        if self.incremental and self.evidence != "likelihood":
+            raise OptionError('option incremental: the kept model takes each look as a likelihood; expected '
+                              f'evidence="likelihood" with it, got evidence={self.evidence!r}')
+
+
+@dataclass(frozen=True)
+class ChainGraphOptions(ModelOptions):
+    """The paper's method's options (``"chain-graph"``, and ``"probability-only"``): those of
+    [`ModelOptions`][chainsearch.search.ModelOptions] and the planner's. The defaults are the
+    measured best (the figures are in ``docs/design-decisions.md``).
+
+    Parameters
+    ----------
+    sampler, n_samples, n_chains, burn_in, persist, incremental, links, pairwise, strength : see ModelOptions
+        The model and its sampler.
+    link_potentials, evidence, novelty, unknown, recount, wander, explored, region : see ModelOptions
+        The evidence, the values and the fallbacks.
+    max_viewpoints, waypoints : see ModelOptions
+        The decision's viewpoints.
+    horizon : int
+        Looks per plan (at least 1).
+    objective : {'expected-time', 'ratio', 'best-prefix'}
+        What the planner optimises ([`plan_search_path`][chainsearch.aco.plan_search_path]).
+    leftover : float
+        With ``"expected-time"``: seconds charged for the mass a plan leaves off.
+    commit : float
+        Hysteresis between plans (``keep_to_plan``); 0 is off.
+    candidates : int
+        Moves a plan considers from each viewpoint.
+    warm_start : bool
+        Each plan starts from the last one's rest.
+    aco_iterations, aco_beam, aco_reroute, aco_polish, aco_regrow : int
+        The planner's settings of the same names.
+    aco_relocate : bool
+        The planner's ``relocate``.
+
+    Raises
+    ------
+    OptionError
+        For a value of the wrong type or outside its range, naming the option.
+
+    Examples
+    --------
+    >>> from chainsearch.search import ChainGraphOptions
+    >>> ChainGraphOptions().sampler, ChainGraphOptions(horizon=6).horizon
+    ('suwa-todo', 6)
+    >>> ChainGraphOptions(leftover=5.0, objective="ratio")
+    Traceback (most recent call last):
+    ...
+    chainsearch.exceptions.OptionError: option leftover: applies to objective "expected-time" only, got objective 'ratio'
+    """
+
+    horizon: int = 12
+    objective: str = "expected-time"
+    leftover: float = 0.0
+    commit: float = 0.0
+    candidates: int = 16
+    warm_start: bool = False
+    aco_iterations: int = 40
+    aco_beam: int = 0
+    aco_reroute: int = 0
+    aco_polish: int = 0
+    aco_regrow: int = 0
+    aco_relocate: bool = False
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.commit < 0:
+            raise OptionError(f"option commit: expected a number of at least 0, got {self.commit!r}")
+        if self.leftover < 0:
+            raise OptionError(f"option leftover: expected a number of seconds of at least 0, got {self.leftover!r}")
+        if self.leftover and self.objective != "expected-time":  # the planner's own rule
+            raise OptionError(f'option leftover: applies to objective "expected-time" only, got objective '
+                              f'{self.objective!r}')
 
 
 def option_from_text(text: str) -> tuple[str, object]:
@@ -265,12 +339,14 @@ def option_from_text(text: str) -> tuple[str, object]:
 
 def options_from(cls: type, options, *, method: str):
     """``options`` (None, a mapping of names, or an instance of ``cls``) as an instance of the
-    options dataclass ``cls``; an unknown name is an [`OptionError`][chainsearch.OptionError] naming it and ``method``.
+    options dataclass ``cls``; a name ``cls`` has not is an [`OptionError`][chainsearch.OptionError]
+    naming it, ``method`` and the names it has.
 
     Parameters
     ----------
     cls : type
-        A frozen dataclass of options ([`SearchOptions`][chainsearch.search.SearchOptions] or a method's own).
+        A method's frozen options dataclass ([`ChainGraphOptions`][chainsearch.search.ChainGraphOptions] or a
+        registered method's own).
     options : None, mapping or cls
         The options given.
     method : str
@@ -284,32 +360,35 @@ def options_from(cls: type, options, *, method: str):
     Raises
     ------
     OptionError
-        For a name that is not a field of ``cls``, or a bad value.
+        For a name that is not a field of ``cls``, options of another method's type, or a bad value.
 
     Examples
     --------
-    >>> from chainsearch.search import SearchOptions
+    >>> from chainsearch.search import ChainGraphOptions, NoOptions
     >>> from chainsearch.search.options import options_from
-    >>> options_from(SearchOptions, {"horizon": 6}, method="chain-graph").horizon
+    >>> options_from(ChainGraphOptions, {"horizon": 6}, method="chain-graph").horizon
     6
-    >>> options_from(SearchOptions, {"horizon_s": 30}, method="chain-graph")
+    >>> options_from(NoOptions, {"sampler": "gibbs"}, method="coverage")
     Traceback (most recent call last):
     ...
-    chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial or Searcher for method 'chain-graph'; expected one of (...)
+    chainsearch.exceptions.OptionError: option sampler: not an option of method 'coverage', which reads none
     """
     if options is None:
         return cls()
     if isinstance(options, cls):
         return options
     if dataclasses.is_dataclass(options) and not isinstance(options, type):
+        if isinstance(options, _Options):
+            raise OptionError(f"options: expected {cls.__name__} (the options of method {method!r}), got a "
+                              f"{type(options).__name__}")
         options = dataclasses.asdict(options)
     if not isinstance(options, Mapping):
         raise OptionError(f"options: expected a {cls.__name__} or a mapping of option names, got {options!r}")
-    known = tuple(f.name for f in dataclasses.fields(cls))
-    unknown_names = sorted(set(options) - set(known))
+    known = cls.names()
+    unknown_names = sorted(set(options) - set(known), key=str)
     if unknown_names:
-        raise OptionError(f"option {unknown_names[0]}: not an option of run_trial or Searcher for method "
-                          f"{method!r}; expected one of {known}")
+        takes = f"which reads {', '.join(known)}" if known else "which reads none"
+        raise OptionError(f"option {unknown_names[0]}: not an option of method {method!r}, {takes}")
     return cls(**options)
 
 

@@ -1,34 +1,40 @@
 """The online searcher: a robot (or the simulator) calls [`Searcher.update`][chainsearch.search.Searcher.update]
-once per camera
-frame with its map, its pose and what the camera reported, and drives to the goal it returns.
+once per camera frame with its map, its pose and what the camera reported, and drives to the goal
+it returns.
 
-A [`Searcher`][chainsearch.search.Searcher] keeps what a search needs between frames: the floor the camera has seen
-(from the grid, the poses and the camera model, or from the robot's own floor segmentation), the
-looks it has taken, the robot's track, the confirmation of a sighting, and what its method keeps
-(warm chains, the last plan). Every method is a subclass, registered by name
-([`register_method`][chainsearch.search.register_method]); ``Searcher(method=name, ...)`` makes the registered one.
+A [`Searcher`][chainsearch.search.Searcher] keeps what every method shares between frames: the
+floor the camera has seen (from the grid, the poses and the camera model, or from the robot's own
+floor segmentation), the looks it has taken, the robot's track, the confirmation of a sighting and
+the time limit. Where to look next is its method's [`Policy`][chainsearch.search.Policy],
+registered by name ([`register_method`][chainsearch.search.register_method]);
+``Searcher(method=name, ...)`` composes the registered one with its options.
 """
 
 from __future__ import annotations
 
-import inspect
+import dataclasses
 import math
 import time as _time
-from collections.abc import Iterable, Mapping
-from typing import ClassVar
+from collections.abc import Iterable
 
 import numpy as np
 
-from chainsearch._utils import check_random_state, check_registration
-from chainsearch.exceptions import MapError, OptionError, SearchError
+from chainsearch._utils import check_random_state
+from chainsearch.exceptions import OptionError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.maps.grid import OccupancyGrid
 from chainsearch.search.decision import Decision, SearcherState
 from chainsearch.search.floor import camera_floor
-from chainsearch.search.options import RobotModel, SearchOptions, options_from
+from chainsearch.search.frames import detected, floor_mask, frame_time, grid_offset, pose_in_grid
+from chainsearch.search.options import RobotModel, options_from
+from chainsearch.search.policy import Policy, method_policy, methods, register_method
 from chainsearch.world.sensors import Camera
 
-__all__ = ["Searcher", "register_method", "methods", "searcher_docstring", "CONFIRM_FRAMES", "CONFIRM_MISSES"]
+__all__ = ["Searcher", "register_method", "methods", "default_parameters", "check_targets", "check_time_limit",
+           "CONFIRM_FRAMES", "CONFIRM_MISSES", "DEFAULT_METHOD"]
+
+#: The method a searcher uses when none is named: the paper's.
+DEFAULT_METHOD = "chain-graph"
 
 
 #: Frames after a sighting of the target that must name it too before the searcher reports it ...
@@ -39,64 +45,6 @@ CONFIRM_FRAMES = 2
 #: 1% false positives within four frames (three in a million per look), and a target in view is
 #: confirmed 99.3% of the time.
 CONFIRM_MISSES = 1
-
-
-_METHODS: dict[str, type] = {}
-
-
-def register_method(name: str, searcher: type, *, overwrite: bool = False) -> None:
-    """Register a search method: a subclass of [`Searcher`][chainsearch.search.Searcher] that implements ``decide``.
-
-    Like [`chainsearch.register_sampler`][chainsearch.register_sampler], a name is registered once unless ``overwrite``.
-    The class's ``Options`` (a frozen dataclass, [`SearchOptions`][chainsearch.search.SearchOptions] by default) are the
-    options ``run_trial`` and ``Searcher`` accept for it.
-
-    Parameters
-    ----------
-    name : str
-        The name [`Searcher`][chainsearch.search.Searcher], ``run_trial`` and the experiments will know it by.
-    searcher : type
-        A subclass of [`Searcher`][chainsearch.search.Searcher].
-    overwrite : bool
-        Replace a method already registered under ``name``.
-
-    Raises
-    ------
-    OptionError
-        If ``name`` is taken and ``overwrite`` is False, ``name`` is not a non-empty string, or
-        ``searcher`` is not a subclass of [`Searcher`][chainsearch.search.Searcher].
-
-    Examples
-    --------
-    >>> from chainsearch.search import methods, register_method
-    >>> methods()
-    ['chain-graph', 'probability-only', 'greedy', 'coverage', 'random', 'oracle']
-    >>> register_method("coverage", print)
-    Traceback (most recent call last):
-    ...
-    chainsearch.exceptions.OptionError: method 'coverage' is already registered; pass overwrite=True to replace it
-    """
-    check_registration(_METHODS, name, searcher, what="method", overwrite=overwrite)
-    if not (isinstance(searcher, type) and issubclass(searcher, Searcher)) or searcher is Searcher:
-        raise OptionError(f"method {name!r}: expected a subclass of chainsearch.search.Searcher, got {searcher!r}")
-    _METHODS[name] = searcher
-
-
-def methods() -> list[str]:
-    """Names of the search methods, in the order they were registered.
-
-    Returns
-    -------
-    list of str
-        The paper's method (``"chain-graph"``), its two ablations, and the baselines.
-
-    Examples
-    --------
-    >>> import chainsearch as cs
-    >>> cs.search.methods()
-    ['chain-graph', 'probability-only', 'greedy', 'coverage', 'random', 'oracle']
-    """
-    return list(_METHODS)
 
 
 def default_parameters() -> SearchParameters:
@@ -118,40 +66,51 @@ def default_parameters() -> SearchParameters:
     return SearchParameters.load(dataset_path("params", "default.json"))
 
 
-def check_category(target: str, params: SearchParameters) -> None:
-    """Raise [`OptionError`][chainsearch.OptionError] unless ``target`` is a category of ``params`` (what a method
-    that models the house needs of its targets)."""
-    if target not in params.categories:
-        shown = ", ".join(repr(c) for c in params.categories[:3])
-        raise OptionError(f"target {target!r} is not a category of the parameters "
-                          f"({len(params.categories)} categories, e.g. {shown})")
+def check_targets(target, params: SearchParameters, policy: type) -> tuple[str, ...]:
+    """``target`` (a category, or a sequence of them) as a tuple of categories: each a non-empty
+    str, and for a method that models the house a category of ``params``.
+
+    Raises
+    ------
+    OptionError
+        For anything else, naming the target (every entry point raises this one class for it).
+    """
+    targets = (target,) if isinstance(target, str) else tuple(target) if isinstance(target, Iterable) else (target,)
+    if not targets or not all(isinstance(t, str) and t for t in targets):
+        raise OptionError(f"target: expected an object category or a sequence of them, got {target!r}")
+    if policy.model_based:
+        for t in targets:
+            if t not in params.categories:
+                shown = ", ".join(repr(c) for c in params.categories[:3])
+                raise OptionError(f"target {t!r} is not a category of the parameters "
+                                  f"({len(params.categories)} categories, e.g. {shown})")
+    return targets
 
 
-def method_class(method: str) -> type:
-    """The registered [`Searcher`][chainsearch.search.Searcher] subclass of ``method``, or an
-    [`OptionError`][chainsearch.OptionError]."""
-    try:
-        return _METHODS[method]
-    except (KeyError, TypeError):
-        raise OptionError(f"method: expected one of {methods()}, got {method!r}") from None
+def check_time_limit(time_limit, *, optional: bool = False) -> float | None:
+    """``time_limit`` (seconds of the robot's clock) as a finite float > 0, or None if ``optional``.
 
-
-def _finite_pose(pose) -> tuple[float, float, float]:
-    try:
-        x, y, yaw = (float(v) for v in pose)
-    except (TypeError, ValueError):
-        raise SearchError(f"pose: expected (x, y, yaw) in metres and radians, got {pose!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise SearchError(f"pose: expected finite (x, y, yaw), got {pose!r}")
-    return x, y, yaw
+    Raises
+    ------
+    OptionError
+        For anything else (every entry point raises this one class for it).
+    """
+    if time_limit is None and optional:
+        return None
+    if isinstance(time_limit, (bool, np.bool_)) or not isinstance(time_limit, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(time_limit) or time_limit <= 0:
+        none = " or None" if optional else ""
+        raise OptionError(f"time_limit: expected a finite number of seconds > 0{none}, got {time_limit!r}")
+    return float(time_limit)
 
 
 class Searcher:
     """An object search, one camera frame at a time: ``update`` after each frame, drive to the goal.
 
-    ``Searcher(method=name, ...)`` makes the searcher registered under ``name`` (see
-    [`methods`][chainsearch.search.methods]); each is a subclass that decides where to look next from what the base
-    class keeps.
+    The searcher keeps what every method shares (the frames' checks, the floor seen, the track,
+    the looks, the confirmation of a sighting, the time limit, the decision it returns) and
+    composes the [`Policy`][chainsearch.search.Policy] registered under ``method``, which decides
+    where to look next.
 
     Parameters
     ----------
@@ -160,8 +119,8 @@ class Searcher:
     params : SearchParameters, optional
         The fitted parameters (default: the shipped ones, ``cs.datasets.default_parameters()``).
         Targets and reported categories must be among their categories.
-    method : str
-        One of [`methods`][chainsearch.search.methods] (default ``"chain-graph"``, the paper's method).
+    method : str, optional
+        One of [`methods`][chainsearch.search.methods] (None: ``"chain-graph"``, the paper's method).
     camera : chainsearch.world.Camera, optional
         The camera model: field of view, range, height and vertical view (default ``Camera()``:
         45 degrees, 4 m, at 1.105 m).
@@ -169,10 +128,9 @@ class Searcher:
         Radius and speeds (default: the paper's simulated robot).
     seed : int, Generator or None
         The same seed and the same frames give the same decisions.
-    options : SearchOptions or mapping, optional
-        The method's options (its ``Options`` dataclass, [`SearchOptions`][chainsearch.search.SearchOptions] for the
-        built-in
-        methods); a name that is not an option is refused.
+    options : the method's Options, or mapping, optional
+        The method's options (its policy's ``Options``: [`ChainGraphOptions`][chainsearch.search.ChainGraphOptions]
+        for ``"chain-graph"``); a name the method does not read is refused.
     time_limit : float, optional
         Seconds of the robot's clock after which the search ends ``"timed out"`` (a sighting
         being confirmed is finished first). None: no limit.
@@ -188,9 +146,9 @@ class Searcher:
     Raises
     ------
     OptionError
-        For an unknown method or option, a target that is not a category of the parameters (for
-        the methods that model the house), or ``truth`` given to a method that takes none (or
-        missing for one that needs it).
+        For an unknown method, an option the method does not read or a bad option value, a target
+        that is not a category of the parameters (for the methods that model the house), a bad
+        time limit, or ``truth`` given to a method that takes none (or missing for one that needs it).
 
     Examples
     --------
@@ -211,57 +169,29 @@ class Searcher:
     chainsearch.exceptions.SearchError: time_s: expected at least the last frame's 0 s (time goes forward), got -1.0
     """
 
-    #: The options this method accepts (a frozen dataclass).
-    Options: ClassVar[type] = SearchOptions
-
-    #: Whether the method needs the house itself (``truth=``), as the oracle does.
-    takes_truth: ClassVar[bool] = False
-
-    #: Whether the method models the house with the parameters (its targets must be categories).
-    model_based: ClassVar[bool] = False
-
-    def __new__(cls, *args, **kwargs):
-        if cls is Searcher:
-            cls = method_class(kwargs.get("method", args[2] if len(args) > 2 else "chain-graph"))
-        return super().__new__(cls)
-
     def __init__(self, target, params: SearchParameters | None = None, method: str | None = None, *,
                  camera: Camera | None = None, robot: RobotModel | None = None, seed=None, options=None,
                  time_limit: float | None = None, truth=None, confirm_frames: int = CONFIRM_FRAMES,
                  confirm_misses: int = CONFIRM_MISSES, min_confidence: float = 0.5) -> None:
-        registered = [n for n, c in _METHODS.items() if c is type(self)]
-        if method is None:
-            method = registered[0] if registered else type(self).__name__
-        elif method not in registered:
-            method_class(method)  # an unknown name is an OptionError
-            raise OptionError(f"method: {type(self).__name__} is not method {method!r}")
-        self.method = method
+        method = DEFAULT_METHOD if method is None else method
+        policy = method_policy(method)
         params = params if params is not None else default_parameters()
         if not isinstance(params, SearchParameters):
             raise OptionError(f"params: expected SearchParameters, got {type(params).__name__}")
-        self.params = params
-        targets = (target,) if isinstance(target, str) else tuple(target) if isinstance(target, Iterable) else (target,)
-        if not targets or not all(isinstance(t, str) and t for t in targets):
-            raise OptionError(f"target: expected an object category or a sequence of them, got {target!r}")
-        if self.model_based:
-            for t in targets:
-                check_category(t, params)
-        self.targets = targets
-        self._known = frozenset(params.categories) | frozenset(targets)  # what a frame may name
+        self.method, self.params = method, params
+        self.targets = check_targets(target, params, policy)
+        self._known = frozenset(params.categories) | frozenset(self.targets)  # what a frame may name
         self.camera = camera if camera is not None else Camera()
         if not isinstance(self.camera, Camera):
             raise OptionError(f"camera: expected a chainsearch.world.Camera, got {type(self.camera).__name__}")
         self.robot = robot if robot is not None else RobotModel()
         if not isinstance(self.robot, RobotModel):
             raise OptionError(f"robot: expected a RobotModel, got {type(self.robot).__name__}")
-        self.options = options_from(self.Options, options, method=method)
-        if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
-                                       or not math.isfinite(time_limit) or time_limit <= 0):
-            raise OptionError(f"time_limit: expected a finite number of seconds > 0 or None, got {time_limit!r}")
-        self.time_limit = time_limit
-        if self.takes_truth and truth is None:
+        self.options = options_from(policy.Options, options, method=method)
+        self.time_limit = check_time_limit(time_limit, optional=True)
+        if policy.takes_truth and truth is None:
             raise OptionError(f"method {method!r} knows the house: pass it as truth=")
-        if truth is not None and not self.takes_truth:
+        if truth is not None and not policy.takes_truth:
             raise OptionError(f"truth: method {method!r} does not take the house (only the oracle does)")
         self.truth = truth
         for name, v, low in (("confirm_frames", confirm_frames, 1), ("confirm_misses", confirm_misses, 0)):
@@ -273,7 +203,7 @@ class Searcher:
         self.confirm_frames, self.confirm_misses = int(confirm_frames), int(confirm_misses)
         self.min_confidence = float(min_confidence)
         self.rng = check_random_state(seed)
-        # what the base class keeps between frames
+        # what every method shares between frames
         self.grid: OccupancyGrid | None = None
         self.seen: np.ndarray | None = None
         self.track: list[tuple[float, float]] = []
@@ -288,68 +218,14 @@ class Searcher:
         self._sighting = 0   # frames of the current sighting, the first one included
         self._hits = self._misses = 0
         self._ended: Decision | None = None
-        self._start()
-
-    def _start(self) -> None:
-        """Set up what the method keeps between frames (a method's own state; the base keeps none).
-
-        Called once at the end of ``__init__``, after every argument is checked, so that a method
-        keeps the searcher's one signature instead of overriding ``__init__``.
-        """
+        self._goal_id = 0
+        self._tracked = False  # the last decision's legs are on the track
+        #: The method's policy, made last, once every argument has been checked.
+        self.policy: Policy = policy(self, self.options)
 
     def __repr__(self) -> str:
         return (f"<Searcher {self.method!r} for {', '.join(map(repr, self.targets))}: {len(self.looks)} looks, "
                 f"{self.replans} replans>")
-
-    # ------------------------------------------------------------------ what update checks
-    def _check_grid(self, grid) -> tuple[int, int] | None:
-        """The (row, col) offset of ``grid``'s cell (0, 0) in the last grid's cells, or None for
-        the first grid; a MapError for a grid in another frame."""
-        if not isinstance(grid, OccupancyGrid):
-            raise MapError(f"grid: expected a chainsearch.OccupancyGrid, got {type(grid).__name__}")
-        if self.grid is None:
-            return None
-        old = self.grid
-        if not math.isclose(grid.resolution, old.resolution, rel_tol=1e-9) or \
-                not math.isclose(grid.origin[2], old.origin[2], abs_tol=1e-9):
-            raise MapError(f"grid: expected the frame of the earlier grids (resolution {old.resolution:g} m, "
-                           f"origin yaw {old.origin[2]:g}), got resolution {grid.resolution:g} m, "
-                           f"origin yaw {grid.origin[2]:g}")
-        rel = np.array([[grid.origin[0], grid.origin[1]]]) - np.array(old.origin[:2])
-        yaw = old.origin[2]
-        if yaw:
-            c, s = math.cos(yaw), math.sin(yaw)
-            rel = rel @ np.array([[c, -s], [s, c]])
-        cells = rel[0, ::-1] / old.resolution
-        off = np.round(cells)
-        if not np.allclose(cells, off, atol=1e-6):
-            raise MapError(f"grid: its origin {grid.origin[:2]} is not on the cell lattice of the earlier grids "
-                           f"(origin {old.origin[:2]}, {old.resolution:g} m cells); a grown map keeps its cells")
-        return int(off[0]), int(off[1])
-
-    def _check_detections(self, detections) -> frozenset:
-        if isinstance(detections, str) or detections is None:
-            raise SearchError(f"detections: expected a set of category names or a mapping of them to "
-                              f"confidences, got {detections!r}")
-        if isinstance(detections, Mapping):
-            names = []
-            for c, conf in detections.items():
-                if isinstance(conf, bool) or not isinstance(conf, (int, float, np.integer, np.floating)) \
-                        or not 0 <= conf <= 1:
-                    raise SearchError(f"detections: confidence of {c!r}: expected a number in [0, 1], got {conf!r}")
-                if conf >= self.min_confidence:
-                    names.append(c)
-            given = list(detections)
-        else:
-            try:
-                given = names = list(detections)
-            except TypeError:
-                raise SearchError(f"detections: expected a set of category names, got {detections!r}") from None
-        for c in given:
-            if not isinstance(c, str) or c not in self._known:
-                raise SearchError(f"detections: {c!r} is not a category of the parameters "
-                                  f"({len(self.params.categories)} categories) nor a target")
-        return frozenset(names)
 
     # ------------------------------------------------------------------ the frame
     def update(self, grid: OccupancyGrid, pose, detections, *, time_s: float, floor: np.ndarray | None = None
@@ -377,7 +253,9 @@ class Searcher:
         Returns
         -------
         Decision
-            The status, the goal and its route, and what the method's model says.
+            The status, the goal and its route, what the method's model says, and a ``goal_id``
+            that changes only when the goal does. ``update`` is [`observe`][chainsearch.search.Searcher.observe]
+            followed by the method's decision, when the frame itself settles nothing.
 
         Raises
         ------
@@ -397,34 +275,73 @@ class Searcher:
         >>> [s.update(grid, (1.5, 1.5, 0.0), cats, time_s=0.0).status for cats in ({"bed"}, {"bed"}, {"bed"})]
         ['searching', 'searching', 'found']
         """
-        # every check first: a refused frame leaves the searcher as it was
-        offset = self._check_grid(grid)
-        pose = _finite_pose(pose)
-        here = grid.world_to_cell([pose[:2]])
-        if not grid.contains(here).all():
-            xmin, xmax, ymin, ymax = grid.extent
-            raise SearchError(f"pose: ({pose[0]:g}, {pose[1]:g}) is outside the grid "
-                              f"(x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g} m)")
-        cats = self._check_detections(detections)
-        if isinstance(time_s, bool) or not isinstance(time_s, (int, float, np.integer, np.floating)) \
-                or not math.isfinite(time_s):
-            raise SearchError(f"time_s: expected a finite number of seconds, got {time_s!r}")
-        if self.time_s is not None and time_s < self.time_s:
-            raise SearchError(f"time_s: expected at least the last frame's {self.time_s:g} s (time goes forward), "
-                              f"got {time_s!r}")
-        if floor is not None:
-            floor = np.asarray(floor)
-            if floor.shape != grid.shape or floor.dtype != bool:
-                raise SearchError(f"floor: expected a bool array of the grid's shape {grid.shape}, got "
-                                  f"{floor.dtype} {floor.shape}")
+        frame = self._checked(grid, pose, detections, time_s, floor)
         if self._ended is not None:
             return self._ended
-        # the frame
+        settled = self._take(*frame)
+        if settled is not None:
+            return settled
+        grid, pose = frame[0], frame[2]
+        t0 = _time.perf_counter()
+        decision = self._decided(self.policy.decide(self, grid, pose))
+        self.compute_s += _time.perf_counter() - t0
+        if decision.status != "searching":
+            self._ended = decision
+        return decision
+
+    def observe(self, grid: OccupancyGrid, pose, detections, *, time_s: float, floor: np.ndarray | None = None
+                ) -> Decision | None:
+        """Take one frame in without deciding: the floor it saw, the look, a sighting it starts or
+        confirms, the time it was taken. For the frames a robot takes while it drives to the last
+        goal; [`update`][chainsearch.search.Searcher.update] takes a frame in and decides.
+
+        Parameters
+        ----------
+        grid, pose, detections, time_s, floor
+            As for [`update`][chainsearch.search.Searcher.update].
+
+        Returns
+        -------
+        Decision or None
+            None while the robot should drive on to its goal; else the decision the frame settles
+            itself: ``"confirm"`` (a target named: stay and take frames), ``"found"``, ``"timed
+            out"``, or the decision a search ended with.
+
+        Raises
+        ------
+        MapError, SearchError
+            As for [`update`][chainsearch.search.Searcher.update]; the searcher is unchanged.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> import chainsearch as cs
+        >>> grid = cs.OccupancyGrid(np.zeros((60, 60), dtype=np.int8), 0.05)
+        >>> s = cs.search.Searcher(target="bed", method="coverage", seed=0)
+        >>> s.observe(grid, (1.5, 1.5, 0.0), {"sofa"}, time_s=0.0) is None, len(s.looks)
+        (True, 1)
+        >>> s.observe(grid, (1.6, 1.5, 0.0), {"bed"}, time_s=0.5).reason
+        'confirm'
+        """
+        frame = self._checked(grid, pose, detections, time_s, floor)
+        if self._ended is not None:
+            return self._ended
+        return self._take(*frame)
+
+    def _checked(self, grid, pose, detections, time_s, floor) -> tuple:
+        """Every check of a frame, before anything changes: a refused frame leaves the searcher as it was."""
+        offset = grid_offset(grid, self.grid)
+        pose = pose_in_grid(pose, grid)
+        cats = detected(detections, self._known, self.min_confidence, len(self.params.categories))
+        time_s = frame_time(time_s, self.time_s)
+        return grid, offset, pose, cats, time_s, floor_mask(floor, grid)
+
+    def _take(self, grid, offset, pose, cats, time_s, floor) -> Decision | None:
+        """The frame taken in; the decision it settles itself (a sighting, the time limit), or None."""
         self._follow(grid, offset)
-        self.time_s = float(time_s)
+        self.time_s = time_s
         self._record_track(pose)
-        seen_now = floor if floor is not None else camera_floor(grid, pose, self.camera)
-        self.seen |= seen_now
+        self.seen |= floor if floor is not None else camera_floor(grid, pose, self.camera)
         named = bool(cats & set(self.targets))
         if self._sighting:
             # a frame confirming (or not) the sighting: not a look of its own
@@ -445,20 +362,18 @@ class Searcher:
                 return self._decided(Decision("searching", pose, (), "confirm", sighting=1))
         if self.time_limit is not None and self.time_s >= self.time_limit:
             return self._end("timed out", "time limit")
-        t0 = _time.perf_counter()
-        decision = self.decide(grid, pose)
-        spent = _time.perf_counter() - t0
-        self.compute_s += spent
-        if decision.status != "searching":
-            self._ended = decision
-        return self._decided(decision)
+        return None
 
     def _end(self, status: str, reason: str) -> Decision:
-        self._ended = Decision(status, None, (), reason, sighting=self._sighting)
-        return self._decided(self._ended)
+        self._ended = self._decided(Decision(status, None, (), reason, sighting=self._sighting))
+        return self._ended
 
     def _decided(self, decision: Decision) -> Decision:
+        if self.last is None or decision.goal != self.last.goal:
+            self._goal_id += 1
+        decision = dataclasses.replace(decision, goal_id=self._goal_id)
         self.last = decision
+        self._tracked = False
         if len(decision.viewpoint_ids):
             self.modelled = decision
         return decision
@@ -479,8 +394,10 @@ class Searcher:
         self.grid = grid
 
     def _record_track(self, pose) -> None:
-        """The robot's track: the route of the last decision's legs, then where it is now."""
-        if self.last is not None:
+        """The robot's track: the route of the last decision's legs (once, however many frames the
+        robot takes on the way), then where it is now."""
+        if self.last is not None and not self._tracked:
+            self._tracked = True
             legs = self.last.legs
             for k, leg in enumerate(legs):
                 pts = list(leg.waypoints)
@@ -512,29 +429,6 @@ class Searcher:
         self.timings[phase] = self.timings.get(phase, 0.0) + now - since
         return now
 
-    # ------------------------------------------------------------------ what a method implements
-    def decide(self, grid: OccupancyGrid, pose) -> Decision:
-        """Where to look next after a look from ``pose`` (a method overrides it).
-
-        Parameters
-        ----------
-        grid : OccupancyGrid
-            The robot's map.
-        pose : (x, y, yaw)
-            Where the look was taken.
-
-        Returns
-        -------
-        Decision
-            The method's decision.
-
-        Raises
-        ------
-        NotImplementedError
-            On the base class.
-        """
-        raise NotImplementedError(f"{type(self).__name__} does not implement decide")
-
     def state(self) -> SearcherState:
         """What a plot of the search needs: the grid, the floor seen, the track, the looks, the
         last node map and decision.
@@ -558,36 +452,3 @@ class Searcher:
     def seen_area_m2(self) -> float:
         """Square metres of floor the camera has seen."""
         return 0.0 if self.seen is None else float(self.seen.sum()) * self.grid.resolution ** 2
-
-
-# ``Searcher(...)`` dispatches in ``__new__``; its signature is ``__init__``'s
-Searcher.__signature__ = inspect.signature(Searcher.__init__).replace(
-    parameters=list(inspect.signature(Searcher.__init__).parameters.values())[1:])
-
-
-def _parameters_section() -> str:
-    """The Parameters and Raises sections of [`Searcher`][chainsearch.search.Searcher]'s docstring."""
-    doc = Searcher.__doc__
-    return doc[doc.index("    Parameters\n"):doc.index("    Examples\n")]
-
-
-def searcher_docstring(cls: type) -> type:
-    """Give the docstring of a [`Searcher`][chainsearch.search.Searcher] subclass the base class's Parameters (a class
-    decorator for methods that take the same parameters).
-
-    Parameters
-    ----------
-    cls : type
-        A subclass of [`Searcher`][chainsearch.search.Searcher] whose docstring has an Examples section.
-
-    Returns
-    -------
-    type
-        ``cls``, its docstring completed.
-    """
-    doc = cls.__doc__ or ""
-    at = doc.find("    Examples\n")
-    at = at if at >= 0 else len(doc)
-    cls.__doc__ = doc[:at] + _parameters_section() + doc[at:]
-    return cls
-

@@ -1,16 +1,17 @@
-"""The simulated search: [`run_trial`][chainsearch.search.run_trial] drives a
-[`Searcher`][chainsearch.search.Searcher] with the
-world's sensors, frame by frame, and says what the trial did ([`TrialResult`][chainsearch.search.TrialResult]).
+"""The simulated search: [`run_trial`][chainsearch.search.run_trial] sets a trial up (the house, the
+target, the start, the robot, its sensors and the seeds: [`trial_setup`][chainsearch.search.simulation.trial_setup],
+which [`record`][chainsearch.search.record] shares), drives a [`Searcher`][chainsearch.search.Searcher]
+with the world's sensors frame by frame ([`simulate`][chainsearch.search.simulate]), and says what the
+trial did ([`TrialResult`][chainsearch.search.TrialResult]).
 
-Each frame: the lidar scans and maps, the camera's floor in view is ray cast, the camera reports
-(with its misses and false reports), the searcher updates, and the robot drives the legs of its
-decision (the paper's motion time, odometry noise kept off obstacles). A trial succeeds only if a
-target is truly in view in a frame of the confirmed sighting, and ends unsuccessfully at the time
-limit; a trial that ends without finding the target counts at the time limit.
+A trial succeeds only if a target is truly in view in a frame of the confirmed sighting, and ends
+unsuccessfully at the time limit; a trial that ends without finding the target counts at the time
+limit.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 from collections.abc import Callable
@@ -19,17 +20,25 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chainsearch._utils import check_number, check_random_state
-from chainsearch.exceptions import WorldError
+from chainsearch.exceptions import OptionError
 from chainsearch.learning.search_parameters import SearchParameters
+from chainsearch.search.loop import MOVE_CLEARANCE, Simulated, as_recorded, check_start, simulate
 from chainsearch.search.options import RobotModel, options_from
-from chainsearch.search.searcher import Searcher, check_category, default_parameters, method_class
+from chainsearch.search.policy import method_policy
+from chainsearch.search.searcher import Searcher, check_targets, check_time_limit, default_parameters
 from chainsearch.world.geometry import BACKENDS
-from chainsearch.world.poses import clear_of_floor_objects, is_free, sample_free_pose
+from chainsearch.world.poses import sample_free_pose
 from chainsearch.world.robot import Robot
-from chainsearch.world.sensors import Camera, Lidar, empty_grid, seen_floor
+from chainsearch.world.sensors import Camera
 
-__all__ = ["TrialResult", "run_trial", "simulate", "Simulated", "check_trial", "check_time_limit", "check_start",
-           "MODEL_BASED"]
+__all__ = ["TrialResult", "TrialSetup", "trial_setup", "run_trial", "run_setup", "check_trial", "simulate",
+           "Simulated", "check_start", "MOVE_CLEARANCE", "ODOMETRY_NOISE", "SEED_BITS"]
+
+#: Relative error of each simulated move (the paper's 5 cm per metre).
+ODOMETRY_NOISE = 0.05
+
+#: A replayable trial's searcher seed is an int below 2 ** SEED_BITS, drawn from the trial's stream.
+SEED_BITS = 63
 
 
 @dataclass
@@ -71,6 +80,8 @@ class TrialResult:
     stopped : str
         Why it ended: ``"reported"``, ``"time limit"``, ``"exhausted"`` (the method gave up) or
         ``"boxed in: ..."``.
+    frames : int
+        Camera frames the searcher was given.
 
     Examples
     --------
@@ -98,40 +109,123 @@ class TrialResult:
     node_map: object = field(repr=False, default=None)
     backend: str = ""
     stopped: str = ""  # "reported", "time limit", "exhausted" (the method gave up) or "boxed in: ..."
+    frames: int = 0
 
 
-#: Metres: the clearance the simulator keeps a robot at from walls and furniture (its odometry
-#: noise never takes it closer, and a start must have as much).
-MOVE_CLEARANCE = 0.15
-
-#: The built-in methods that model the house with the parameters: their target must be one of its
-#: categories (a registered searcher says so with its ``model_based``).
-MODEL_BASED = ("chain-graph", "probability-only", "greedy")
-
-
-def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
-                clearance: float = MOVE_CLEARANCE, options=None) -> SearchParameters:
-    """Check a trial's method, target, parameters and (when given) start and options, before
-    anything runs.
-
-    [`run_trial`][chainsearch.search.run_trial] calls it first; the command line calls it before it prints anything.
+@dataclass(frozen=True)
+class TrialSetup:
+    """Everything a simulated trial starts from, checked: made by `trial_setup`, run by
+    `run_setup` (``run_trial`` and ``record`` both).
 
     Parameters
     ----------
     house : House
-        The house to search.
-    target : str
-        The object category to find.
-    method : str
-        One of [`methods`][chainsearch.search.methods].
-    start : (x, y, yaw), optional
-        A start pose to check (free, inside a room).
-    params : SearchParameters, optional
-        The model's parameters (default: the shipped ones).
-    clearance : float
-        Metres a start must keep from walls and furniture.
-    options : mapping, optional
-        Method options to check (see [`run_trial`][chainsearch.search.run_trial]).
+        The house searched.
+    method, target : str
+        The method and the target category.
+    params : SearchParameters
+        The parameters.
+    options : the method's Options
+        Its options, checked.
+    start : (x, y, yaw)
+        The start pose, checked free.
+    time_limit : float
+        Simulated seconds.
+    robot : chainsearch.world.Robot
+        The simulated robot (its clock, pose and odometry noise), drawing from ``rng``.
+    searcher : Searcher
+        The searcher, made.
+    world : World
+        The ray-cast world.
+    rng : numpy.random.Generator
+        The world's stream (the camera, the odometry; the searcher's too unless ``replayable``).
+    searcher_seed : int or None
+        With ``replayable``, the searcher's own seed (kept in a bag).
+    replayable : bool
+        The trial is run as a recording is (see ``run_trial``).
+    """
+
+    house: object
+    method: str
+    target: str
+    params: SearchParameters
+    options: object
+    start: tuple
+    time_limit: float
+    robot: Robot
+    searcher: Searcher
+    world: object
+    rng: np.random.Generator
+    searcher_seed: int | None
+    replayable: bool
+
+
+def _number(value, name: str, *, strict: bool = True) -> float:
+    return check_number(value, name, low=0.0, strict=strict)
+
+
+def trial_setup(house, *, target: str, start=None, method: str = "chain-graph", params: SearchParameters | None = None,
+                seed=0, time_limit: float = 600.0, robot_radius: float = 0.2, linear_speed: float = 1.0,
+                angular_speed: float = math.radians(45), odometry_noise: float = ODOMETRY_NOISE,
+                backend: str | None = None, options=None, replayable: bool = False, **more_options) -> TrialSetup:
+    """A trial set up and checked, before anything runs: the arguments of
+    [`run_trial`][chainsearch.search.run_trial] (which see), each checked once, here.
+
+    Returns
+    -------
+    TrialSetup
+        The trial, ready for `run_setup`.
+
+    Raises
+    ------
+    OptionError
+        For a bad method, target, option, time limit, speed, radius, noise, backend or seed.
+    WorldError
+        For a start pose that is not free.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> from chainsearch.search.simulation import trial_setup
+    >>> setup = trial_setup(cs.datasets.house("eval-s1-00"), target="bed", method="coverage", seed=0)
+    >>> setup.searcher.method, setup.start == setup.robot.pose
+    ('coverage', True)
+    """
+    policy = method_policy(method)
+    params = params if params is not None else default_parameters()
+    check_targets(target, params, policy)
+    if not isinstance(target, str):
+        raise OptionError(f"target: expected an object category (a non-empty str), got {target!r}")
+    if more_options:
+        options = {**dataclasses.asdict(options_from(policy.Options, options, method=method)), **more_options}
+    options = options_from(policy.Options, options, method=method)
+    time_limit = check_time_limit(time_limit)
+    robot_model = RobotModel(_number(robot_radius, "robot_radius"), _number(linear_speed, "linear_speed"),
+                             _number(angular_speed, "angular_speed"))
+    odometry_noise = _number(odometry_noise, "odometry_noise", strict=False)
+    if backend is not None and backend not in BACKENDS:
+        raise OptionError(f"backend: expected one of {BACKENDS} or None, got {backend!r}")
+    if not isinstance(replayable, bool):
+        raise OptionError(f"replayable: expected True or False, got {replayable!r}")
+    rng = check_random_state(seed)
+    start = check_start(house, start if start is not None else sample_free_pose(house, rng),
+                        clearance=min(robot_model.radius, MOVE_CLEARANCE))
+    # one random stream for the world (camera, odometry) and, unless replayable, the searcher,
+    # in the order they draw
+    robot = Robot(start, linear_speed=robot_model.linear_speed, angular_speed=robot_model.angular_speed,
+                  odometry_noise=odometry_noise, seed=rng)
+    searcher_seed = int(rng.integers(2 ** SEED_BITS)) if replayable else None
+    searcher = Searcher(target, params, method, camera=Camera(), robot=robot_model,
+                        seed=searcher_seed if replayable else rng, options=options, time_limit=time_limit,
+                        truth=house if policy.takes_truth else None)
+    return TrialSetup(house, method, target, params, options, start, time_limit, robot, searcher,
+                      house.world_for(backend), rng, searcher_seed, replayable)
+
+
+def check_trial(house, *, target: str, method: str, start=None, params: SearchParameters | None = None,
+                options=None) -> SearchParameters:
+    """Check a trial's method, target, parameters and (when given) start and options, before anything
+    runs (the command line, before it prints anything); the same checks as `trial_setup`.
 
     Returns
     -------
@@ -141,11 +235,9 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     Raises
     ------
     OptionError
-        For an unknown method or option, a bad option value, or a target that is not a category
-        of the parameters (for the methods that model the house: `MODEL_BASED` and any
-        searcher with ``model_based``).
+        For an unknown method or option, a bad option value or target.
     WorldError
-        For a target that is not a non-empty string, or a start that is not free.
+        For a start that is not free.
 
     Examples
     --------
@@ -157,16 +249,14 @@ def check_trial(house, *, target: str, method: str, start=None, params: SearchPa
     ...
     chainsearch.exceptions.OptionError: target 'unicorn' is not a category of the parameters (40 categories, e.g. 'alarm clock', 'bathtub', 'bed')
     """
-    cls = method_class(method)
-    if not isinstance(target, str) or not target:
-        raise WorldError(f"target: expected an object category (a non-empty str), got {target!r}")
+    policy = method_policy(method)
     params = params if params is not None else default_parameters()
-    if cls.model_based:
-        check_category(target, params)
+    check_targets(target, params, policy)
+    if not isinstance(target, str):
+        raise OptionError(f"target: expected an object category (a non-empty str), got {target!r}")
     if start is not None:
-        check_start(house, start, clearance=clearance)
-    if options is not None:
-        options_from(cls.Options, options, method=method)
+        check_start(house, start, clearance=MOVE_CLEARANCE)
+    options_from(policy.Options, options, method=method)
     return params
 
 
@@ -182,10 +272,12 @@ def run_trial(
     robot_radius: float = 0.2,
     linear_speed: float = 1.0,
     angular_speed: float = math.radians(45),
-    odometry_noise: float = 0.05,
+    odometry_noise: float = ODOMETRY_NOISE,
     backend: str | None = None,
     on_look: Callable | None = None,
     options=None,
+    replayable: bool = False,
+    on_frame: Callable | None = None,
     **more_options,
 ) -> TrialResult:
     """Search ``house`` for ``target`` with ``method``; see [`methods`][chainsearch.search.methods] for the names.
@@ -218,30 +310,21 @@ def run_trial(
     on_look : callable, optional
         Called as ``on_look(robot, searcher, detection)`` after every look (a frame that is not
         confirming a sighting), for progress lines.
-    options : SearchOptions or mapping, optional
-        The method's options ([`SearchOptions`][chainsearch.search.SearchOptions] for the built-in
-        methods, a registered searcher's ``Options``).
+    options : the method's Options, or mapping, optional
+        The method's options (its policy's ``Options``:
+        [`ChainGraphOptions`][chainsearch.search.ChainGraphOptions] for ``"chain-graph"``).
+    replayable : bool
+        Run the trial as [`record`][chainsearch.search.record] does, so that a bag of it replays to
+        the same decisions: the searcher draws from a stream of its own (an int drawn from the
+        trial's), computes the floor it has seen from the map and the camera model, and sees each
+        frame as a ROS 2 message carries it (needs the ``ros`` extra). Off, the searcher shares the
+        trial's stream and is given the floor the world's camera saw (the experiments' trials).
+    on_frame : callable, optional
+        Called as ``on_frame(time_s, grid, pose, detections, decision)`` after each frame, with
+        the frame as the searcher saw it (what ``record`` writes).
     **more_options
-        More options by name, on top of ``options``: ``sampler``, ``n_samples``, ``chains`` (2), ``links``, ``pairwise``, ``strength`` (the
-        link potential's exponent, `DEFAULT_STRENGTH` by default), ``persist`` (each
-        replan's chains go on from the last one's final states), ``evidence`` (``"likelihood"``,
-        the default: each look is one potential on its room; ``"variables"``: ``E``/``O``
-        variables with the detections as evidence, the same posterior), ``horizon``,
-        ``objective``, ``leftover`` (with ``"expected-time"``: the seconds a plan's left-off mass
-        is charged beyond the plan's own time, `DEFAULT_LEFTOVER`), ``commit``
-        (hysteresis between plans, see `keep_to_plan`), ``wander`` (with nothing worth a
-        move, cross to another part of the node map or look from elsewhere in the robot's part
-        before turning in place, `DEFAULT_WANDER`), ``novelty`` (weigh each value by the
-        share of its view no look has seen, on by default), ``unknown`` (what the novelty makes
-        of cells the map does not know, `DEFAULT_UNKNOWN`), ``recount`` (once no look would
-        add anything, count the unknown cells as floor, `DEFAULT_RECOUNT`),
-        ``aco_iterations``, and ``aco_beam``, ``aco_reroute``, ``aco_polish``, ``aco_regrow``,
-        ``aco_relocate`` (the planner's settings of the same names; 0 or off by default),
-        ``burn_in`` (the sampler's, 20), ``candidates`` (the moves a plan considers from each
-        viewpoint, 16), ``warm_start`` (each plan starts from the last one's rest), and for
-        ``"random"``, ``step`` (metres per forward move, 0.5).
-        [`SearchOptions.names`][chainsearch.search.SearchOptions.names] lists them; any
-        other name is refused.
+        More options by name, on top of ``options``: any field of the method's options
+        (``ChainGraphOptions.names()`` for the paper's method); any other name is refused.
 
     Returns
     -------
@@ -252,11 +335,11 @@ def run_trial(
     Raises
     ------
     OptionError
-        For an unknown method or option, or a bad option value (the message lists the known
-        names).
+        For an unknown method, an option the method does not read or a bad option value (the
+        message lists the method's options), a bad target, time limit, speed, radius, noise,
+        backend or seed.
     WorldError
-        For a bad target, time limit, speed, radius or backend, or a start pose that is not
-        free.
+        For a start pose that is not free.
 
     Examples
     --------
@@ -268,35 +351,52 @@ def run_trial(
     >>> cs.search.run_trial(house, target="bed", method="chain-graph", horizon_s=30)
     Traceback (most recent call last):
     ...
-    chainsearch.exceptions.OptionError: option horizon_s: not an option of run_trial or Searcher for method 'chain-graph'; expected one of (...)
+    chainsearch.exceptions.OptionError: option horizon_s: not an option of method 'chain-graph', which reads ...
     """
-    params = check_trial(house, target=target, method=method, params=params)
-    cls = method_class(method)
-    if more_options:
-        base = options_from(cls.Options, options, method=method)
-        import dataclasses
+    setup = trial_setup(house, target=target, start=start, method=method, params=params, seed=seed,
+                        time_limit=time_limit, robot_radius=robot_radius, linear_speed=linear_speed,
+                        angular_speed=angular_speed, odometry_noise=odometry_noise, backend=backend,
+                        options=options, replayable=replayable, **more_options)
+    return run_setup(setup, on_look=on_look, on_frame=on_frame)
 
-        options = {**dataclasses.asdict(base), **more_options}
-    options = options_from(cls.Options, options, method=method)
-    time_limit = check_time_limit(time_limit)
-    robot_radius = _number(robot_radius, "robot_radius")
-    linear_speed = _number(linear_speed, "linear_speed")
-    angular_speed = _number(angular_speed, "angular_speed")
-    odometry_noise = _number(odometry_noise, "odometry_noise", strict=False)
-    if backend is not None and backend not in BACKENDS:
-        raise WorldError(f"backend: expected one of {BACKENDS} or None, got {backend!r}")
-    rng = check_random_state(seed)
-    if start is None:
-        start = sample_free_pose(house, rng)
-    start = check_start(house, start, clearance=min(robot_radius, MOVE_CLEARANCE))
+
+def run_setup(setup: TrialSetup, *, on_look: Callable | None = None, on_frame: Callable | None = None) -> TrialResult:
+    """Run a trial set up by `trial_setup` and say what it did (``run_trial`` is the two).
+
+    Parameters
+    ----------
+    setup : TrialSetup
+        The trial.
+    on_look, on_frame : callable, optional
+        As for [`run_trial`][chainsearch.search.run_trial].
+
+    Returns
+    -------
+    TrialResult
+        What the trial did.
+    """
+    house, searcher, robot, target = setup.house, setup.searcher, setup.robot, setup.target
+    frames = 0
+    store = None
+    if setup.replayable:
+        from chainsearch.maps.ros import typestore
+
+        store = typestore()
+
+    def update(grid, pose, detections, time_s, floor):
+        nonlocal frames
+        if store is not None:  # the frame as a bag holds it, which is what a replay sees
+            grid, pose, time_s = as_recorded(grid, pose, time_s, store)
+            floor = None
+        decision = searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
+        frames += 1
+        if on_frame is not None:
+            on_frame(time_s, grid, pose, detections, decision)
+        return decision
+
     t0 = _time.perf_counter()
-    # one random stream for the world (camera, odometry) and the searcher, in the order they draw
-    robot = Robot(start, linear_speed=linear_speed, angular_speed=angular_speed, odometry_noise=odometry_noise,
-                  seed=rng)
-    searcher = Searcher(target, params, method, camera=Camera(), robot=RobotModel(robot_radius, linear_speed, angular_speed),
-                        seed=rng, options=options, time_limit=time_limit, truth=house if cls.takes_truth else None)
-    world = house.world_for(backend)
-    run = simulate(house, searcher, robot, world=world, seed=rng, on_look=on_look)
+    run = simulate(house, searcher, robot, world=setup.world, seed=setup.rng, on_look=on_look, update=update,
+                   own_floor=setup.replayable)
     decision, grid, seen, sighting = run.decision, run.grid, run.seen, run.sighting
     wall = _time.perf_counter() - t0
     reported = decision.status == "found"
@@ -310,13 +410,13 @@ def run_trial(
     if found:
         time_s = robot.time_s
     elif stopped == "exhausted":  # it gave up: counts at the limit, as a trial that ran out of time
-        time_s = time_limit
+        time_s = setup.time_limit
     else:
-        time_s = min(robot.time_s, time_limit)
+        time_s = min(robot.time_s, setup.time_limit)
     return TrialResult(
-        method=method,
+        method=setup.method,
         target=target,
-        start=tuple(start),
+        start=tuple(setup.start),
         found=found,
         reported=reported,
         time_s=float(time_s),
@@ -329,110 +429,7 @@ def run_trial(
         detections=list(searcher.looks),
         grid=grid,
         node_map=searcher.node_map,
-        backend=world.backend,
+        backend=setup.world.backend,
         stopped=stopped,
+        frames=frames,
     )
-
-
-@dataclass
-class Simulated:
-    """What `simulate` ends with: the last decision, the map, the floor seen, and the frames
-    of the last sighting (for the truth of a report)."""
-
-    decision: object
-    grid: object
-    seen: np.ndarray
-    sighting: list
-
-
-def simulate(house, searcher: Searcher, robot: Robot, *, world=None, seed=None, on_look: Callable | None = None,
-             update: Callable | None = None, own_floor: bool = False) -> Simulated:
-    """Drive ``searcher`` with ``robot`` in ``house`` until it ends: each frame the lidar maps,
-    the camera reports, the searcher updates and the robot drives its decision's legs.
-
-    The loop of [`run_trial`][chainsearch.search.run_trial] (and of ``chainsearch record``), for a searcher and
-    robot made
-    by the caller.
-
-    Parameters
-    ----------
-    house : House
-        The world.
-    searcher : Searcher
-        The searcher to drive.
-    robot : chainsearch.world.Robot
-        The robot (its clock, pose and odometry noise).
-    world : World, optional
-        The ray-cast world (default ``house.world``).
-    seed : int, Generator or None
-        The camera's random stream.
-    on_look : callable, optional
-        ``on_look(robot, searcher, detection)`` after each look.
-    update : callable, optional
-        ``update(grid, pose, detections, time_s, floor)`` instead of ``searcher.update`` (to record
-        or transform the frames); it returns the decision.
-    own_floor : bool
-        Leave the floor seen to the searcher ([`camera_floor`][chainsearch.search.camera_floor]) rather
-        than the world's ray cast ([`chainsearch.world.seen_floor`][chainsearch.world.seen_floor]).
-
-    Returns
-    -------
-    Simulated
-        The last decision, the map, the floor the world's camera saw, the last sighting's frames.
-    """
-    world = world if world is not None else house.world
-    rng = check_random_state(seed)
-    lidar, camera = Lidar(), searcher.camera
-    grid = empty_grid(house)
-    seen = np.zeros(grid.shape, dtype=bool)
-    vocab = sorted(c for c in house.categories if c in searcher.params.categories or c in searcher.targets)
-    sighting: list = []  # the frames of the current sighting
-    if update is None:
-        def update(grid, pose, detections, time_s, floor):
-            return searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
-
-    def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
-        return is_free(house, x, y, MOVE_CLEARANCE)
-
-    while True:
-        pose = robot.pose
-        lidar.update(grid, pose, lidar.scan(world, pose))
-        floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
-        seen |= floor
-        frame = camera.detect(world, pose, seed=rng, categories=vocab)
-        looks = len(searcher.looks)
-        decision = update(grid, pose, frame.categories, robot.time_s, None if own_floor else floor)
-        sighting = [*sighting, frame][-decision.sighting:] if decision.sighting else []
-        if on_look is not None and len(searcher.looks) > looks:
-            on_look(robot, searcher, frame)
-        if decision.status != "searching":
-            return Simulated(decision, grid, seen, sighting)
-        for leg in decision.legs:
-            robot.move(leg.waypoints, leg.yaw, is_free=free)
-
-
-def _number(value, name: str, *, low: float = 0.0, strict: bool = True) -> float:
-    """``value`` as a finite float above ``low`` (or at least, without ``strict``), else a WorldError."""
-    return check_number(value, name, WorldError, low=low, strict=strict)
-
-
-def check_time_limit(time_limit) -> float:
-    """``time_limit`` (simulated seconds) as a finite positive float, else a [`WorldError`][chainsearch.WorldError]."""
-    return _number(time_limit, "time_limit")
-
-
-def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:
-    """A start pose ``(x, y, yaw)`` as floats, refused unless finite, inside a room of ``house``
-    and with a robot of radius ``clearance`` clear of walls, furniture and floor objects there."""
-    try:
-        x, y, yaw = (float(v) for v in start)
-    except (TypeError, ValueError):
-        raise WorldError(f"start: expected (x, y, yaw) in metres and radians, got {start!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise WorldError(f"start: expected finite (x, y, yaw), got {start!r}")
-    if house.room_at((x, y)) < 0:
-        raise WorldError(f"start: ({x:g}, {y:g}) is outside every room of {house.name!r} (bounds {house.bounds()})")
-    if not (is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance)):
-        raise WorldError(f"start: a robot of radius {clearance:g} m does not fit at ({x:g}, {y:g}) in {house.name!r} "
-                         "(a wall, furniture or an object on the floor is in the way)")
-    return x, y, yaw

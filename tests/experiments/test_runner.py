@@ -83,7 +83,7 @@ def test_a_corrupt_checkpoint_is_refused(tmp_path, houses):
 def test_bad_arguments_are_refused(houses):
     with pytest.raises(cs.OptionError, match="teleport"):
         run(houses, methods=["teleport"], n_trials=1, progress=False)
-    with pytest.raises(cs.DataError, match="n_trials"):
+    with pytest.raises(cs.OptionError, match="n_trials"):
         run(houses, methods=["oracle"], n_trials=0, progress=False)
     with pytest.raises(cs.DataError, match="at least one house"):
         run([], methods=["oracle"], n_trials=1, progress=False)
@@ -91,7 +91,7 @@ def test_bad_arguments_are_refused(houses):
 
 def test_a_misspelt_option_fails_before_any_trial_runs(houses, tmp_path):
     checkpoint = tmp_path / "trials.jsonl"
-    with pytest.raises(cs.OptionError, match="option horizn: not an option of run_trial"):
+    with pytest.raises(cs.OptionError, match=r"option horizn: no method of the run reads it \(oracle\)"):
         run(houses, methods=["oracle"], n_trials=1, progress=False, checkpoint=checkpoint, horizn=8)
     assert not checkpoint.exists() or checkpoint.read_text() == ""
 
@@ -206,3 +206,10 @@ def test_a_house_changed_under_the_same_name_does_not_reuse_its_rows(tmp_path, h
                                                 for o in house.objects], _world=None)
     with pytest.raises(cs.DataError, match="the house's content differs"):
         run([moved], methods=["oracle"], n_trials=1, seed=0, progress=False, checkpoint=ck)
+
+
+def test_an_option_reaches_the_methods_that_read_it(houses):
+    df = run(houses[:1], methods=["greedy", "coverage"], n_trials=1, time_limit=20, progress=False, n_samples=30)
+    assert sorted(df["method"]) == ["coverage", "greedy"]
+    with pytest.raises(cs.OptionError, match=r"option horizon: no method of the run reads it \(greedy\)"):
+        run(houses[:1], methods=["greedy"], n_trials=1, time_limit=20, progress=False, horizon=6)

@@ -98,7 +98,7 @@ def test_bad_data_is_named(graphs, match):
 @pytest.mark.parametrize("l2", [-1.0, float("nan"), "1", True])
 def test_a_bad_penalty_is_named(l2):
     ring = LabelledViewpoints(["kitchen", "hall"], [(0, 1)], ["open"])
-    with pytest.raises(cs.DataError, match="l2: expected a finite number of at least 0"):
+    with pytest.raises(cs.OptionError, match="l2: expected a finite number of at least 0"):
         fit_link_potentials([ring], ROOMS, l2=l2)
 
 

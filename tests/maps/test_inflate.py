@@ -63,7 +63,7 @@ def test_the_cells_far_from_every_node_are_the_distance_transforms(h, w, n, radi
     how far, as ``distance_transform_edt`` gives them."""
     from scipy.ndimage import distance_transform_edt
 
-    from chainsearch.maps.nodemap import _far_from
+    from chainsearch.maps._coverage import _far_from
 
     rng = np.random.default_rng(seed)
     mask = rng.random((h, w)) < 0.7
@@ -95,7 +95,7 @@ def test_frontier_nodes_are_those_a_kd_tree_finds(h, w, n, distance, seed):
     from scipy.ndimage import binary_dilation
     from scipy.spatial import cKDTree
 
-    from chainsearch.maps.nodemap import _mark_frontiers
+    from chainsearch.maps._coverage import _mark_frontiers
 
     rng = np.random.default_rng(seed)
     data = rng.choice(np.array([-1, 0, 0, 0, 100], dtype=np.int8), size=(h, w))

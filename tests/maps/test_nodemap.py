@@ -164,7 +164,7 @@ def test_an_unknown_waypoint_layout_is_refused():
     with pytest.raises(cs.MapError, match="waypoints: expected"):
         build_node_map(before, robot_radius=0.15, waypoint_spacing=1.0, waypoints="lattice")
     with pytest.raises(cs.OptionError, match="option waypoints"):
-        cs.search.SearchOptions(waypoints="lattice")
+        cs.search.ChainGraphOptions(waypoints="lattice")
 
 
 def test_viewpoints_links_and_the_papers_time_example():

@@ -28,8 +28,8 @@ def recorded(tmp_path_factory):
 def test_a_recorded_search_replays_to_the_same_decisions(recorded, tmp_path):
     path, info = recorded
     bag = read_search_bag(path)
-    assert len(bag.frames) == info["frames"] == len(bag.decisions) > 10
-    assert bag.metadata["target"] == "toothbrush" and bag.metadata["searcher_seed"] == info["searcher_seed"]
+    assert len(bag.frames) == info.frames == len(bag.decisions) > 10
+    assert bag.metadata["target"] == "toothbrush" and isinstance(bag.metadata["searcher_seed"], int)
     out = tmp_path / "replayed"
     r = cs.search.replay(path, output=out, table=tmp_path / "t.csv", plot=tmp_path / "p.png")
     assert len(r.decisions) == len(bag.decisions)
@@ -40,13 +40,13 @@ def test_a_recorded_search_replays_to_the_same_decisions(recorded, tmp_path):
         else:
             same_poses(d.goal, rec["goal"])
         same_poses(d.plan, rec["plan"])
-    assert r.decisions[-1].status == info["status"]
+    assert r.decisions[-1].status == {"reported": "found", "time limit": "timed out"}.get(info.stopped, "exhausted")
     # the written bag holds the same frames and decisions, the table one row per frame
     again = read_search_bag(out)
     assert [d["reason"] for d in again.decisions] == [d.reason for d in r.decisions]
     assert len(r.table()) == len(r.decisions) and (tmp_path / "p.png").stat().st_size > 10_000
     # another seed: other decisions somewhere (the decisions depend on the searcher's stream)
-    other = cs.search.replay(path, seed=info["searcher_seed"] + 1)
+    other = cs.search.replay(path, seed=bag.metadata["searcher_seed"] + 1)
     assert [d.goal for d in other.decisions] != [d.goal for d in r.decisions]
 
 

@@ -39,7 +39,7 @@ def search_updates(house, params, target, seed, time_limit, **options):
 
     def update(grid, pose, detections, time_s, floor):
         d = searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
-        m = searcher.model
+        m = searcher.policy.model
         if d.timings and m is not None:
             out.append((m.viewpoint_ids, m.links.tolist(), m.detections, m.link_kinds))
         return d
@@ -119,8 +119,8 @@ def test_bad_input_is_named_and_leaves_the_model_as_it_was(args, match):
 
 def test_the_option_needs_looks_as_likelihoods():
     with pytest.raises(cs.OptionError, match='evidence="likelihood"'):
-        cs.search.SearchOptions(incremental=True, evidence="variables")
-    assert cs.search.SearchOptions(incremental=True).incremental
+        cs.search.ChainGraphOptions(incremental=True, evidence="variables")
+    assert cs.search.ChainGraphOptions(incremental=True).incremental
 
 
 def test_a_target_outside_the_parameters_and_a_graph_not_kept_are_named():

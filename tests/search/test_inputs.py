@@ -1,4 +1,5 @@
-"""Bad simulation input gets a WorldError naming it, early, and leaves the house as it was."""
+"""Bad simulation input gets a clear error naming it, early (a bad argument an OptionError, a start
+that is not free a WorldError), and leaves the house as it was."""
 
 import math
 
@@ -54,7 +55,7 @@ def test_a_start_outside_the_rooms_not_finite_or_in_furniture_is_refused(start):
 def test_time_limits_speeds_and_sizes_must_be_finite_and_positive(name, value):
     if name == "odometry_noise" and value == 0.0:
         value = -1.0  # no noise is allowed
-    with pytest.raises(cs.WorldError, match=f"^{name}: expected"):
+    with pytest.raises(cs.OptionError, match=f"^{name}: expected"):
         run_trial(HOUSE, **{**GOOD, name: value})
     check_still_valid()
 
@@ -63,20 +64,20 @@ def test_time_limits_speeds_and_sizes_must_be_finite_and_positive(name, value):
     ({"target": ""}, "^target: "), ({"target": None}, "^target: "), ({"backend": "optix"}, "^backend: "),
 ])
 def test_other_bad_trial_arguments(kwargs, match):
-    with pytest.raises(cs.WorldError, match=match):
+    with pytest.raises(cs.OptionError, match=match):
         run_trial(HOUSE, **{**GOOD, **kwargs})
 
 
 def test_an_error_inside_a_trial_is_raised_not_counted_as_not_found(monkeypatch):
     # only the robot boxed in by its own map ends a trial early; a map error of any other
     # origin is the caller's to see
-    from chainsearch.search import RandomSearcher, searcher
+    from chainsearch.search import RandomPolicy, policy
 
-    class Broken(RandomSearcher):
-        def decide(self, grid, pose):
+    class Broken(RandomPolicy):
+        def decide(self, searcher, grid, pose):
             raise cs.MapError("a bug in a method")
 
-    monkeypatch.setitem(searcher._METHODS, "random", Broken)
+    monkeypatch.setitem(policy._METHODS, "random", Broken)
     with pytest.raises(cs.MapError, match="a bug in a method"):
         run_trial(HOUSE, **GOOD)
 

@@ -142,5 +142,5 @@ def test_a_searcher_with_learned_links_searches_and_a_bad_file_is_an_option_erro
     with pytest.raises(cs.OptionError, match="option link_potentials"):
         cs.search.Searcher(target="mug", method="chain-graph", options={"pairwise": "learned",
                                                                         "link_potentials": str(bad)})
-    with pytest.raises(cs.OptionError, match="option link_potentials: expected a file name"):
-        cs.search.SearchOptions(link_potentials=3)
+    with pytest.raises(cs.OptionError, match="option link_potentials: expected a str"):
+        cs.search.ChainGraphOptions(link_potentials=3)

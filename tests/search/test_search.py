@@ -6,7 +6,7 @@ import pytest
 import chainsearch as cs
 from chainsearch.search import default_parameters, environment_model, run_trial, viewpoint_values
 from chainsearch.search.model import detection_evidence
-from chainsearch.search.baselines import OracleSearcher
+from chainsearch.search.baselines import OraclePolicy
 from chainsearch.world import Camera, generate_house
 
 
@@ -121,7 +121,7 @@ def test_the_oracle_gets_out_of_a_pocket_narrower_than_the_robot():
     house = cs.datasets.house("eval-floor-07")
     r = cs.experiments.rerun(house, 14, method="oracle", time_limit=120, params=cs.datasets.floor_parameters())
     assert r.found and r.time_s < 42.8
-    assert OracleSearcher.SQUEEZE < cs.search.RobotModel().radius
+    assert OraclePolicy.SQUEEZE < cs.search.RobotModel().radius
 
 
 def test_view_novelty_counts_the_unseen_floor_in_front_of_each_pose():
@@ -172,7 +172,7 @@ def test_keep_to_plan_switches_only_for_a_clearly_better_plan():
 
 def test_bad_leftover_options_are_refused():
     house = generate_house(0, seed=21)
-    with pytest.raises(cs.ChainsearchError, match="leftover_time: expected a finite number of seconds of at least 0"):
+    with pytest.raises(cs.OptionError, match="option leftover: expected a number of seconds of at least 0"):
         run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, leftover=-1.0)
     with pytest.raises(cs.ChainsearchError, match='applies to objective "expected-time" only'):
         run_trial(house, target="bed", method="chain-graph", seed=0, time_limit=5, leftover=5.0, objective="ratio")
@@ -183,7 +183,7 @@ def test_bad_leftover_options_are_refused():
     ("persist", "yes", "option persist: expected True or False, got 'yes'"),
     ("wander", 1, "option wander: expected True or False, got 1"),
     ("recount", "no", "option recount: expected True or False, got 'no'"),
-    ("recounts", True, "option recounts: not an option of run_trial or Searcher for method 'chain-graph'"),
+    ("recounts", True, "option recounts: not an option of method 'chain-graph'"),
 ])
 def test_bad_novelty_and_motion_options_are_named(option, value, message):
     house = generate_house(0, seed=21)
@@ -212,18 +212,18 @@ def test_the_recount_option_reaches_the_novelty(house, monkeypatch, recount):
 def test_a_registered_method_may_declare_its_own_options(house):
     import dataclasses
 
-    from chainsearch.search import Decision, Searcher, SearchOptions, searcher
+    from chainsearch.search import Decision, NoOptions, Policy, policy
 
     @dataclasses.dataclass(frozen=True)
-    class Patient(SearchOptions):
+    class Patient(NoOptions):
         patience: int = 1
 
     seen = {}
 
-    class StandStill(Searcher):
+    class StandStill(Policy):
         Options = Patient
 
-        def decide(self, grid, pose):
+        def decide(self, searcher, grid, pose):
             seen["patience"] = self.options.patience
             return Decision("exhausted", None, (), "stands still")
 
@@ -232,15 +232,16 @@ def test_a_registered_method_may_declare_its_own_options(house):
         r = run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patience=3)
         assert seen["patience"] == 3 and r.method == "stand-still" and r.stopped == "exhausted"
         assert not r.found and r.time_s == 5  # a trial that gives up counts at the limit
-        with pytest.raises(cs.ChainsearchError, match="option patients: not an option of run_trial"):
+        with pytest.raises(cs.OptionError, match="option patients: not an option of method 'stand-still', "
+                                                 "which reads patience"):
             run_trial(house, target="bed", method="stand-still", seed=0, time_limit=5, patients=3)
-        with pytest.raises(cs.ChainsearchError, match="option patience: not an option of run_trial"):
+        with pytest.raises(cs.OptionError, match="option patience: not an option of method 'coverage'"):
             run_trial(house, target="bed", method="coverage", seed=0, time_limit=5, patience=3)
-        with pytest.raises(cs.OptionError, match="expected a subclass of chainsearch.search.Searcher"):
+        with pytest.raises(cs.OptionError, match="expected a subclass of chainsearch.search.Policy"):
             cs.search.register_method("a function", lambda sim, opts: None)
         assert "a function" not in cs.search.methods()
     finally:
-        searcher._METHODS.pop("stand-still")
+        policy._METHODS.pop("stand-still")
 
 
 def test_coverage_backs_out_of_a_pocket_of_the_node_map():

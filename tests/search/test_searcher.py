@@ -139,7 +139,7 @@ def test_a_searcher_told_to_stop_ends_once_the_map_is_explored():
     assert ends["continue"][:2] == ("exhausted", "nothing left to look at")
     assert ends["stop"][2] <= ends["continue"][2]
     with pytest.raises(cs.OptionError, match="option explored: expected one of"):
-        cs.search.SearchOptions(explored="halt")
+        cs.search.ChainGraphOptions(explored="halt")
 
 
 def test_the_time_limit_ends_the_search_after_a_sighting_is_settled():
@@ -222,13 +222,13 @@ def test_every_method_is_a_searcher_class_and_the_oracle_needs_the_truth(house):
 
 
 def test_options_are_a_frozen_dataclass_checked_once():
-    o = cs.search.SearchOptions(horizon=6)
+    o = cs.search.ChainGraphOptions(horizon=6)
     with pytest.raises(dataclasses.FrozenInstanceError):
         o.horizon = 3
     with pytest.raises(cs.OptionError, match="option sampler: expected one of"):
-        cs.search.SearchOptions(sampler="hmc")
+        cs.search.ChainGraphOptions(sampler="hmc")
     with pytest.raises(cs.OptionError, match='applies to objective "expected-time" only'):
-        cs.search.SearchOptions(objective="ratio", leftover=3.0)
+        cs.search.ChainGraphOptions(objective="ratio", leftover=3.0)
     s = Searcher(target="bed", options=o)
     assert s.options is o
 
@@ -306,7 +306,7 @@ def test_a_square_larger_than_the_map_gives_the_whole_maps_search(house):
 @pytest.mark.parametrize("region", [2.0, -1.0, float("nan")])
 def test_a_region_under_4_m_is_refused(region):
     with pytest.raises(cs.exceptions.OptionError, match="region"):
-        cs.search.SearchOptions(region=region)
+        cs.search.ChainGraphOptions(region=region)
 
 
 def test_a_decision_taken_again_on_the_whole_map_counts_as_one_replan():
@@ -349,4 +349,4 @@ def test_a_budget_above_the_squares_viewpoints_gives_the_squares_search(house):
                                                  (dict(region=8.0, max_viewpoints=-8), "at least 8")])
 def test_a_bad_viewpoint_budget_is_refused(options, match):
     with pytest.raises(cs.exceptions.OptionError, match=match):
-        cs.search.SearchOptions(**options)
+        cs.search.ChainGraphOptions(**options)

@@ -1,0 +1,137 @@
+"""The simulator's loop: [`simulate`][chainsearch.search.simulate] drives a searcher with a robot in
+a house, frame by frame (the lidar maps, the camera reports, the searcher updates, the robot drives
+the legs of its decision), and the checks of where a simulated robot may start."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from chainsearch._utils import check_random_state
+from chainsearch.exceptions import WorldError
+from chainsearch.world.poses import clear_of_floor_objects, is_free
+from chainsearch.world.robot import Robot
+from chainsearch.world.sensors import Lidar, empty_grid, seen_floor
+
+__all__ = ["simulate", "Simulated", "check_start", "as_recorded", "MOVE_CLEARANCE"]
+
+
+#: Metres: the clearance the simulator keeps a robot at from walls and furniture (its odometry
+#: noise never takes it closer, and a start must have as much).
+MOVE_CLEARANCE = 0.15
+
+
+def as_recorded(grid, pose, time_s: float, store):
+    """The frame ``(grid, pose, time_s)`` as a ROS 2 bag holds it: the map and the pose through
+    their messages, the time through its stamp (what a searcher replaying the bag sees)."""
+    from chainsearch.maps.ros import grid_from_msg, grid_to_msg, pose_from_msg, pose_to_msg, seconds, stamp
+
+    t = seconds(stamp(time_s, store))
+    return (grid_from_msg(grid_to_msg(grid, time_s=t, store=store)),
+            pose_from_msg(pose_to_msg(pose, time_s=t, store=store)), t)
+
+
+@dataclass
+class Simulated:
+    """What `simulate` ends with: the last decision, the map, the floor seen, and the frames
+    of the last sighting (for the truth of a report)."""
+
+    decision: object
+    grid: object
+    seen: np.ndarray
+    sighting: list
+
+
+def simulate(house, searcher, robot: Robot, *, world=None, seed=None, on_look: Callable | None = None,
+             update: Callable | None = None, own_floor: bool = False) -> Simulated:
+    """Drive ``searcher`` with ``robot`` in ``house`` until it ends: each frame the lidar maps,
+    the camera reports, the searcher updates and the robot drives its decision's legs.
+
+    The loop of [`run_trial`][chainsearch.search.run_trial] (and of ``chainsearch record``), for a searcher and
+    robot made
+    by the caller.
+
+    Parameters
+    ----------
+    house : House
+        The world.
+    searcher : Searcher
+        The searcher to drive.
+    robot : chainsearch.world.Robot
+        The robot (its clock, pose and odometry noise).
+    world : World, optional
+        The ray-cast world (default ``house.world``).
+    seed : int, Generator or None
+        The camera's random stream.
+    on_look : callable, optional
+        ``on_look(robot, searcher, detection)`` after each look.
+    update : callable, optional
+        ``update(grid, pose, detections, time_s, floor)`` instead of ``searcher.update`` (to record
+        or transform the frames); it returns the decision.
+    own_floor : bool
+        Leave the floor seen to the searcher ([`camera_floor`][chainsearch.search.camera_floor]) rather
+        than the world's ray cast ([`chainsearch.world.seen_floor`][chainsearch.world.seen_floor]).
+
+    Returns
+    -------
+    Simulated
+        The last decision, the map, the floor the world's camera saw, the last sighting's frames.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> searcher = cs.search.Searcher(target="bed", method="coverage", seed=0, time_limit=60)
+    >>> run = cs.search.simulate(house, searcher, cs.world.Robot((2.0, 2.0, 0.0), seed=0), seed=0)
+    >>> run.decision.status, len(searcher.looks) > 5
+    ('found', True)
+    """
+    world = world if world is not None else house.world
+    rng = check_random_state(seed)
+    lidar, camera = Lidar(), searcher.camera
+    grid = empty_grid(house)
+    seen = np.zeros(grid.shape, dtype=bool)
+    vocab = sorted(c for c in house.categories if c in searcher.params.categories or c in searcher.targets)
+    sighting: list = []  # the frames of the current sighting
+    if update is None:
+        def update(grid, pose, detections, time_s, floor):
+            return searcher.update(grid, pose, detections, time_s=time_s, floor=floor)
+
+    def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
+        return is_free(house, x, y, MOVE_CLEARANCE)
+
+    while True:
+        pose = robot.pose
+        lidar.update(grid, pose, lidar.scan(world, pose))
+        floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
+        seen |= floor
+        frame = camera.detect(world, pose, seed=rng, categories=vocab)
+        looks = len(searcher.looks)
+        decision = update(grid, pose, frame.categories, robot.time_s, None if own_floor else floor)
+        sighting = [*sighting, frame][-decision.sighting:] if decision.sighting else []
+        if on_look is not None and len(searcher.looks) > looks:
+            on_look(robot, searcher, frame)
+        if decision.status != "searching":
+            return Simulated(decision, grid, seen, sighting)
+        for leg in decision.legs:
+            robot.move(leg.waypoints, leg.yaw, is_free=free)
+
+
+def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:
+    """A start pose ``(x, y, yaw)`` as floats, refused unless finite, inside a room of ``house``
+    and with a robot of radius ``clearance`` clear of walls, furniture and floor objects there."""
+    try:
+        x, y, yaw = (float(v) for v in start)
+    except (TypeError, ValueError):
+        raise WorldError(f"start: expected (x, y, yaw) in metres and radians, got {start!r}") from None
+    if not all(math.isfinite(v) for v in (x, y, yaw)):
+        raise WorldError(f"start: expected finite (x, y, yaw), got {start!r}")
+    if house.room_at((x, y)) < 0:
+        raise WorldError(f"start: ({x:g}, {y:g}) is outside every room of {house.name!r} (bounds {house.bounds()})")
+    if not (is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance)):
+        raise WorldError(f"start: a robot of radius {clearance:g} m does not fit at ({x:g}, {y:g}) in {house.name!r} "
+                         "(a wall, furniture or an object on the floor is in the way)")
+    return x, y, yaw
