@@ -50,14 +50,15 @@ def grid_offset(grid, old: OccupancyGrid | None) -> tuple[int, int] | None:
     return int(off[0]), int(off[1])
 
 
-def finite_pose(pose) -> tuple[float, float, float]:
-    """``pose`` as three finite floats ``(x, y, yaw)``, else a SearchError."""
+def finite_pose(pose, *, what: str = "pose", error: type[Exception] = SearchError) -> tuple[float, float, float]:
+    """``pose`` as three finite floats ``(x, y, yaw)``, else ``error`` naming it as ``what`` (a
+    frame's pose is a SearchError, a simulated start a WorldError)."""
     try:
         x, y, yaw = (float(v) for v in pose)
     except (TypeError, ValueError):
-        raise SearchError(f"pose: expected (x, y, yaw) in metres and radians, got {pose!r}") from None
+        raise error(f"{what}: expected (x, y, yaw) in metres and radians, got {pose!r}") from None
     if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise SearchError(f"pose: expected finite (x, y, yaw), got {pose!r}")
+        raise error(f"{what}: expected finite (x, y, yaw), got {pose!r}")
     return x, y, yaw
 
 

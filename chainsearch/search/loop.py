@@ -4,7 +4,6 @@ the legs of its decision), and the checks of where a simulated robot may start."
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -12,6 +11,7 @@ import numpy as np
 
 from chainsearch._utils import check_random_state
 from chainsearch.exceptions import WorldError
+from chainsearch.search.frames import finite_pose
 from chainsearch.world.poses import clear_of_floor_objects, is_free
 from chainsearch.world.robot import Robot
 from chainsearch.world.sensors import Lidar, empty_grid, seen_floor
@@ -123,12 +123,7 @@ def simulate(house, searcher, robot: Robot, *, world=None, seed=None, on_look: C
 def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:
     """A start pose ``(x, y, yaw)`` as floats, refused unless finite, inside a room of ``house``
     and with a robot of radius ``clearance`` clear of walls, furniture and floor objects there."""
-    try:
-        x, y, yaw = (float(v) for v in start)
-    except (TypeError, ValueError):
-        raise WorldError(f"start: expected (x, y, yaw) in metres and radians, got {start!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise WorldError(f"start: expected finite (x, y, yaw), got {start!r}")
+    x, y, yaw = finite_pose(start, what="start", error=WorldError)
     if house.room_at((x, y)) < 0:
         raise WorldError(f"start: ({x:g}, {y:g}) is outside every room of {house.name!r} (bounds {house.bounds()})")
     if not (is_free(house, x, y, clearance) and clear_of_floor_objects(house, x, y, clearance)):
