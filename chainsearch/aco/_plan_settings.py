@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chainsearch.aco._common import ACOError
+from chainsearch.aco._common import ACOError, check_colony
 from chainsearch.aco._scoring import OBJECTIVES, Objective, checked_leftover, finite_non_negative
 
 __all__ = ["PlanSettings", "candidate_lists"]
@@ -75,6 +75,8 @@ class PlanSettings:
     leftover_time: float = 0.0
 
     def __post_init__(self) -> None:
+        check_colony(n_ants=self.n_ants, iterations=self.iterations, time_limit=self.time_limit, alpha=self.alpha,
+                     beta=self.beta, rho=self.rho, p_best=self.p_best)
         if self.objective not in OBJECTIVES:
             raise ACOError(f"objective: expected one of {OBJECTIVES}, got {self.objective!r}")
         ratio = self.objective == "ratio"

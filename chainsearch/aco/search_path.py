@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from chainsearch.aco._common import ACOError, check_seed
+from chainsearch.aco._common import ACOError, check_memory, check_seed
 from chainsearch.aco._plan import Planner
 from chainsearch.aco._plan_settings import PlanSettings, candidate_lists
 from chainsearch.aco._scoring import OBJECTIVES, checked_leftover, score_paths
@@ -256,6 +256,8 @@ def plan_search_path(
     [0, 3]
     """
     v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 1:
+        check_memory(4 * 8 * v.size * v.size, f"values: a path over {v.size} viewpoints")  # the colony's n x n arrays
     t = np.asarray(times, dtype=np.float64)
     if v.ndim != 1 or v.size == 0:
         raise ACOError(f"values: expected a non-empty 1-d array, got shape {v.shape}")
@@ -268,6 +270,10 @@ def plan_search_path(
         raise ACOError(f"times: expected a square ({n}, {n}) matrix matching values, got shape {t.shape}")
     if not np.isfinite(t).all() or (t < 0).any():
         raise ACOError("times: expected finite, non-negative times")
+    off = ~np.eye(n, dtype=bool)
+    if n > 1 and not t[off].any():
+        raise ACOError("times: every move takes 0 s (a path's quality, value over time, would be infinite); "
+                       "expected positive times between distinct viewpoints")
     settings = PlanSettings(
         max_steps=max_steps, n_ants=n_ants, iterations=iterations, time_limit=time_limit, alpha=alpha, beta=beta,
         rho=rho, p_best=p_best, include_start=include_start, objective=objective, local_search=local_search,

@@ -10,6 +10,7 @@ don't-look bits, then Or-opt) ``rho = 0.2`` and 25 ants.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from chainsearch.aco import _tsp_kernels as K
-from chainsearch.aco._common import ACOError, check_seed
+from chainsearch.aco._common import ACOError, check_colony, check_memory, check_seed
 
 #: A tour replaces the best only if it is shorter by more than this (rounding is no improvement).
 IMPROVEMENT = 1e-12
@@ -76,6 +77,12 @@ def _check_dist(dist) -> np.ndarray:
         raise ACOError(f"dist: expected non-negative distances, got {d[i, j]} at ({i}, {j})")
     if not np.array_equal(d, d.T):
         raise ACOError("dist: expected a symmetric matrix (solve_tsp is for the symmetric TSP)")
+    top = float(d.max())
+    if top == 0:
+        raise ACOError("dist: every distance is 0 (every tour has length 0: nothing to optimise)")
+    if not math.isfinite(top * d.shape[0]):
+        raise ACOError(f"dist: distances up to {top:g} over {d.shape[0]} cities: a tour's length would overflow "
+                       "(scale the distances down)")
     return d
 
 
@@ -207,16 +214,21 @@ def solve_tsp(
     >>> round(length, 3)
     4.077
     """
-    d = _check_dist(dist)
+    check_colony(n_ants=n_ants, iterations=iterations, time_limit=time_limit, alpha=alpha, beta=beta, rho=rho,
+                 p_best=p_best, candidates=candidates)
+    if target is not None and not (isinstance(target, (int, float, np.integer, np.floating))
+                                   and not isinstance(target, bool) and math.isfinite(target)):
+        raise ACOError(f"target: expected a finite tour length or None, got {target!r}")
     if local_search not in (None, "2-opt", "2-opt+or-opt"):
         raise ACOError(f"local_search: expected None, '2-opt' or '2-opt+or-opt', got {local_search!r}")
+    n = np.shape(dist)[0] if np.ndim(dist) == 2 else 0
+    check_memory(6 * 8 * n * n, f"dist: a TSP of {n} cities")   # the solver's six n x n arrays of float64
+    d = _check_dist(dist)
     rng = check_seed(seed)
     n = d.shape[0]
     ls = local_search is not None
     m = n_ants if n_ants is not None else (min(25, n) if ls else n)
     rho = rho if rho is not None else (0.2 if ls else 0.02)
-    if not (0 < rho <= 1):
-        raise ACOError(f"rho: expected 0 < rho <= 1, got {rho}")
     if iterations is None and time_limit is None:
         iterations = 1000
     nn = nearest_neighbours(d, candidates)
