@@ -16,7 +16,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-__all__ = ["optional_module", "check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
+__all__ = ["optional_module", "available_memory", "MEMORY_SHARE", "check_random_state", "atomic_write_text", "atomic_write_bytes", "read_document", "check_output_path",
            "name_list", "check_number", "document_checksum", "write_checksummed", "read_checksummed",
            "pairwise_sum", "polyline_length"]
 
@@ -36,6 +36,25 @@ def optional_module(name: str, *, extra: str, what: str):
 
         raise DependencyError(f"{what} needs {name.split('.')[0]}, which is not installed; it comes with "
                               f"chainsearch's {extra!r} extra: pip install \"chainsearch[{extra}]\"") from exc
+
+
+#: The share of the memory available now that one call may take for its arrays.
+MEMORY_SHARE = 0.5
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux's ``MemAvailable``, else the free pages), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
 
 
 def check_random_state(seed: int | np.random.Generator | None) -> np.random.Generator:

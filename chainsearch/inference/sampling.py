@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from chainsearch._utils import check_random_state, check_registration, name_list
-from chainsearch.exceptions import EvidenceError, OptionError
+from chainsearch._utils import MEMORY_SHARE, available_memory, check_random_state, check_registration, name_list
+from chainsearch.exceptions import EvidenceError, InferenceError, OptionError
 from chainsearch.inference import gibbs, metropolis, suwa_todo
 from chainsearch.inference.compile import CompiledModel, compile_model
 from chainsearch.inference.diagnostics import indicator_diagnostics
@@ -450,13 +450,22 @@ def sample(
         raise OptionError(f"rao_blackwell: sampler {sampler!r} only steps (its kernel has no run that records the "
                           "conditionals); pass rao_blackwell=False or None")
     rao_blackwell = hasattr(kernel, "run") if rao_blackwell is None else bool(rao_blackwell)
+    # what the draws (and the conditionals) will take, before any of it is allocated
+    need = n_chains * n_samples * model.n_kept * (8 + (4 * int(model.cards.max(initial=1)) if rao_blackwell else 0))
+    free = available_memory()
+    if free is not None and need > MEMORY_SHARE * free:
+        raise InferenceError(f"n_samples: {n_samples} draws of {n_chains} chains over {model.n_kept} sampled variables "
+                             f"would need {need / 2**30:.1f} GiB, more than half of the {free / 2**30:.1f} GiB "
+                             "available; draw fewer (or thin them)")
     state = kernel.init(rng, n_chains)
     if initial is not None:
         state = _start_from(state, model, initial, n_chains, sampler)
     t1 = time.perf_counter()
     n_updates = n_changes = 0
     conditionals = None
-    if hasattr(kernel, "run"):
+    if model.n_kept == 0:   # nothing is sampled: every marginal is exact, and no sweep has work to do
+        draws = np.zeros((n_chains, n_samples, 0), dtype=np.int64)
+    elif hasattr(kernel, "run"):
         if burn_in:
             state, info, _, _ = kernel.run(rng, state, burn_in, 1)
             n_updates += info.n_updates

@@ -273,3 +273,42 @@ def test_the_sweep_compiled_for_a_row_width_draws_what_the_general_sweep_draws(c
         runs.append((draws, cond, stepped.x))
     for a, b in zip(*runs):
         np.testing.assert_array_equal(a, b)
+
+
+def test_draws_that_cannot_fit_in_memory_are_refused_before_allocating():
+    m = cs.datasets.model()
+    with pytest.raises(cs.InferenceError, match=r"^n_samples: 1000000000000 draws of 4 chains .* would need"):
+        cs.sample(m, n_samples=10**12, n_chains=4, seed=0)
+    assert cs.sample(m, n_samples=50, n_chains=2, seed=0).kept_draws.shape[:2] == (2, 50)   # still fine
+
+
+def test_a_model_with_nothing_to_sample_returns_at_once_whatever_n_samples():
+    g = cs.ChainGraph()
+    g.add_variable("rain", ["no", "yes"])
+    g.add_variable("wet", ["no", "yes"])
+    g.add_cpd("rain", table=[0.8, 0.2])
+    g.add_cpd("wet", parents=["rain"], table=[[0.9, 0.1], [0.2, 0.8]])
+    r = cs.sample(g, evidence={"wet": "yes"}, n_samples=10**12, seed=0)   # every variable summed out exactly
+    assert r.kept_variables == () and r.n_updates == 0
+    np.testing.assert_allclose(r.marginals()["rain"], [1 / 3, 2 / 3])
+
+
+def test_rao_blackwell_for_a_kernel_that_only_steps_is_refused():
+    class StepOnly:
+        def __init__(self, model):
+            self.inner = cs.inference.sampling._REGISTRY["gibbs"](model)
+
+        def init(self, rng, n_chains):
+            return self.inner.init(rng, n_chains)
+
+        def step(self, rng, state):
+            return self.inner.step(rng, state)
+
+    cs.register_sampler("step-only", StepOnly)
+    try:
+        m = cs.datasets.model()
+        with pytest.raises(cs.OptionError, match="^rao_blackwell: sampler 'step-only' only steps"):
+            cs.sample(m, sampler="step-only", n_samples=20, seed=0, rao_blackwell=True)
+        assert cs.sample(m, sampler="step-only", n_samples=20, seed=0).kept_conditionals is None
+    finally:
+        cs.inference.sampling._REGISTRY.pop("step-only")
