@@ -1,3 +1,5 @@
+import pytest
+
 import chainsearch as cs
 from chainsearch._datasets import dataset_path
 from chainsearch.cli import main
@@ -255,3 +257,29 @@ def test_experiment_runs_on_a_local_dask_cluster_with_a_checkpoint(capsys, tmp_p
     here = pd.read_parquet(out)
     cols = ["house", "trial", "method", "found", "time_s", "path_length_m"]
     pd.testing.assert_frame_equal(on_cluster[cols], here[cols])
+
+
+def test_repeated_list_flags_are_merged(tmp_path, capsys):
+    model = str(cs.datasets.path("models", "two-viewpoints.yaml"))
+    assert main(["marginals", model, "-e", "O[mug,1]=yes", "-e", "O[mug,2]=no", "-v", "V1", "-v", "V2"]) == 0
+    out = capsys.readouterr().out
+    assert "O[mug,1]" in out.split("evidence:")[1].splitlines()[0] and "O[mug,2]" in out
+    assert "V1" in out and "V2" in out and "E[mug,1]" not in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["marginals", "MODEL", "-v"], "argument -v/--variables: expected at least one argument"),
+    (["search", "--house", "eval-s1-00", "--target", "bed", "--seed", "1", "--seed", "2"],
+     "argument --seed: given more than once"),
+    (["search", "--house", "eval-s1-00", "--target", "bed", "--house", "eval-s0-00"],
+     "argument --house: given more than once"),
+    (["marginals", "MODEL", "-e", "O[mug,1]=yes", "-e", "O[mug,1]=no"], "O[mug,1]: given twice"),
+])
+def test_a_flag_given_twice_or_without_its_values_is_refused(argv, message, capsys):
+    model = str(cs.datasets.path("models", "two-viewpoints.yaml"))
+    argv = [model if a == "MODEL" else a for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2 and message in capsys.readouterr().err

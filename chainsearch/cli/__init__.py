@@ -370,8 +370,21 @@ class _Help(argparse.HelpFormatter):
         return text
 
 
+class _Once(argparse._StoreAction):
+    """A flag that takes one value: given twice, it is refused (argparse would keep the last silently)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault("_given", set())
+        if self.dest in given:
+            parser.error(f"argument {'/'.join(self.option_strings)}: given more than once; give it once")
+        given.add(self.dest)
+        super().__call__(parser, namespace, values, option_string)
+
+
 def _sub(sub, name: str, help: str):
-    return sub.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".", formatter_class=_Help)
+    p = sub.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".", formatter_class=_Help)
+    p.register("action", None, _Once)   # every one-value flag of the command: once
+    return p
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -389,15 +402,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _sub(sub, "marginals", "exact posterior marginals of a model file (a JSON or YAML document)")
     p.add_argument("model", help="model document (.json, .yaml)")
-    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE", help="observed states")
-    p.add_argument("-v", "--variables", nargs="*", default=None, metavar="VAR", help="only these variables (default: all)")
+    p.add_argument("-e", "--evidence", nargs="+", action="extend", default=[], metavar="VAR=STATE",
+                   help="observed states (repeatable: the states of every -e are taken)")
+    p.add_argument("-v", "--variables", nargs="+", action="extend", default=None, metavar="VAR",
+                   help="only these variables (default: all; repeatable)")
     p.set_defaults(func=_cmd_marginals)
 
     p = _sub(sub, "compare-samplers", "run several MCMC samplers on a model file and tabulate them")
     p.add_argument("model", help="model document (.json, .yaml)")
-    p.add_argument("-s", "--samplers", nargs="*", default=None, metavar="NAME",
+    p.add_argument("-s", "--samplers", nargs="+", action="extend", default=None, metavar="NAME",
                    help=f"sampler names, from: {', '.join(samplers())} (default: all registered)")
-    p.add_argument("-e", "--evidence", nargs="*", default=[], metavar="VAR=STATE", help="observed states")
+    p.add_argument("-e", "--evidence", nargs="+", action="extend", default=[], metavar="VAR=STATE",
+                   help="observed states (repeatable: the states of every -e are taken)")
     group = p.add_mutually_exclusive_group()
     group.add_argument("-n", "--n-samples", type=_positive_int, default=None,
                        help="draws per chain (default: 2000 unless --budget is given)")
@@ -481,7 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_replay)
 
     p = _sub(sub, "experiment", "many trials over houses and methods: Tables 1-2 and Fig. 4")
-    p.add_argument("--houses", nargs="*", default=None, metavar="HOUSE",
+    p.add_argument("--houses", nargs="+", action="extend", default=None, metavar="HOUSE",
                    help="house specs, glob patterns, shipped house names or kinds (eval, train, eval-floors, train-floors; default: the 60 shipped evaluation houses)")
     p.add_argument("--trials", type=_positive_int, default=10, help="trials per house")
     p.add_argument("--methods", type=_methods, default="chain-graph,coverage,random,oracle",
