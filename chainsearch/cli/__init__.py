@@ -16,7 +16,7 @@ import numpy as np
 from chainsearch._utils import optional_module
 from chainsearch.cli.arguments import (_PARAMS_HELP, _house, _jobs, _method, _methods, _non_negative_int, _option,
                                        _params, _parse_evidence, _positive_float, _positive_int, _start)
-from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError, OptionError
+from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError, OptionError, OutputError
 
 __all__ = ["main"]
 
@@ -273,6 +273,12 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
     # every output is checked before the first trial: a run of hours must not end in a traceback
     # (``run`` checks the checkpoint itself)
+    outputs = [(p, w) for p, w in ((args.output, "table"), (args.figure, "figure"), (args.checkpoint, "checkpoint")) if p]
+    same = [(a, b) for i, (a, _) in enumerate(outputs) for b, _ in outputs[i + 1:]
+            if Path(a).resolve() == Path(b).resolve()]
+    if same:
+        both = ", ".join(w for p, w in outputs if Path(p).resolve() == Path(same[0][0]).resolve())
+        raise OutputError(f"{same[0][0]}: given as two outputs ({both}); each output needs a file of its own")
     for path, what in ((args.output, "table"), (args.figure, "figure")):
         if path:
             check_output_path(path, what=what)

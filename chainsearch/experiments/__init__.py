@@ -1,10 +1,10 @@
 """Experiments: many search trials over houses and methods, in parallel, with checkpoints; the
 paper's tables and figure."""
 
+from chainsearch.experiments.checkpoint import load_checkpoint
 from chainsearch.experiments.runner import (
     COLUMNS,
     PHASES,
-    load_checkpoint,
     plan_trials,
     rerun,
     run,

@@ -9,6 +9,7 @@ already there.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -20,6 +21,7 @@ import pandas as pd
 
 from chainsearch._utils import atomic_write_text, check_output_path
 from chainsearch.exceptions import DataError, OptionError
+from chainsearch.experiments.checkpoint import CheckpointLock, _row_key, append_row, checkpoint_text, load_checkpoint
 from chainsearch.experiments.tables import spl
 
 __all__ = ["run", "rerun", "plan_trials", "trial_plan", "load_checkpoint", "COLUMNS", "PHASES"]
@@ -223,77 +225,6 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
                      time_limit=time_limit, **kwargs)
 
 
-def _row_key(r) -> tuple:
-    return (r["house"], int(r["trial"]), r["method"], r["target"], tuple(round(float(v), 9) for v in r["start"]),
-            int(r["seed"]))
-
-
-def load_checkpoint(path: str | os.PathLike) -> pd.DataFrame:
-    """The trials recorded in a checkpoint file (JSON lines).
-
-    A torn last line (the run stopped while writing it) is ignored; a record repeated (the same
-    trial and method twice) is kept once.
-
-    Parameters
-    ----------
-    path : path-like
-        The checkpoint; a missing file is an empty checkpoint.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per recorded trial, columns `COLUMNS`.
-
-    Raises
-    ------
-    DataError
-        For a directory, a damaged line before the last, a record without the columns
-        `COLUMNS` (a checkpoint of an older chainsearch), or a malformed trial; the message
-        names the file and line.
-
-    Examples
-    --------
-    >>> import pathlib, tempfile
-    >>> import chainsearch as cs
-    >>> ck = pathlib.Path(tempfile.mkdtemp()) / "trials.jsonl"
-    >>> df = cs.experiments.run([cs.datasets.house("eval-s0-00")], methods=["oracle"], n_trials=2,
-    ...                         progress=False, checkpoint=ck)
-    >>> len(load_checkpoint(ck)), len(load_checkpoint(ck.with_name("none.jsonl")))
-    (2, 0)
-    """
-    rows = []
-    path = Path(path)
-    if not path.exists():
-        return pd.DataFrame(columns=COLUMNS)
-    if not path.is_file():
-        raise DataError(f"checkpoint {path}: expected a JSON-lines file, got a directory")
-    lines = path.read_text().splitlines()
-    seen = set()
-    for k, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            if k == len(lines) - 1:
-                break  # the run stopped while writing it
-            raise DataError(f"checkpoint {path}: line {k + 1} is not a JSON record: {line[:60]!r}") from None
-        missing = [c for c in COLUMNS if not isinstance(row, dict) or c not in row]
-        if missing:
-            raise DataError(f"checkpoint {path}: line {k + 1} lacks {missing} (written by an older chainsearch, or "
-                            "not a checkpoint); expected a record with the columns of experiments.COLUMNS")
-        try:
-            key = _row_key(row)
-        except (TypeError, ValueError):
-            raise DataError(f"checkpoint {path}: line {k + 1} has a malformed trial (house, trial, method, target, "
-                            f"start, seed): {line[:80]!r}") from None
-        if key in seen:
-            continue  # the same trial twice (two runs appending to one file): counted once
-        seen.add(key)
-        rows.append(row)
-    return pd.DataFrame(rows, columns=COLUMNS)
-
-
 def run(
     houses: Sequence,
     *,
@@ -374,9 +305,6 @@ def run(
     """
     import inspect
 
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
-
     from chainsearch.search.options import options_from
     from chainsearch.search.policy import method_policy
     from chainsearch.search.policy import methods as known
@@ -421,6 +349,25 @@ def run(
     docs = {h.name: h.to_dict() for h in houses}
     settings = {name: f"{base}-{_digest(doc)}" for name, doc in docs.items()}
     wanted = {_row_key({**p, "method": m}) for p in plans for m in methods}
+    with CheckpointLock(checkpoint) if checkpoint is not None else contextlib.nullcontext():
+        rows = _run_jobs(checkpoint, base, settings, wanted, plans, methods, docs, n_jobs, progress, on_start,
+                         (time_limit, options, params, backend))
+    df = pd.DataFrame(rows, columns=COLUMNS)
+    order = {(n, m): k for k, (n, m) in enumerate((n, m) for n in names for m in methods)}  # noqa: C416
+    df = df.assign(_k=[order.get((h, m), 0) for h, m in zip(df["house"], df["method"])])
+    df = df.sort_values(["_k", "trial"], kind="stable").drop(columns="_k").reset_index(drop=True)
+    df["found"] = df["found"].astype(bool)
+    if "oracle" in set(methods):
+        df["SPL"] = spl(df)
+    return df
+
+
+def _run_jobs(checkpoint, base, settings, wanted, plans, methods, docs, n_jobs, progress, on_start, trial) -> list:
+    """The trials of a run that the checkpoint does not hold, run and appended to it; every row."""
+    from joblib import Parallel, delayed
+    from tqdm.auto import tqdm
+
+    time_limit, options, params, backend = trial
     done = load_checkpoint(checkpoint) if checkpoint is not None else pd.DataFrame(columns=COLUMNS)
     # rows computed with other settings (time limit, options, parameters, robot, sensors) or in
     # a house of the same name with other content would mix two runs in one table: refuse the
@@ -440,15 +387,15 @@ def run(
     rows = [r for r in done.to_dict("records") if _row_key(r) in wanted]
     have = {_row_key(r) for r in rows}
     jobs = [(docs[p["house"]], m, p) for p in plans for m in methods if _row_key({**p, "method": m}) not in have]
-    if checkpoint is not None and Path(checkpoint).exists():
-        text = Path(checkpoint).read_text()
-        kept = "".join(json.dumps(r) + "\n" for r in done.to_dict("records"))
-        if text != kept:  # a torn last line, a repeated record or blank lines: rewrite before appending
+    if checkpoint is not None:
+        kept = checkpoint_text(done.to_dict("records"))
+        if not Path(checkpoint).exists() or Path(checkpoint).read_text(encoding="utf-8") != kept:
+            # new, torn, an older format, a repeated record or blank lines: written whole before appending
             atomic_write_text(checkpoint, kept)
     if on_start is not None:   # every check has passed: a caller may print its header now
         on_start(len(jobs))
     bar = tqdm(total=len(jobs), desc="trials", disable=not progress)
-    out = open(checkpoint, "a") if checkpoint is not None else None
+    out = open(checkpoint, "a", encoding="utf-8") if checkpoint is not None else None
     try:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
             delayed(_one)(doc, m, p, time_limit, options, params, backend, settings[p["house"]])
@@ -456,18 +403,10 @@ def run(
         for row in results:
             rows.append(row)
             if out is not None:
-                out.write(json.dumps(row) + "\n")
-                out.flush()
+                append_row(out, checkpoint, row)
             bar.update()
     finally:
         bar.close()
         if out is not None:
             out.close()
-    df = pd.DataFrame(rows, columns=COLUMNS)
-    order = {(n, m): k for k, (n, m) in enumerate((n, m) for n in names for m in methods)}  # noqa: C416
-    df = df.assign(_k=[order.get((h, m), 0) for h, m in zip(df["house"], df["method"])])
-    df = df.sort_values(["_k", "trial"], kind="stable").drop(columns="_k").reset_index(drop=True)
-    df["found"] = df["found"].astype(bool)
-    if "oracle" in set(methods):
-        df["SPL"] = spl(df)
-    return df
+    return rows

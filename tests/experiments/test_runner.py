@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 import chainsearch as cs
+from chainsearch.experiments.checkpoint import HEADER
 from chainsearch.experiments import COLUMNS, load_checkpoint, plan_trials, plot_times, rerun, run, summary, trial_plan
 from chainsearch.world import generate_house
 
@@ -62,9 +63,9 @@ def test_a_checkpoint_resumes_without_rerunning(tmp_path, houses):
     ck = tmp_path / "trials.jsonl"
     first = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
     lines = ck.read_text().splitlines()
-    assert len(lines) == 2
+    assert len(lines) == 3 and json.loads(lines[0]) == HEADER   # the header, then a line per trial
     # a torn last line (the run was stopped while writing) is ignored, and only the missing trial runs
-    ck.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    ck.write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])
     again = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
     pd.testing.assert_frame_equal(first.drop(columns="compute_s"), again.drop(columns="compute_s"))
     assert len(load_checkpoint(ck)) == 2
@@ -75,8 +76,8 @@ def test_a_checkpoint_resumes_without_rerunning(tmp_path, houses):
 
 def test_a_corrupt_checkpoint_is_refused(tmp_path, houses):
     ck = tmp_path / "trials.jsonl"
-    ck.write_text("not json\n" + json.dumps({"house": "x"}) + "\n")
-    with pytest.raises(cs.DataError, match="line 1"):
+    ck.write_text(json.dumps(HEADER) + "\nnot json\n" + json.dumps({"house": "x"}) + "\n")
+    with pytest.raises(cs.DataError, match="line 2 is not a JSON record"):
         run(houses[:1], methods=["oracle"], n_trials=1, progress=False, checkpoint=ck)
 
 
@@ -130,9 +131,9 @@ def test_a_checkpoint_of_other_settings_is_refused_and_left_as_it_was(tmp_path, 
     # the same settings reuse the row; a row from an older chainsearch (no settings) is refused
     again = run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
     assert ck.read_text() == before and len(again) == 1
-    row = json.loads(before)
+    row = json.loads(before.splitlines()[1])
     del row["settings"]
-    ck.write_text(json.dumps(row) + "\n")
+    ck.write_text(json.dumps(HEADER) + "\n" + json.dumps(row) + "\n")
     with pytest.raises(cs.DataError, match="lacks \\['settings'\\]"):
         run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
 
@@ -141,7 +142,7 @@ def test_a_repeated_row_is_counted_once_and_the_file_repaired(tmp_path, houses):
     ck = tmp_path / "trials.jsonl"
     first = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
     lines = ck.read_text().splitlines()
-    ck.write_text("\n".join(lines + lines[:1]) + "\n\n")  # two runs appended the same trial
+    ck.write_text("\n".join(lines + lines[1:2]) + "\n\n")  # two runs appended the same trial
     assert len(load_checkpoint(ck)) == 2
     again = run(houses[:1], methods=["oracle"], n_trials=2, seed=0, progress=False, checkpoint=ck)
     assert len(again) == 2 and summary(again).loc["oracle", "trials"] == 2
