@@ -87,7 +87,12 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     (`check_output_path`) before anything is written.
     """
     path = check_output_path(path, what="file")
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.")
+    except OSError as exc:
+        from chainsearch.exceptions import OutputError
+
+        raise OutputError(f"file {path}: could not be written ({exc.strerror or exc}); it is as it was") from None
     try:
         # mkstemp makes the file private (0600); give it the mode an ordinary open() would
         try:
@@ -102,11 +107,16 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):   # a full disk, a quota: the old file is untouched, nothing is left behind
+            from chainsearch.exceptions import OutputError
+
+            raise OutputError(f"file {path}: could not be written ({exc.strerror or exc}); it is as it was, and no "
+                              "partial file is left") from None
         raise
     return path
 

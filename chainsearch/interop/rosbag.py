@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sqlite3
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -152,7 +153,11 @@ class BagWriter:
         Writer = optional_module("rosbags.rosbag2", extra="ros", what="writing a ROS 2 bag").Writer
 
         self._writer = Writer(self._tmp / "bag", version=9)
-        self._writer.open()
+        try:
+            self._writer.open()
+        except (OSError, sqlite3.Error) as exc:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise OutputError(f"bag {self.path}: could not be written ({exc}); nothing is left behind") from None
         self._writer.set_custom_data("chainsearch", json.dumps(self.metadata, sort_keys=True))
         self._conn = {topic: self._writer.add_connection(topic, kind, typestore=self.store)
                       for topic, kind in TOPICS.items()}
@@ -160,7 +165,11 @@ class BagWriter:
 
     def _write(self, topic: str, msg, time_s: float) -> None:
         data = self.store.serialize_cdr(msg, TOPICS[topic])
-        self._writer.write(self._conn[topic], _ns(time_s), data)
+        try:
+            self._writer.write(self._conn[topic], _ns(time_s), data)
+        except (OSError, sqlite3.Error) as exc:   # a full disk: drop the bag, leave nothing behind
+            self.abort()
+            raise OutputError(f"bag {self.path}: could not be written ({exc}); nothing is left behind") from None
 
     def frame(self, time_s: float, grid: OccupancyGrid, pose, detections) -> None:
         """Write one camera frame: the map (if it changed), the pose, the detections.
@@ -211,7 +220,11 @@ class BagWriter:
         Path
             The bag directory.
         """
-        self._writer.close()
+        try:
+            self._writer.close()
+        except (OSError, sqlite3.Error) as exc:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            raise OutputError(f"bag {self.path}: could not be written ({exc}); nothing is left behind") from None
         if self.path.exists():
             shutil.rmtree(self._tmp, ignore_errors=True)
             raise OutputError(f"bag {self.path}: appeared while it was being written; the new bag is not kept")
@@ -233,7 +246,7 @@ class BagWriter:
     def __exit__(self, kind, value, tb) -> None:
         if kind is None:
             self.close()
-        else:
+        elif self._tmp.exists():
             self.abort()
 
 
