@@ -261,10 +261,56 @@ def read_checksummed(path: str | os.PathLike, what: str, format_name: str, versi
     return doc
 
 
+def _yaml_loader():
+    """A YAML loader for documents people write: the YAML 1.2 core schema's types (``no``, ``on``,
+    ``1:20`` stay strings; only ``true``/``false`` are booleans) and no key given twice."""
+    import re
+
+    import yaml as _yaml
+
+    class Loader(_yaml.SafeLoader):
+        pass
+
+    Loader.yaml_implicit_resolvers = {}
+    rules = [
+        ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
+        ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+        ("tag:yaml.org,2002:float", r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                                    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$", "-+.0123456789"),
+        ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+    ]
+    for tag, pattern, first in rules:
+        Loader.add_implicit_resolver(tag, re.compile(pattern), list(first))
+
+    def mapping(loader, node, deep=False):
+        keys = set()
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            if key in keys:
+                raise _yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice",
+                                                         key_node.start_mark)
+            keys.add(key)
+        return _yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+    Loader.add_constructor("tag:yaml.org,2002:map", mapping)
+    return Loader
+
+
+def _no_duplicates(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key {key!r} is given twice")
+        out[key] = value
+    return out
+
+
 def read_document(path: str | os.PathLike, what: str, *, yaml: bool = False):
     """Parse a JSON (or, with ``yaml``, YAML) file; errors are ``FormatError`` naming the file.
 
-    ``what`` names the kind of file in messages ("model file", "house spec", ...).
+    ``what`` names the kind of file in messages ("model file", "house spec", ...). A key given twice
+    is refused (JSON and YAML would keep the last silently), and YAML takes the types of the 1.2 core
+    schema: ``no``, ``yes``, ``on`` and ``1:20`` stay strings.
     """
     from chainsearch.exceptions import FormatError
 
@@ -273,16 +319,28 @@ def read_document(path: str | os.PathLike, what: str, *, yaml: bool = False):
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise FormatError(f"{path}: cannot read the {what} ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{path}: the {what} is not UTF-8 text (byte {exc.start} is "
+                          f"{exc.object[exc.start:exc.start + 1]!r}); save it as UTF-8") from None
+    kind = "YAML" if yaml else "JSON"
     try:
         if yaml:
             import yaml as _yaml
 
-            return _yaml.safe_load(text)
+            return _yaml.load(text, Loader=_yaml_loader())  # noqa: S506 - a safe loader, restricted further
         import json
 
-        return json.loads(text)
-    except Exception as exc:  # json.JSONDecodeError, yaml.YAMLError
-        kind = "YAML" if yaml else "JSON"
+        return json.loads(text, object_pairs_hook=_no_duplicates)
+    except ValueError as exc:
+        if "given twice" in str(exc):
+            raise FormatError(f"{path}: not a valid {kind} document: {exc}") from None
+        raise FormatError(
+            f"{path}: not a valid {kind} document: truncated (not a complete {kind} document) or corrupted ({exc})"
+        ) from None
+    except Exception as exc:  # yaml.YAMLError
+        problem, mark = getattr(exc, "problem", None), getattr(exc, "problem_mark", None)
+        if problem and "given twice" in problem:
+            raise FormatError(f"{path}: not a valid {kind} document: line {mark.line + 1}: {problem}") from None
         raise FormatError(
             f"{path}: not a valid {kind} document: truncated (not a complete {kind} document) or corrupted ({exc})"
         ) from None

@@ -12,6 +12,10 @@ from chainsearch.exceptions import ModelError
 __all__ = ["as_table", "check_states"]
 
 
+#: The largest entry a table may have: a product of a few hundred factors of at most this stays finite.
+TABLE_MAX = 1e100
+
+
 def as_table(table: Any, what: str) -> np.ndarray:
     try:
         arr = np.array(table, dtype=np.float64)
@@ -26,6 +30,11 @@ def as_table(table: Any, what: str) -> np.ndarray:
     if (arr < 0).any():
         idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
         raise ModelError(f"{what}: expected non-negative entries, got {arr[idx]} at index {idx}")
+    if arr.size and arr.max() > TABLE_MAX:
+        idx = tuple(int(i) for i in np.unravel_index(int(np.argmax(arr)), arr.shape))
+        raise ModelError(f"{what}: expected entries of at most {TABLE_MAX:g} (products of larger ones overflow), got "
+                         f"{arr[idx]:g} at index {idx}; divide the table by its largest entry (a potential's scale "
+                         "does not change the model)")
     arr.setflags(write=False)
     return arr
 

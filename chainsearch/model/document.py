@@ -47,7 +47,8 @@ __all__ = ["build_model", "to_document", "load_model", "save_model", "FORMAT_NAM
 FORMAT_NAME = "chainsearch-model"
 FORMAT_VERSION = 1
 
-_TOP_KEYS = {"format", "version", "name", "description", "index", "tables", "variables", "cpds", "potentials"}
+_TOP_KEYS = {"format", "version", "name", "description", "counts", "index", "tables", "variables", "cpds",
+             "potentials"}
 _ENTRY_KEYS = {
     "variables": {"name", "states", "for"},
     "cpds": {"child", "parents", "table", "for"},
@@ -171,11 +172,34 @@ def build_model(
     version = document.get("version", FORMAT_VERSION)
     if version != FORMAT_VERSION:
         raise FormatError(f"model document: expected version {FORMAT_VERSION}, got {version!r}")
+    for where, given in (("index", document.get("index")), ("index=", index), ("tables", document.get("tables")),
+                         ("tables=", tables)):
+        if given is not None and not isinstance(given, Mapping):
+            raise FormatError(f"model document: {where.rstrip('=')}: expected a mapping of names to "
+                              f"{'lists' if where.startswith('index') else 'tables'}, got {type(given).__name__} "
+                              f"{given!r:.60}")
     idx = {**dict(document.get("index") or {}), **dict(index or {})}
+    for name, values in idx.items():
+        if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, (list, tuple, range, np.ndarray)):
+            raise FormatError(f"model document: index set {name!r}: expected a list of its elements, got "
+                              f"{type(values).__name__} {values!r:.60}")
     idx = {k: list(v) for k, v in idx.items()}
     tabs = {**dict(document.get("tables") or {}), **dict(tables or {})}
     if "variables" not in document:
         raise FormatError("model document: missing key 'variables'")
+    for section in ("variables", "cpds", "potentials"):
+        if section in document and not isinstance(document[section], list):
+            raise FormatError(f"model document: {section}: expected a list of entries, got "
+                              f"{type(document[section]).__name__} {document[section]!r:.60}")
+    counts = document.get("counts")
+    if counts is not None:   # a written document says how many entries it holds: one cut short is refused
+        if not isinstance(counts, Mapping):
+            raise FormatError(f"model document: counts: expected a mapping of section to count, got {counts!r:.60}")
+        for section, n in counts.items():
+            held = len(document.get(section) or [])
+            if section not in ("variables", "cpds", "potentials") or held != n:
+                raise FormatError(f"model document: counts: it says {n!r} {section}, and holds {held}: the document "
+                                  "is cut short or was edited; write it again from the model")
 
     items = _resolve(document, idx, tabs)
     g = ChainGraph()
@@ -326,6 +350,8 @@ def to_document(g: ChainGraph) -> dict[str, Any]:
     return {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
+        # first: a file cut short keeps the counts and loses entries, which the reader then sees
+        "counts": {"variables": len(g.variables), "potentials": len(g.potentials), "cpds": len(g.cpds)},
         "variables": [{"name": v, "states": [_plain_state(s, v) for s in g.states(v)]} for v in g.variables],
         "potentials": [{"variables": list(f.variables), "table": f.table.tolist()} for f in g.potentials],
         "cpds": [
