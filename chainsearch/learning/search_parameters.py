@@ -106,6 +106,10 @@ class SearchParameters:
             raise DataError("SearchParameters: counts 'room_pair' must be symmetric")
         if len(set(self.rooms)) != R or len(set(self.categories)) != C:
             raise DataError("SearchParameters: room and category names must be distinct")
+        for what, names in (("room", self.rooms), ("category", self.categories)):
+            blank = [n for n in names if not isinstance(n, str) or not n.strip()]
+            if blank:
+                raise DataError(f"SearchParameters: {what} names must be non-empty strings, got {blank[0]!r}")
         if not (np.isfinite(self.pseudocount) and self.pseudocount >= 0):
             raise DataError(f"SearchParameters: pseudocount must be finite and >= 0, got {self.pseudocount!r}")
         object.__setattr__(self, "counts", counts)
@@ -276,6 +280,13 @@ class SearchParameters:
             params = cls.from_counts(doc["rooms"], doc["categories"], doc["counts"], pseudocount=doc["pseudocount"])
         except (KeyError, TypeError, DataError) as exc:
             raise FormatError(f"{path}: invalid parameter file ({exc})") from None
+        # the probabilities are derived from the counts: a file whose two disagree was edited
+        derived = params._payload()["probabilities"]
+        for name, table in (doc.get("probabilities") or {}).items():
+            if name not in derived or np.shape(table) != np.shape(derived[name]) or \
+                    not np.allclose(table, derived[name], rtol=1e-12, atol=1e-15):
+                raise FormatError(f"{path}: its probabilities {name!r} are not those of its counts (the section was "
+                                  "edited); the counts are what the file holds: refit it, or edit the counts")
         return params
 
 

@@ -197,3 +197,27 @@ def test_a_vocabulary_given_as_one_string_or_a_number_is_refused(kwargs):
     name = next(iter(kwargs))
     with pytest.raises(cs.DataError, match=f"^{name}: expected"):
         cs.fit_search_parameters(dataset_path("pairs", "example-pairs.csv"), **kwargs)
+
+
+@pytest.mark.parametrize("what", ["rooms", "categories"])
+def test_a_room_or_category_named_with_whitespace_only_is_refused(what):
+    p = cs.datasets.default_parameters()
+    names = list(getattr(p, what))
+    names[1] = "   "
+    kwargs = dict(rooms=p.rooms, categories=p.categories)
+    kwargs[what] = names
+    with pytest.raises(cs.DataError, match="names must be non-empty strings, got '   '"):
+        cs.SearchParameters.from_counts(counts=p.counts, **kwargs)
+
+
+def test_probabilities_edited_without_their_counts_are_refused(tmp_path):
+    from chainsearch._utils import document_checksum
+
+    path = cs.datasets.default_parameters().save(tmp_path / "p.json")
+    doc = json.loads(path.read_text())
+    doc["probabilities"]["room_prior"][0] += 0.05   # edited by hand, the checksum made to match
+    doc.pop("checksum")
+    doc["checksum"] = document_checksum(doc)
+    path.write_text(json.dumps(doc))
+    with pytest.raises(cs.FormatError, match="its probabilities 'room_prior' are not those of its counts"):
+        cs.SearchParameters.load(path)
