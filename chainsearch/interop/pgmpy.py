@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -188,13 +190,17 @@ def to_pgmpy(g: ChainGraph, *, normalise: bool = False) -> Any:
     return mn
 
 
+_BIF_VARIABLE = re.compile(r"variable\s+([^\s{]+)\s*\{\s*type\s+discrete\s*\[\s*(\d+)\s*\]\s*\{([^}]*)\}")
+_BIF_PROBABILITY = re.compile(r"(?m)^\s*probability\s*\(")
+
+
 def read_bif(path: str | os.PathLike) -> ChainGraph:
     """Read a BIF file through pgmpy's reader into a [`ChainGraph`][chainsearch.ChainGraph].
 
     Parameters
     ----------
     path : path-like
-        A ``.bif`` file (the bnlearn repository's format).
+        A ``.bif`` file (the bnlearn repository's format), or one compressed with gzip (``.bif.gz``).
 
     Returns
     -------
@@ -204,7 +210,10 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
     Raises
     ------
     FormatError
-        If the file cannot be read or parsed.
+        If the file cannot be read or parsed, a variable lists another number of states than it
+        declares, or a variable has no probability table (a file cut short); the message names the file.
+    ModelError
+        For a table the model refuses (a row that does not sum to 1), naming the file and the CPD.
 
     Examples
     --------
@@ -225,11 +234,35 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
     from pgmpy.readwrite import BIFReader
 
     try:
-        model = BIFReader(str(path)).get_model()
+        if str(path).endswith(".gz"):   # the bnlearn repository's files, as pgmpy keeps them
+            import gzip
+
+            text = gzip.decompress(Path(path).read_bytes()).decode("utf-8")
+        else:
+            text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise FormatError(f"{path}: no such BIF file") from None
+    except (OSError, UnicodeDecodeError, EOFError) as exc:   # gzip's BadGzipFile is an OSError
+        raise FormatError(f"{path}: not a readable BIF file ({exc})") from None
+    try:
+        model = BIFReader(string=text).get_model()
     except Exception as exc:  # pyparsing and pgmpy raise assorted errors on bad files
         raise FormatError(f"{path}: not a readable BIF file ({type(exc).__name__}: {exc})") from None
     if not model.nodes():
         raise FormatError(f"{path}: not a readable BIF file (no variable could be read)")
-    return from_pgmpy(model)
+    # what pgmpy's reader passes over: a declared number of states that the list does not have, and
+    # a file cut short (its variables declared, some of their tables gone)
+    declared = _BIF_VARIABLE.findall(text)
+    for name, count, states in declared:
+        given = [s for s in re.split(r"[,\s]+", states.strip()) if s]
+        if int(count) != len(given):
+            raise FormatError(f"{path}: variable {name!r} is declared with {count} states and lists {len(given)} "
+                              f"({', '.join(given)})")
+    tables = len(_BIF_PROBABILITY.findall(text))
+    if tables < len(declared):
+        raise FormatError(f"{path}: {len(declared)} variables are declared and {tables} probability tables given "
+                          "(the file is cut short?); every variable needs its table")
+    try:
+        return from_pgmpy(model)
+    except (ModelError, FormatError) as exc:
+        raise type(exc)(f"{path}: {exc}") from None

@@ -98,3 +98,36 @@ def test_from_pgmpy_rejects_other_objects_and_bad_bif(tmp_path):
         cs.read_bif(bad)
     with pytest.raises(cs.FormatError, match="no such BIF file"):
         cs.read_bif(tmp_path / "none.bif")
+
+
+BIF_ASIA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "bif" / "asia.bif"
+
+
+def _asia_text():
+    if not BIF_ASIA.exists():
+        pytest.skip("../shared/data is not here")
+    return BIF_ASIA.read_text()
+
+
+def test_a_bif_variable_with_fewer_states_than_declared_is_refused(tmp_path):
+    path = tmp_path / "asia.bif"
+    path.write_text(_asia_text().replace("type discrete [ 2 ] { yes, no }", "type discrete [ 3 ] { yes, no }", 1))
+    with pytest.raises(cs.FormatError, match=r"asia.bif: variable 'asia' is declared with 3 states and lists 2"):
+        cs.read_bif(path)
+
+
+@pytest.mark.parametrize("share", [0.3, 0.5, 0.8, 0.95])
+def test_a_bif_file_cut_short_is_refused_naming_it(tmp_path, share):
+    text = _asia_text()
+    path = tmp_path / "cut.bif"
+    path.write_text(text[: int(len(text) * share)])
+    with pytest.raises(cs.ChainsearchError, match=r"cut.bif: "):
+        cs.read_bif(path)
+
+
+def test_a_gzipped_bif_file_reads_as_the_plain_one(tmp_path):
+    import gzip
+
+    path = tmp_path / "asia.bif.gz"
+    path.write_bytes(gzip.compress(_asia_text().encode()))
+    assert cs.read_bif(path) == cs.read_bif(BIF_ASIA)
