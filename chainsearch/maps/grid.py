@@ -49,6 +49,11 @@ def _shade(im) -> tuple[np.ndarray, np.ndarray]:
     raise FormatError(f"image mode {im.mode!r}: expected 1-bit, 8- or 16-bit grey, RGB or RGBA (as map_server reads)")
 
 
+#: The metres per cell a grid may have: a millimetre to a hundred metres (finer cells make coordinates
+#: meaningless, coarser ones no map of a building).
+RESOLUTIONS = (1e-3, 100.0)
+
+
 @dataclass(eq=False)
 class OccupancyGrid:
     """An occupancy grid with its metric frame.
@@ -86,8 +91,10 @@ class OccupancyGrid:
             bad = arr[(arr < -1) | (arr > 100)][0]
             raise MapError(f"OccupancyGrid data: expected values in -1..100, got {bad}")
         self.data = np.ascontiguousarray(arr, dtype=np.int8)
-        if not (isinstance(self.resolution, (int, float, np.floating)) and math.isfinite(self.resolution) and self.resolution > 0):
-            raise MapError(f"OccupancyGrid resolution: expected a positive number of metres per cell, got {self.resolution!r}")
+        if isinstance(self.resolution, (bool, np.bool_)) or not isinstance(self.resolution, (int, float, np.floating)) \
+                or not RESOLUTIONS[0] <= self.resolution <= RESOLUTIONS[1]:
+            raise MapError(f"OccupancyGrid resolution: expected metres per cell from {RESOLUTIONS[0]:g} to "
+                           f"{RESOLUTIONS[1]:g}, got {self.resolution!r}")
         self.resolution = float(self.resolution)
         origin = tuple(float(v) for v in self.origin)
         if len(origin) == 2:
@@ -306,12 +313,13 @@ class OccupancyGrid:
         if not isinstance(image, str) or not image:
             raise FormatError(f"{path}: field 'image': expected a file name, got {image!r}")
         resolution = field("resolution", required=True)
-        try:
-            resolution = float(resolution)
-        except (TypeError, ValueError):
-            raise FormatError(f"{path}: field 'resolution': expected a number, got {meta.get('resolution')!r}") from None
-        if not (math.isfinite(resolution) and resolution > 0):
-            raise FormatError(f"{path}: field 'resolution': expected a positive number, got {resolution}")
+        if isinstance(resolution, bool) or not isinstance(resolution, (int, float)):
+            raise FormatError(f"{path}: field 'resolution': expected a number of metres per cell, got "
+                              f"{meta.get('resolution')!r}")
+        if not (math.isfinite(resolution) and RESOLUTIONS[0] <= resolution <= RESOLUTIONS[1]):
+            raise FormatError(f"{path}: field 'resolution': expected metres per cell from {RESOLUTIONS[0]:g} to "
+                              f"{RESOLUTIONS[1]:g}, got {resolution}")
+        resolution = float(resolution)
         origin = field("origin", required=True)
         if not isinstance(origin, (list, tuple)) or len(origin) != 3:
             raise FormatError(f"{path}: field 'origin': expected [x, y, yaw], got {origin!r}")

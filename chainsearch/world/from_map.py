@@ -6,7 +6,7 @@ import numpy as np
 
 from chainsearch.exceptions import DataError
 from chainsearch.maps.grid import OccupancyGrid
-from chainsearch.world.house import House, Room, WorldObject
+from chainsearch.world.house import House, Room, WorldObject, check_rooms
 
 __all__ = ["house_from_grid"]
 
@@ -56,6 +56,7 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
         if not Polygon(poly).buffer(0).area > 0:
             raise DataError(f"rooms[{i}] ({category}): the polygon has no area: {poly!r}")
         room_list.append(Room(str(category), poly))
+    check_rooms(room_list, DataError, "rooms", extent=grid.extent)
     if hasattr(objects, "to_dict"):
         objects = objects.to_dict("records")
     house = House(name, room_list, _wall_boxes(grid), [], [], None)

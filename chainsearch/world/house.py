@@ -131,6 +131,37 @@ class WorldObject:
         return self.z + self.size[2]
 
 
+#: Square metres two rooms may share (rounding at a common wall) before they count as overlapping.
+ROOM_OVERLAP_M2 = 1e-6
+
+
+def check_rooms(rooms, error: type[Exception], source: str, *, extent=None) -> None:
+    """Refuse a house's rooms unless there is at least one, each a simple polygon with area, no two
+    overlapping, and (with ``extent``, a map's ``(xmin, xmax, ymin, ymax)``) each inside the map."""
+    from shapely.geometry import Polygon
+
+    if not rooms:
+        raise error(f"{source}: a house needs at least one room, got none")
+    shapes = []
+    for i, r in enumerate(rooms):
+        shape = Polygon(r.polygon)
+        if not shape.is_valid or not shape.area > 0:
+            raise error(f"{source}: rooms[{i}] ({r.category}): expected a simple polygon with an area, got {r.polygon!r}")
+        if extent is not None:
+            xmin, xmax, ymin, ymax = extent
+            bx0, by0, bx1, by1 = shape.bounds
+            if bx0 < xmin or by0 < ymin or bx1 > xmax or by1 > ymax:
+                raise error(f"{source}: rooms[{i}] ({r.category}): its polygon reaches ({bx0:g}, {by0:g})..({bx1:g}, "
+                            f"{by1:g}), outside the map (x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g})")
+        shapes.append(shape)
+    for i, a in enumerate(shapes):
+        for j in range(i + 1, len(shapes)):
+            shared = a.intersection(shapes[j]).area
+            if shared > ROOM_OVERLAP_M2:
+                raise error(f"{source}: rooms[{i}] ({rooms[i].category}) and rooms[{j}] ({rooms[j].category}) overlap "
+                            f"by {shared:.3g} m²; a place belongs to one room")
+
+
 @dataclass
 class House:
     """A house: rooms, walls (shapely polygons, extruded to ``WALL_HEIGHT``), doors and objects.
@@ -269,6 +300,7 @@ class House:
             if len(r.polygon) < 3 or not np.isfinite(r.polygon).all():
                 raise FormatError(f"{source}: rooms[{i}] ({r.category}): expected at least 3 finite corners, "
                                   f"got {r.polygon!r}")
+        check_rooms(rooms, FormatError, source)
         for i, w in enumerate(walls):
             if not np.isfinite(w).all():
                 raise FormatError(f"{source}: walls[{i}]: expected finite corners, got {w!r}")
