@@ -229,11 +229,14 @@ def replay(path, *, target: str | None = None, method: str | None = None, seed: 
     >>> [d.status for d in r.decisions][-1], len(r.decisions)
     ('found', 20)
     """
-    for out, what in ((table, "table"), (plot, "figure")):
-        if out is not None:
-            check_output_path(out, what=what)
-    if output is not None and Path(output).exists():
-        raise OutputError(f"bag {output}: exists already; give the new bag a path of its own")
+    # every output is checked before the replay: a long bag must not end in a missing folder
+    outs = [(o, w) for o, w in ((output, "bag"), (table, "table"), (plot, "figure")) if o is not None]
+    for k, (out, what) in enumerate(outs):
+        if any(Path(out).resolve() == Path(other).resolve() for other, _ in outs[k + 1:]):
+            raise OutputError(f"{out}: given as two outputs of the replay; each needs a path of its own")
+        if what == "bag" and Path(out).exists():
+            raise OutputError(f"bag {out}: exists already; give the new bag a path of its own")
+        check_output_path(out, what=what)
     bag = read_search_bag(path)
     rec = bag.metadata
     target = target if target is not None else rec.get("target")

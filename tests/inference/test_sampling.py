@@ -312,3 +312,10 @@ def test_rao_blackwell_for_a_kernel_that_only_steps_is_refused():
         assert cs.sample(m, sampler="step-only", n_samples=20, seed=0).kept_conditionals is None
     finally:
         cs.inference.sampling._REGISTRY.pop("step-only")
+
+
+@pytest.mark.parametrize("sampler", cs.samplers())
+@pytest.mark.parametrize("seed", [-1, -2**40])
+def test_a_negative_seed_is_an_option_error_for_every_sampler(sampler, seed):
+    with pytest.raises(cs.OptionError, match=f"^seed: expected None, an int of at least 0 .* got {seed}"):
+        cs.sample(cs.datasets.model(), sampler=sampler, n_samples=10, seed=seed)

@@ -108,3 +108,19 @@ def test_the_command_line_records_and_replays(tmp_path):
     table = pd.read_csv(tmp_path / "t.csv")
     assert list(table.columns[:5]) == ["frame", "time_s", "x", "y", "yaw"] and table["status"].iloc[-1] == "found"
     assert main(["record", "eval-s1-00", str(bag), "--target", "bed"]) == 2  # exists already
+
+
+@pytest.mark.parametrize("outputs, match", [
+    (dict(output="missing-folder/out"), "bag missing-folder/out: .*folder"),
+    (dict(table="nowhere/decisions.csv"), "table nowhere/decisions.csv: .*folder"),
+    (dict(table="same.csv", plot="same.csv"), "same.csv: given as two outputs"),
+])
+def test_replay_checks_every_output_before_it_replays(recorded, tmp_path, monkeypatch, outputs, match):
+    path, _ = recorded
+    monkeypatch.chdir(tmp_path)
+    fed = []
+    real = cs.search.Searcher.update
+    monkeypatch.setattr(cs.search.Searcher, "update", lambda self, *a, **k: fed.append(1) or real(self, *a, **k))
+    with pytest.raises(cs.OutputError, match=match):
+        cs.search.replay(path, **outputs)
+    assert fed == [] and list(tmp_path.iterdir()) == []   # refused before the first frame, nothing written
