@@ -333,6 +333,12 @@ def run(
     if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0 or n_jobs < -1:
         raise OptionError(f"n_jobs: expected a positive int or -1 (all cores), got {n_jobs!r}")
     check_time_limit(time_limit)
+    from chainsearch.world.house import House
+
+    if isinstance(houses, (str, bytes, House)) or not hasattr(houses, "__len__") or \
+            not all(isinstance(h, House) for h in houses):
+        raise DataError(f"houses: expected a sequence of chainsearch.world.House (cs.datasets.houses(kind)), got "
+                        f"{houses!r:.60}")
     if not len(houses):
         raise DataError("houses: expected at least one house, got none")
     names = [h.name for h in houses]

@@ -451,12 +451,14 @@ def sample(
                           "conditionals); pass rao_blackwell=False or None")
     rao_blackwell = hasattr(kernel, "run") if rao_blackwell is None else bool(rao_blackwell)
     # what the draws (and the conditionals) will take, before any of it is allocated
-    need = n_chains * n_samples * model.n_kept * (8 + (4 * int(model.cards.max(initial=1)) if rao_blackwell else 0))
+    per = n_chains * model.n_kept   # a sweep's draws (int64) and, with rao_blackwell, its conditionals (float32)
+    need = n_samples * per * (8 + (4 * int(model.cards.max(initial=1)) if rao_blackwell else 0))
+    need += max(burn_in, n_samples * thin) * per * 8   # the kernels draw each run's uniforms at once
     free = available_memory()
     if free is not None and need > MEMORY_SHARE * free:
-        raise InferenceError(f"n_samples: {n_samples} draws of {n_chains} chains over {model.n_kept} sampled variables "
-                             f"would need {need / 2**30:.1f} GiB, more than half of the {free / 2**30:.1f} GiB "
-                             "available; draw fewer (or thin them)")
+        raise InferenceError(f"n_samples: {n_samples} draws (thin {thin}, burn-in {burn_in}) of {n_chains} chains over "
+                             f"{model.n_kept} sampled variables would need {need / 2**30:.1f} GiB, more than half of "
+                             f"the {free / 2**30:.1f} GiB available; draw fewer")
     state = kernel.init(rng, n_chains)
     if initial is not None:
         state = _start_from(state, model, initial, n_chains, sampler)

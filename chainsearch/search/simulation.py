@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chainsearch._utils import check_number, check_random_state
-from chainsearch.exceptions import OptionError
+from chainsearch.exceptions import OptionError, WorldError
 from chainsearch.learning.search_parameters import SearchParameters
 from chainsearch.search.loop import MOVE_CLEARANCE, Simulated, as_recorded, check_start, simulate
 from chainsearch.search.options import RobotModel, options_from
@@ -191,6 +191,11 @@ def trial_setup(house, *, target: str, start=None, method: str = "chain-graph", 
     >>> setup.searcher.method, setup.start == setup.robot.pose
     ('coverage', True)
     """
+    from chainsearch.world.house import House
+
+    if not isinstance(house, House):
+        raise WorldError(f"house: expected a chainsearch.world.House (cs.datasets.house(name), "
+                         f"cs.world.generate_house, House.from_ros_map), got {type(house).__name__}")
     policy = method_policy(method)
     params = params if params is not None else default_parameters()
     check_targets(target, params, policy)

@@ -100,6 +100,16 @@ def _fill_polygon(data: np.ndarray, rc: np.ndarray, value: int) -> None:
     data[lo[0] : hi[0], lo[1] : hi[1]][mask] = value
 
 
+def _sensor_number(owner: str, name: str, value, *, low: float, high: float = math.inf, low_open: bool = True) -> None:
+    """A sensor setting checked: a finite number in its range, else a WorldError naming it."""
+    ok = not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating)) \
+        and math.isfinite(value) and (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        rng = f"{'>' if low_open else '>='} {low:g}" + (f" and <= {high:g}" if high != math.inf else "")
+        raise WorldError(f"{owner} {name}: expected a finite number {rng}, got {value!r}")
+
+
+
 @dataclass(frozen=True)
 class Lidar:
     """A planar laser scanner at ``height`` metres: ``beams`` rays over 360 degrees to ``range_m``.
@@ -134,6 +144,12 @@ class Lidar:
     beams: int = 360
     range_m: float = 8.0
     height: float = 0.245
+
+    def __post_init__(self) -> None:
+        if isinstance(self.beams, (bool, np.bool_)) or not isinstance(self.beams, (int, np.integer)) or self.beams < 1:
+            raise WorldError(f"Lidar beams: expected an int of at least 1, got {self.beams!r}")
+        _sensor_number("Lidar", "range_m", self.range_m, low=0)
+        _sensor_number("Lidar", "height", self.height, low=0)
 
     def scan(self, world, pose) -> np.ndarray:
         """Ranges (metres, inf for no return within range) of the beams from ``pose`` (x, y, yaw)."""
@@ -232,6 +248,20 @@ class Camera:
     vertical: tuple[float, float] = (math.radians(-50), math.radians(25))
     false_negative: float = 0.05
     false_positive: float = 0.01
+
+    def __post_init__(self) -> None:
+        _sensor_number("Camera", "fov", self.fov, low=0, high=2 * math.pi)
+        _sensor_number("Camera", "range_m", self.range_m, low=0)
+        _sensor_number("Camera", "height", self.height, low=0)
+        try:
+            low, high = self.vertical
+        except (TypeError, ValueError):
+            raise WorldError(f"Camera vertical: expected (lowest, highest) elevations in radians, got "
+                             f"{self.vertical!r}") from None
+        _sensor_number("Camera", "vertical[0]", low, low=-math.pi / 2, low_open=False, high=math.pi / 2)
+        _sensor_number("Camera", "vertical[1]", high, low=low, high=math.pi / 2)
+        for name in ("false_negative", "false_positive"):
+            _sensor_number("Camera", name, getattr(self, name), low=0, low_open=False, high=1)
 
     def visible_objects(self, world, pose) -> np.ndarray:
         """Indices of the house's objects with a point in view that no other surface hides."""

@@ -277,7 +277,7 @@ def test_the_sweep_compiled_for_a_row_width_draws_what_the_general_sweep_draws(c
 
 def test_draws_that_cannot_fit_in_memory_are_refused_before_allocating():
     m = cs.datasets.model()
-    with pytest.raises(cs.InferenceError, match=r"^n_samples: 1000000000000 draws of 4 chains .* would need"):
+    with pytest.raises(cs.InferenceError, match=r"^n_samples: 1000000000000 draws .* of 4 chains .* would need"):
         cs.sample(m, n_samples=10**12, n_chains=4, seed=0)
     assert cs.sample(m, n_samples=50, n_chains=2, seed=0).kept_draws.shape[:2] == (2, 50)   # still fine
 
@@ -319,3 +319,9 @@ def test_rao_blackwell_for_a_kernel_that_only_steps_is_refused():
 def test_a_negative_seed_is_an_option_error_for_every_sampler(sampler, seed):
     with pytest.raises(cs.OptionError, match=f"^seed: expected None, an int of at least 0 .* got {seed}"):
         cs.sample(cs.datasets.model(), sampler=sampler, n_samples=10, seed=seed)
+
+
+@pytest.mark.parametrize("kwargs", [dict(thin=10**12), dict(burn_in=10**12)])
+def test_sweeps_whose_draws_cannot_fit_are_refused_before_allocating(kwargs):
+    with pytest.raises(cs.InferenceError, match="would need .* GiB"):
+        cs.sample(cs.datasets.model(), n_samples=1, seed=0, **kwargs)

@@ -75,3 +75,25 @@ def test_a_map_resolution_that_is_not_a_length_is_refused(tmp_path, value, match
 def test_a_grid_resolution_that_is_not_a_length_is_a_map_error(resolution):
     with pytest.raises(cs.MapError, match="OccupancyGrid resolution: expected metres per cell"):
         cs.OccupancyGrid(np.zeros((4, 4), dtype=np.int8), resolution)
+
+
+@pytest.mark.parametrize("sensor, kwargs, match", [
+    ("Camera", dict(fov=0), "Camera fov: expected a finite number > 0"),
+    ("Camera", dict(fov=float("nan")), "Camera fov: expected a finite number"),
+    ("Camera", dict(range_m=-1.0), "Camera range_m: expected a finite number > 0"),
+    ("Camera", dict(false_negative=1.5), "Camera false_negative: expected a finite number >= 0 and <= 1"),
+    ("Camera", dict(vertical=(0.4, 0.1)), "Camera vertical\\[1\\]: expected a finite number > 0.4"),
+    ("Camera", dict(vertical=0.3), "Camera vertical: expected \\(lowest, highest\\)"),
+    ("Lidar", dict(range_m=float("nan")), "Lidar range_m: expected a finite number > 0"),
+    ("Lidar", dict(beams=0), "Lidar beams: expected an int of at least 1"),
+])
+def test_a_sensor_setting_out_of_its_range_is_a_world_error(sensor, kwargs, match):
+    with pytest.raises(cs.WorldError, match=match):
+        getattr(cs.world, sensor)(**kwargs)
+
+
+def test_a_trial_or_an_experiment_of_something_that_is_not_a_house_is_refused():
+    with pytest.raises(cs.WorldError, match="house: expected a chainsearch.world.House"):
+        cs.search.run_trial(None, target="bed")
+    with pytest.raises(cs.DataError, match="houses: expected a sequence of chainsearch.world.House"):
+        cs.experiments.run("eval", methods=["oracle"], n_trials=1, progress=False)
