@@ -252,7 +252,7 @@ def test_experiment_runs_on_a_local_dask_cluster_with_a_checkpoint(capsys, tmp_p
     printed = capsys.readouterr().out
     assert "2 workers" in printed and "10 houses x 1 trials" in printed
     on_cluster = pd.read_parquet(out)
-    assert len(ck.read_text().splitlines()) == 10
+    assert len(ck.read_text().splitlines()) == 1 + 10   # the header, then a line per trial
     assert main(args) == 0  # here, from the checkpoint: nothing is run again, the same rows
     here = pd.read_parquet(out)
     cols = ["house", "trial", "method", "found", "time_s", "path_length_m"]
