@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from chainsearch.exceptions import (
     ChainsearchError,
+    ChainsearchWarning,
     DataError,
     DependencyError,
     EvidenceError,
@@ -116,6 +117,7 @@ __all__ = [
     "SearchError",
     "OptionError",
     "DependencyError",
+    "ChainsearchWarning",
     "aco",
     "world",
     "search",

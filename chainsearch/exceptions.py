@@ -20,6 +20,7 @@ __all__ = [
     "OptionError",
     "SearchError",
     "DependencyError",
+    "ChainsearchWarning",
 ]
 
 
@@ -91,3 +92,8 @@ class DependencyError(ChainsearchError, ImportError):
 
     The message names the package and the extra that brings it (``pip install "chainsearch[ros]"``).
     """
+
+
+class ChainsearchWarning(UserWarning):
+    """Root of the warnings chainsearch gives: something was done that the caller may want to know
+    of (rows of a file renormalised), with the source named. Not an error: nothing was refused."""

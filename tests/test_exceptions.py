@@ -31,6 +31,9 @@ def test_the_ant_colony_imports_on_its_own(first):
 def test_every_error_class_refines_a_builtin():
     for name in cs.exceptions.__all__:
         cls = getattr(cs, name)
+        if issubclass(cls, Warning):
+            assert cls is cs.ChainsearchWarning or issubclass(cls, cs.ChainsearchWarning)
+            continue
         assert issubclass(cls, cs.ChainsearchError)
         if cls is not cs.ChainsearchError:
             assert any(issubclass(cls, b) for b in (ValueError, RuntimeError, OSError, AttributeError, ImportError)), name
@@ -49,7 +52,8 @@ def test_the_errors_page_draws_the_tree_of_the_classes():
             stack.pop()
         drawn[name] = (stack[-1][1] if stack else None, builtin)
         stack.append((len(indent), name))
-    classes = [getattr(cs.exceptions, n) for n in cs.exceptions.__all__] + [aco.ACOError]
+    classes = [c for c in (getattr(cs.exceptions, n) for n in cs.exceptions.__all__) if not issubclass(c, Warning)]
+    classes += [aco.ACOError]
     actual = {}
     for cls in classes:
         ours = [b for b in cls.__bases__ if issubclass(b, cs.ChainsearchError)]

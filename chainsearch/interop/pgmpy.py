@@ -11,6 +11,7 @@ import numpy as np
 
 from chainsearch.exceptions import FormatError, ModelError
 from chainsearch.model.chain_graph import ChainGraph
+from chainsearch.model.rounding import renormalise_rows, warn_renormalised
 
 __all__ = ["from_pgmpy", "to_pgmpy", "read_bif"]
 
@@ -20,17 +21,21 @@ def _states_of(factor: Any, var: str, card: int) -> list:
     return list(names.get(var, range(card)))
 
 
-def from_pgmpy(model: Any) -> ChainGraph:
+def from_pgmpy(model: Any, *, source: str = "from_pgmpy") -> ChainGraph:
     """Build a [`ChainGraph`][chainsearch.ChainGraph] from a pgmpy ``DiscreteBayesianNetwork`` or
     ``DiscreteMarkovNetwork``.
 
     State names survive; variables without state names get ``0 .. card-1``. A Markov network's
-    factors become potentials (its connected parts become chain components).
+    factors become potentials (its connected parts become chain components). A CPD row that sums to
+    1 within the rounding of the field's files (``READ_TOLERANCE``, 1e-5) is divided by its sum, and a
+    ``RenormalisedWarning`` naming ``source`` counts such rows; a row further off is refused.
 
     Parameters
     ----------
     model : pgmpy.models.DiscreteBayesianNetwork or DiscreteMarkovNetwork
         The model, with its tables.
+    source : str
+        What the warning of renormalised rows names (``read_bif`` passes the file).
 
     Returns
     -------
@@ -69,12 +74,15 @@ def from_pgmpy(model: Any) -> ChainGraph:
         for v in order:
             c = cpds[v]
             g.add_variable(str(v), _states_of(c, v, int(c.cardinality[0])))
+        fixed = 0
         for v in order:
             c = cpds[v]
             parents = [str(p) for p in c.variables[1:]]
             # pgmpy: values has shape (card, *evidence_cards); ours puts the child last.
-            table = np.moveaxis(np.asarray(c.values, dtype=float), 0, -1)
+            table, n = renormalise_rows(np.moveaxis(np.asarray(c.values, dtype=float), 0, -1))
+            fixed += n
             g.add_cpd(str(v), parents, table)
+        warn_renormalised(fixed, len(order), source)
         return g
     if isinstance(model, DiscreteMarkovNetwork):
         factors = model.get_factors()
@@ -205,7 +213,9 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
     Returns
     -------
     ChainGraph
-        A Bayesian network: one CPD per variable, with the file's state names.
+        A Bayesian network: one CPD per variable, with the file's state names. Rows that sum to 1
+        within the file's rounding are renormalised (a ``RenormalisedWarning`` names the file and
+        counts them); a row further off is a ``ModelError`` naming the file, the CPD and the row.
 
     Raises
     ------
@@ -263,6 +273,6 @@ def read_bif(path: str | os.PathLike) -> ChainGraph:
         raise FormatError(f"{path}: {len(declared)} variables are declared and {tables} probability tables given "
                           "(the file is cut short?); every variable needs its table")
     try:
-        return from_pgmpy(model)
+        return from_pgmpy(model, source=str(path))
     except (ModelError, FormatError) as exc:
         raise type(exc)(f"{path}: {exc}") from None

@@ -41,6 +41,7 @@ import numpy as np
 from chainsearch._utils import atomic_write_text, read_document, without_gc
 from chainsearch.exceptions import FormatError, ModelError
 from chainsearch.model.chain_graph import ChainGraph
+from chainsearch.model.rounding import renormalise_rows, warn_renormalised
 
 __all__ = ["build_model", "to_document", "load_model", "save_model", "FORMAT_NAME", "FORMAT_VERSION"]
 
@@ -128,6 +129,7 @@ def build_model(
     *,
     index: Mapping[str, Any] | None = None,
     tables: Mapping[str, Any] | None = None,
+    source: str = "model document",
 ) -> ChainGraph:
     """Build a [`ChainGraph`][chainsearch.ChainGraph] from its declarative document.
 
@@ -138,6 +140,10 @@ def build_model(
     index, tables : mapping, optional
         Index sets and named tables that add to (and override) the document's own, so that one
         template document can be instantiated for many index sets and parameter sets.
+    source : str
+        What a warning names (``load_model`` passes the file). A CPD row that sums to 1 within the
+        rounding of the field's files (``READ_TOLERANCE``) is divided by its sum, and a
+        ``RenormalisedWarning`` counts such rows; one further off is a ``ModelError``.
 
     Returns
     -------
@@ -202,6 +208,13 @@ def build_model(
                                   "is cut short or was edited; write it again from the model")
 
     items = _resolve(document, idx, tabs)
+    fixed = 0
+    for k, (where, (child, parents, table)) in enumerate(items["cpds"]):   # rows within the rounding of 1
+        arr, n = renormalise_rows(table)
+        if n:
+            fixed += n
+            items["cpds"][k] = (where, (child, parents, arr))
+    warn_renormalised(fixed, len(items["cpds"]), source)
     g = ChainGraph()
     try:
         g._add_many(*([item for _, item in items[k]] for k in ("variables", "potentials", "cpds")))
@@ -446,7 +459,7 @@ def load_model(
     path = Path(path)
     doc = read_document(path, "model file", yaml=_is_yaml(path))
     try:
-        return build_model(doc, index=index, tables=tables)
+        return build_model(doc, index=index, tables=tables, source=str(path))
     except FormatError as exc:
         raise FormatError(f"{path}: {exc}") from None
     except ModelError as exc:

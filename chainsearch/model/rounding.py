@@ -16,6 +16,7 @@ import warnings
 import numpy as np
 
 from chainsearch.exceptions import ChainsearchWarning
+from chainsearch.model.chain_graph import CPD_TOLERANCE
 
 __all__ = ["READ_TOLERANCE", "RenormalisedWarning", "renormalise_rows", "warn_renormalised"]
 
@@ -30,7 +31,8 @@ class RenormalisedWarning(ChainsearchWarning):
 
 def renormalise_rows(table, *, tolerance: float = READ_TOLERANCE) -> tuple[np.ndarray, int]:
     """``table`` (a CPD's, the child last) with each row that sums to within ``tolerance`` of 1
-    divided by its sum, and how many rows that changed.
+    (but further than ``CPD_TOLERANCE``, which the model takes as it is) divided by its sum, and
+    how many rows that changed.
 
     Rows further off are left as they are (the model then refuses them, naming the row).
 
@@ -45,7 +47,8 @@ def renormalise_rows(table, *, tolerance: float = READ_TOLERANCE) -> tuple[np.nd
         return arr, 0
     sums = arr.sum(axis=-1, keepdims=True)
     off = np.abs(sums - 1.0)
-    fix = (off > 0) & (off <= tolerance) & (sums > 0)
+    # rows the model takes as they are (within CPD_TOLERANCE: a float sum's own noise) stay untouched
+    fix = (off > CPD_TOLERANCE) & (off <= tolerance) & (sums > 0)
     if not fix.any():
         return arr, 0
     arr = np.where(fix, arr / np.where(fix, sums, 1.0), arr)
