@@ -93,7 +93,7 @@ def test_the_metadata_a_packager_expects(wheel):
     assert f"Version: {VERSION}\n" in meta and "License-Expression: MIT AND MIT-0\n" in meta
     assert "Classifier: Typing :: Typed\n" in meta
     extras = {line.split(": ", 1)[1] for line in meta.splitlines() if line.startswith("Provides-Extra: ")}
-    assert {"test", "docs", "ros", "cluster"} <= extras
+    assert {"test", "docs", "ros", "cluster", "pyagrum"} <= extras
     assert "Requires-Dist: rosbags>=0.11; extra == 'ros'" in meta
 
 

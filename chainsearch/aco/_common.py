@@ -79,6 +79,8 @@ MEMORY_SHARE = 0.5
 
 
 def _available_bytes() -> int | None:
+    # the same as chainsearch._utils.available_memory: the colony stands alone, importing of
+    # chainsearch nothing but its exception base (an import contract), so it keeps its own copy
     try:
         with open("/proc/meminfo") as f:
             for line in f:
