@@ -113,10 +113,7 @@ def test_the_sort_check_finds_an_unstable_sort():
 
 
 #: Modules allowed over the size limit, each with its reason.
-LONG_MODULES = {
-    "model/chain_graph.py": "one class, the chain graph: its building, checks and read interface are the model's "
-                            "own methods; split into mixins they would leave its API page and its one place",
-}
+LONG_MODULES: dict[str, str] = {}
 #: Non-blank lines a module may have (DESIGN.md: modules under about 500 lines, one topic each).
 MODULE_LINES = 500
 

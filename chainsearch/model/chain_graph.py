@@ -16,8 +16,6 @@ Every ``add_*`` call is checked before anything changes: a rejected call raises
 
 from __future__ import annotations
 
-import heapq
-from collections import Counter
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from contextlib import contextmanager
 from types import MappingProxyType
@@ -28,9 +26,10 @@ import numpy as np
 
 from chainsearch.exceptions import ModelError
 from chainsearch.model.bulk import fill_many
-from chainsearch.model.checks import as_table, check_states
+from chainsearch.model.checks import as_table, check_states, describe_model, potential_counts, validate_factors
 from chainsearch.model.factor import Factor
-from chainsearch.model.structure import Components, semi_directed_path
+from chainsearch.model.structure import (Components, component_parents, components_of, cycle_through, factor_edges,
+                                         merge_path, ordered_components)
 
 __all__ = ["ChainGraph", "CPD_TOLERANCE"]
 
@@ -73,22 +72,9 @@ class ChainGraph:
         if self._lazy:
             g = nx.DiGraph()
             g.add_nodes_from((v, {"states": st}) for v, st in self._states.items())
-            g.add_edges_from(self._factor_edges())
+            g.add_edges_from(factor_edges(self._factors))
             self._nx, self._lazy = g, False
         return self._nx
-
-    def _factor_edges(self):
-        # the graph's edges, factor by factor: a potential's pairs both ways, a CPD's parents
-        for f in self._factors:
-            vs = f.variables
-            if f.kind == "cpd":
-                for p in vs[:-1]:
-                    yield p, f.child, {"undirected": False}
-            else:
-                for i, a in enumerate(vs):
-                    for b in vs[i + 1 :]:
-                        yield a, b, {"undirected": True}
-                        yield b, a, {"undirected": True}
 
     @_graph.setter
     def _graph(self, g: nx.DiGraph) -> None:
@@ -340,19 +326,7 @@ class ChainGraph:
         self._factors = factors
         self._cpd_of = {f.child: i for i, f in enumerate(factors) if f.kind == "cpd"}  # type: ignore[misc]
         self._position = {v: i for i, v in enumerate(self._states)}
-        comps = Components()
-        for v in self._states:
-            comps.add(v)
-        for f in factors:
-            if f.kind == "potential":
-                vs = f.variables
-                for b in vs[1:]:
-                    comps.union(vs[0], b)
-        for f in factors:
-            if f.kind == "cpd":
-                for p in f.variables[:-1]:
-                    comps.emits.add(comps.find(p))
-        self._components = comps
+        self._components = components_of(self._states, factors)
         self._lazy = True
         self._version += 1
 
@@ -378,7 +352,7 @@ class ChainGraph:
             raise ModelError(f"equivalent: expected a ChainGraph, got {type(other).__name__}")
         if self._states != other._states or self.cpd_map != other.cpd_map:
             return False
-        return _potential_counts(self.potentials) == _potential_counts(other.potentials)
+        return potential_counts(self.potentials) == potential_counts(other.potentials)
 
     # ------------------------------------------------------------------ checks
     def _check_names(self, names: Any, what: str) -> tuple[str, ...]:
@@ -405,14 +379,8 @@ class ChainGraph:
             raise ModelError(f"{what}: expected a table of shape {expected} ({axes}), got shape {arr.shape}")
         return arr
 
-    def _semi_directed_reach(self, start: Iterable[str], targets: set[str], need_directed: bool):
-        return semi_directed_path(self._graph, start, targets, need_directed=need_directed)
-
     def _check_no_cycle_through(self, parent: str, child: str) -> None:
-        # Adding parent -> child closes a cycle iff child already reaches parent semi-directedly.
-        if parent == child or not self._graph.succ[child]:
-            return  # nothing leaves the child, so no path leads back to the parent
-        path = self._semi_directed_reach([child], {parent}, need_directed=False)
+        path = cycle_through(self._graph, parent, child)
         if path is not None:
             raise ModelError(
                 f"CPD of {child!r}: the edge {parent} -> {child} would close the cycle "
@@ -420,15 +388,7 @@ class ChainGraph:
             )
 
     def _check_merge(self, variables: Sequence[str], what: str) -> None:
-        roots = {self._components.find(v) for v in variables}
-        if len(roots) < 2:
-            return
-        if not any(r in self._components.emits for r in roots):
-            return  # no directed edge leaves these components, so merging them closes no cycle
-        members: set[str] = set()
-        for r in roots:
-            members.update(self._components.members[r])
-        path = self._semi_directed_reach(sorted(members), members, need_directed=True)
+        path = merge_path(self._components, self._graph, variables)
         if path is not None:
             raise ModelError(
                 f"{what}: its variables lie in different chain components joined by the directed "
@@ -443,18 +403,7 @@ class ChainGraph:
         no cycle contains a directed edge. Every ``add_*`` call already enforces these, so a
         model built through the API validates; call this on models assembled by other means.
         """
-        for f in self._factors:
-            what = repr(f)
-            for v in f.variables:
-                if v not in self._states:
-                    raise ModelError(f"{what}: unknown variable {v!r}")
-            self._check_shape(as_table(f.table, what), f.variables, what)
-            if f.kind == "cpd":
-                sums = f.table.sum(axis=-1)
-                if np.abs(sums - 1.0).max(initial=0.0) > CPD_TOLERANCE:
-                    raise ModelError(f"{what}: expected rows summing to 1, got sums {np.unique(sums)[:5]!r}")
-            elif not f.table.any():
-                raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
+        validate_factors(self._factors, self._states, CPD_TOLERANCE)
         comps = self.chain_components()  # raises on a cycle through components
         index = {v: i for i, c in enumerate(comps) for v in c}
         for u, v, data in self._graph.edges(data=True):
@@ -561,53 +510,14 @@ class ChainGraph:
         cached = self._components_cache
         if cached is not None and cached[0] == self._version:
             return list(cached[1])
-        groups: dict[str, list[str]] = {}
-        for v in self._states:
-            groups.setdefault(self._components.find(v), []).append(v)
-        comp_of = {v: r for r, vs in groups.items() for v in vs}
-        rank = {r: k for k, r in enumerate(groups)}  # by first variable, in insertion order
-        succ: dict[str, set[str]] = {r: set() for r in groups}
-        indegree = dict.fromkeys(groups, 0)
-        for f in self._factors:  # the directed edges are the CPDs' parent -> child edges
-            if f.kind == "cpd":
-                b = comp_of[f.child]
-                for u in f.variables[:-1]:
-                    a = comp_of[u]
-                    if a != b and b not in succ[a]:
-                        succ[a].add(b)
-                        indegree[b] += 1
-        # Kahn's algorithm, always taking the earliest ready component: deterministic order.
-        ready = [rank[r] for r, k in indegree.items() if k == 0]
-        heapq.heapify(ready)
-        roots = list(groups)
-        out: list[frozenset[str]] = []
-        while ready:
-            r = roots[heapq.heappop(ready)]
-            out.append(frozenset(groups[r]))
-            for b in succ[r]:
-                indegree[b] -= 1
-                if indegree[b] == 0:
-                    heapq.heappush(ready, rank[b])
-        if len(out) < len(groups):
-            dag = nx.DiGraph([(a, b) for a, bs in succ.items() for b in bs])
-            cycle = nx.find_cycle(dag)
-            raise ModelError(
-                f"the chain components {[sorted(groups[a]) for a, _ in cycle]} form a directed cycle"
-            )
+        out = ordered_components(self._states, self._components, self._factors)
         self._components_cache = (self._version, out)
         return list(out)
 
     def component_parents(self, component: Iterable[str]) -> tuple[str, ...]:
         """Parents of a chain component: tails of directed edges into it from outside."""
         comp = set(self._check_names(component, "component_parents"))
-        out: dict[str, None] = {}
-        for v in sorted(comp, key=self._position.__getitem__):
-            i = self._cpd_of.get(v)  # a variable's directed parents are its CPD's parents
-            if i is not None:
-                for p in self._factors[i].variables[:-1]:
-                    if p not in comp:
-                        out[p] = None
-        return tuple(out)
+        return component_parents(comp, self._position, self._cpd_of, self._factors)
 
     # ------------------------------------------------------------------ misc
     def copy(self) -> "ChainGraph":
@@ -666,25 +576,4 @@ class ChainGraph:
 
     def describe(self) -> str:
         """A multi-line, human-readable summary of variables, factors and components."""
-        lines = [repr(self), "variables:"]
-        for v, s in self._states.items():
-            lines.append(f"  {v}: {list(s)}")
-        lines.append("factors:")
-        lines.extend(f"  {f!r}" for f in self._factors)
-        lines.append("chain components (parents first):")
-        for c in self.chain_components():
-            members = [v for v in self._states if v in c]
-            pa = self.component_parents(c)
-            lines.append(f"  {{{', '.join(members)}}}" + (f" <- {{{', '.join(pa)}}}" if pa else ""))
-        return "\n".join(lines)
-
-
-def _potential_counts(potentials: Sequence[Factor]) -> Counter:
-    """Each potential as (sorted variables, its table's shape and bytes laid out in that order),
-    counted: what [`ChainGraph.equivalent`][chainsearch.model.ChainGraph.equivalent] compares."""
-    out: Counter = Counter()
-    for f in potentials:
-        order = sorted(range(len(f.variables)), key=f.variables.__getitem__)
-        t = np.ascontiguousarray(np.transpose(f.table, order))
-        out[(tuple(f.variables[i] for i in order), t.shape, t.tobytes())] += 1
-    return out
+        return describe_model(self)

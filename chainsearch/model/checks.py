@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable
+from collections import Counter
+from collections.abc import Hashable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
 
 from chainsearch.exceptions import ModelError
 
-__all__ = ["as_table", "check_states"]
+__all__ = ["as_table", "check_states", "validate_factors", "potential_counts", "describe_model"]
 
 
 #: The largest entry a table may have: a product of a few hundred factors of at most this stays finite.
@@ -55,3 +56,50 @@ def check_states(name: str, states: Any) -> tuple[Hashable, ...]:
         dup = [s for s in states if s in seen or seen.add(s)]  # type: ignore[func-returns-value]
         raise ModelError(f"variable {name!r}: expected distinct states, got {list(states)!r} (repeated: {dup!r})")
     return states
+
+
+def validate_factors(factors, states, tolerance: float) -> None:
+    """Each factor's variables known, its table of the right shape and entries, a CPD's rows
+    summing to 1 within ``tolerance``, a potential not all zero; else a ModelError naming it."""
+    for f in factors:
+        what = repr(f)
+        for v in f.variables:
+            if v not in states:
+                raise ModelError(f"{what}: unknown variable {v!r}")
+        arr = as_table(f.table, what)
+        shape = tuple(len(states[v]) for v in f.variables)
+        if arr.shape != shape:
+            axes = ", ".join(f"{v}: {len(states[v])}" for v in f.variables)
+            raise ModelError(f"{what}: expected a table of shape {shape} ({axes}), got shape {arr.shape}")
+        if f.kind == "cpd":
+            sums = f.table.sum(axis=-1)
+            if np.abs(sums - 1.0).max(initial=0.0) > tolerance:
+                raise ModelError(f"{what}: expected rows summing to 1, got sums {np.unique(sums)[:5]!r}")
+        elif not f.table.any():
+            raise ModelError(f"{what}: expected at least one positive entry, got an all-zero table")
+
+
+def potential_counts(potentials: Sequence) -> Counter:
+    """Each potential as (sorted variables, its table's shape and bytes laid out in that order),
+    counted: what ``ChainGraph.equivalent`` compares."""
+    out: Counter = Counter()
+    for f in potentials:
+        order = sorted(range(len(f.variables)), key=f.variables.__getitem__)
+        t = np.ascontiguousarray(np.transpose(f.table, order))
+        out[(tuple(f.variables[i] for i in order), t.shape, t.tobytes())] += 1
+    return out
+
+
+def describe_model(g) -> str:
+    """``ChainGraph.describe``'s text: the variables, the factors, the components and their parents."""
+    lines = [repr(g), "variables:"]
+    for v, s in g.state_map.items():
+        lines.append(f"  {v}: {list(s)}")
+    lines.append("factors:")
+    lines.extend(f"  {f!r}" for f in g.factors())
+    lines.append("chain components (parents first):")
+    for c in g.chain_components():
+        members = [v for v in g.state_map if v in c]
+        pa = g.component_parents(c)
+        lines.append(f"  {{{', '.join(members)}}}" + (f" <- {{{', '.join(pa)}}}" if pa else ""))
+    return "\n".join(lines)
