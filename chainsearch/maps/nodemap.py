@@ -501,4 +501,6 @@ def build_node_map(
     _mark_frontiers(grid, out, frontier_distance, free_threshold)
     for _, d in out.nodes(data=True):  # cells of the whole grid, not of the cropped box
         d["cell"] = (d["cell"][0] + r0, d["cell"][1] + c0)
+    # where the robot's centre may be (on the cropped box): what a route is checked against
+    out.graph["safe"] = (grid, safe)
     return out

@@ -113,7 +113,7 @@ class CoveragePolicy(Policy):
         goal = min(pool, key=lambda n: (dist.get(n, np.inf), n))
         x0, y0 = nm.nodes[here]["xy"]
         x1, y1 = nm.nodes[goal]["xy"]
-        go = route(nm, here, goal, math.atan2(y1 - y0, x1 - x0))
+        go = route(nm, here, goal, math.atan2(y1 - y0, x1 - x0), start_xy=pose[:2])
         self._visited.add(goal)
         return Decision("searching", go.end(pose), (spin, go), "cover")
 
@@ -148,7 +148,11 @@ class RandomPolicy(Policy):
         x, y, yaw = pose
         if a == 2:
             ahead = (x + step * math.cos(yaw), y + step * math.sin(yaw))
-            leg = _leg([ahead], yaw) if free_at(grid, ahead, searcher.robot.radius) else _leg((), yaw + HEADING_STEP)
+            # the whole step in free cells at the robot's radius, not only where it ends
+            n = max(2, int(math.ceil(step / (grid.resolution / 2))) + 1)
+            along = [(x + t * (ahead[0] - x), y + t * (ahead[1] - y)) for t in np.linspace(0.0, 1.0, n)[1:]]
+            clear = all(free_at(grid, p, searcher.robot.radius) for p in along)
+            leg = _leg([ahead], yaw) if clear else _leg((), yaw + HEADING_STEP)
         else:
             leg = _leg((), yaw + (HEADING_STEP if a == 0 else -HEADING_STEP))
         return Decision("searching", leg.end(pose), (leg,), "random")

@@ -12,9 +12,9 @@ import numpy as np
 from chainsearch._utils import check_random_state
 from chainsearch.exceptions import WorldError
 from chainsearch.search.frames import finite_pose
-from chainsearch.world.poses import clear_of_floor_objects, is_free
+from chainsearch.world.poses import clear_of_floor_objects, first_contact, is_free, obstacles
 from chainsearch.world.robot import Robot
-from chainsearch.world.sensors import Lidar, empty_grid, seen_floor
+from chainsearch.world.sensors import Bumper, Lidar, empty_grid, seen_floor
 
 __all__ = ["simulate", "Simulated", "check_start", "as_recorded", "MOVE_CLEARANCE"]
 
@@ -103,9 +103,16 @@ def simulate(house, searcher, robot: Robot, *, world=None, seed=None, on_look: C
     def free(x: float, y: float) -> bool:  # odometry noise never puts the robot in a wall
         return is_free(house, x, y, MOVE_CLEARANCE)
 
+    solid = obstacles(house)
+
+    def contact(points) -> int:  # the robot cannot pass through walls or furniture
+        return first_contact(solid, points, MOVE_CLEARANCE)
+
+    bumper = Bumper(grid.shape)
     while True:
         pose = robot.pose
         lidar.update(grid, pose, lidar.scan(world, pose))
+        bumper.update(grid)
         floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
         seen |= floor
         frame = camera.detect(world, pose, seed=rng, categories=vocab)
@@ -117,7 +124,12 @@ def simulate(house, searcher, robot: Robot, *, world=None, seed=None, on_look: C
         if decision.status != "searching":
             return Simulated(decision, grid, seen, sighting)
         for leg in decision.legs:
-            robot.move(leg.waypoints, leg.yaw, is_free=free)
+            robot.move(leg.waypoints, leg.yaw, is_free=free, contact=contact)
+            if robot.stopped:
+                # it touched an obstacle short of the leg's end: the bumper marks what, and the
+                # searcher decides again from the next frame
+                bumper.touch(grid, robot.contact, reach=MOVE_CLEARANCE)
+                break
 
 
 def check_start(house, start, *, clearance: float) -> tuple[float, float, float]:

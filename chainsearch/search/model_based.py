@@ -389,7 +389,7 @@ class ChainGraphPolicy(Policy):
         if nxt == start or value.max() <= 0:
             return self.fallback(searcher, m, grid, pose, shown)
         node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
-        return self._move((route(m.node_map, m.here, node, yaw),), "plan", pose, shown)
+        return self._move((route(m.node_map, m.here, node, yaw, start_xy=pose[:2]),), "plan", pose, shown)
 
     def _observed(self, looks, vp) -> dict[str, frozenset]:
         """Each look, attached to the viewpoint of the nearest node with the nearest heading."""

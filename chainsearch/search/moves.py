@@ -12,7 +12,10 @@ import numpy as np
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.decision import Leg, _leg
 
-__all__ = ["robot_component", "route", "retrace", "cross", "wander", "awaiting_map", "HEADING_STEP"]
+__all__ = ["robot_component", "route", "pull_straight", "retrace", "cross", "wander", "awaiting_map", "HEADING_STEP"]
+
+#: Metres: a track that comes back this close to a place already on the way back has made a loop.
+LOOP_GAP = 0.25
 
 #: The turn between neighbouring viewpoints of a node (45 degrees).
 HEADING_STEP = 2 * math.pi / HEADINGS
@@ -72,8 +75,14 @@ def nearest_part(nm: nx.Graph, start_node, n_nodes: int) -> nx.Graph:
     return part
 
 
-def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
+def route(nm: nx.Graph, start_node, node, yaw: float, *, start_xy=None) -> Leg:
     """Along the node map's shortest path from ``start_node`` to ``node``, then facing ``yaw``.
+
+    The leg follows the edges' own geometry (their ``polyline``, on the skeleton of the space
+    where the robot fits), not straight lines between nodes, which cut corners round obstacles;
+    where the node map knows that space (``nm.graph["safe"]``, as `build_node_map` leaves it),
+    the polyline is pulled straight wherever a straight line stays in it, from ``start_xy`` (the
+    robot's actual place) if given, else from ``start_node``.
 
     >>> nm = nx.Graph()
     >>> nm.add_edge("a", "b", length=1.0); nm.add_edge("b", "c", length=1.0)
@@ -82,8 +91,80 @@ def route(nm: nx.Graph, start_node, node, yaw: float) -> Leg:
     Leg(waypoints=((1.0, 0.0), (2.0, 0.0)), yaw=0.5)
     """
     path = nx.shortest_path(nm, start_node, node, weight="length")
-    pts = [nm.nodes[n]["xy"] for n in path[1:]] if len(path) > 1 else [nm.nodes[node]["xy"]]
-    return _leg(pts, yaw)
+    if len(path) == 1 and (start_xy is None or nm.graph.get("safe") is None):
+        return _leg([nm.nodes[node]["xy"]], yaw)
+    pts = [np.asarray(nm.nodes[path[0]]["xy"], dtype=float)[None]]
+    for u, v in zip(path[:-1], path[1:]):
+        line = nm.edges[u, v].get("polyline")
+        if line is None:
+            pts.append(np.asarray(nm.nodes[v]["xy"], dtype=float)[None])
+            continue
+        line = np.asarray(line, dtype=float)
+        a = np.asarray(nm.nodes[u]["xy"], dtype=float)
+        if np.hypot(*(line[0] - a)) > np.hypot(*(line[-1] - a)):
+            line = line[::-1]
+        pts.append(line[1:])
+        pts.append(np.asarray(nm.nodes[v]["xy"], dtype=float)[None])
+    line = np.vstack(pts)
+    safe = nm.graph.get("safe")
+    if safe is None:
+        return _leg([nm.nodes[n]["xy"] for n in path[1:]], yaw)
+    start = np.asarray(start_xy if start_xy is not None else line[0], dtype=float)
+    return _leg([tuple(map(float, p)) for p in pull_straight(start, line, *safe)], yaw)
+
+
+def pull_straight(start: np.ndarray, line: np.ndarray, grid, mask: np.ndarray) -> list:
+    """The corners of ``line`` ((k, 2) metres) a robot at ``start`` needs: from each corner, the
+    farthest point of the line reached by a straight segment that stays in ``mask`` (cells of
+    ``grid``), checked every half cell. Where no straight segment from the start stays in it (the
+    robot is in the mask's margin), the first point of the line is the first corner."""
+    out = []
+    anchor, i = start, 0
+    step = grid.resolution / 2
+    n = len(line)
+
+    def clear(a, b) -> bool:
+        k = max(2, int(np.ceil(np.hypot(*(b - a)) / step)) + 1)
+        return grid.segment_in(mask, a, b, k)
+
+    while i < n:
+        j = i
+        while j + 1 < n and clear(anchor, line[j + 1]):
+            j += 1
+        if j == i and not clear(anchor, line[i]):
+            # not even the next point in a straight line (the robot stands off the skeleton, across
+            # a corner from it): the shortest way there through the mask, pulled straight in turn
+            detour = _way_through(grid, mask, anchor, line[i])
+            if detour is not None and len(detour) > 2:
+                out.extend(pull_straight(anchor, detour[1:-1], grid, mask))
+                anchor = out[-1]
+        out.append(line[j])
+        anchor, i = line[j], j + 1
+    return out
+
+
+def _way_through(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:
+    """The shortest way from ``a`` to ``b`` (metres) through the cells of ``mask``, as cell
+    centres in metres (both ends included), within ``margin`` metres of the box they span; None
+    if there is none there."""
+    from skimage.graph import route_through_array
+
+    ra, rb = grid.world_to_cell(np.array([a, b], dtype=float))
+    pad = int(np.ceil(margin / grid.resolution))
+    r0, c0 = np.maximum(np.minimum(ra, rb) - pad, 0)
+    r1, c1 = np.minimum(np.maximum(ra, rb) + pad + 1, mask.shape)
+    box = mask[r0:r1, c0:c1]
+    if not (box[ra[0] - r0, ra[1] - c0] and box[rb[0] - r0, rb[1] - c0]):
+        return None
+    try:
+        cells, _ = route_through_array(np.where(box, 1.0, np.inf), (ra[0] - r0, ra[1] - c0), (rb[0] - r0, rb[1] - c0),
+                                       fully_connected=True, geometric=True)
+    except ValueError:  # no way through the box
+        return None
+    cells = np.asarray(cells) + (r0, c0)
+    if not mask[cells[:, 0], cells[:, 1]].all():
+        return None
+    return np.vstack([np.asarray(a, dtype=float)[None], grid.cell_to_world(cells)[1:-1], np.asarray(b, dtype=float)[None]])
 
 
 def retrace(track, nm: nx.Graph) -> Leg | None:
@@ -119,8 +200,17 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
     for x, y in reversed(track[:-1]):
         if (x, y) == (back[-1] if back else here):
             continue
-        back.append((x, y))
         p = np.array([x, y])
+        # loops of the track are left out (where it comes back within LOOP_GAP of a place already
+        # on the way back, the way back goes on from there): a track that went back and forth, or
+        # a retrace cut short at contact, does not make the next way back longer
+        way = [here, *back][:-1]  # the places before the last one (a next place near that is a step)
+        if way:
+            near = np.flatnonzero(((np.asarray(way) - p) ** 2).sum(1) < LOOP_GAP ** 2)
+            if near.size:
+                del back[int(near[0]):]  # back to that place (index 0: where the robot stands)
+                continue
+        back.append((x, y))
         # where the node nearest the place is one of those parts'
         d_else = ((elsewhere - p) ** 2).sum(1)
         d_other = d_else[~wanted].min(initial=np.inf)

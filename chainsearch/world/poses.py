@@ -13,12 +13,51 @@ import numpy as np
 from chainsearch._utils import check_random_state
 from chainsearch.exceptions import WorldError
 
-__all__ = ["is_free", "clear_of_floor_objects", "sample_free_pose"]
+__all__ = ["is_free", "clear_of_floor_objects", "sample_free_pose", "obstacles", "first_contact"]
 
 #: A pose's position is this much farther than ``clearance`` from the room's outline.
 ROOM_MARGIN = 0.05
 #: Objects whose base is below this height (metres) stand on the floor.
 ON_THE_FLOOR = 1e-6
+
+
+def obstacles(house):
+    """What a robot in ``house`` can touch, as one (prepared) shapely geometry: the walls, the
+    furniture's footprints, and everything outside the rooms. A doorway, a gap in a wall between
+    two rooms, is not an obstacle; nor is a boundary between rooms that no wall marks.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> geom = cs.world.obstacles(house)
+    >>> cs.world.first_contact(geom, [(2.0, 2.0), (2.0, 1.0), (-1.0, 2.0)], 0.15)   # the third is outside
+    2
+    """
+    import shapely
+    from shapely.geometry import Polygon, box
+    from shapely.ops import unary_union
+
+    rooms = unary_union([r.shape for r in house.rooms])
+    x0, y0, x1, y1 = rooms.bounds
+    parts = [box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0).difference(rooms)]
+    parts += [Polygon(w) for w in house.walls]
+    parts += [o.footprint() for o in house.objects if o.kind == "furniture"]
+    geom = unary_union(parts)
+    shapely.prepare(geom)
+    return geom
+
+
+def first_contact(geometry, points, radius: float) -> int:
+    """The index of the first of ``points`` ((k, 2) metres) where a disc of ``radius`` touches
+    ``geometry`` ([`obstacles`][chainsearch.world.obstacles]), or -1 if none does."""
+    import shapely
+
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if not len(pts):
+        return -1
+    hit = np.flatnonzero(shapely.dwithin(geometry, shapely.points(pts), radius))
+    return int(hit[0]) if hit.size else -1
 
 
 def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:

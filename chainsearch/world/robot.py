@@ -19,6 +19,23 @@ def _turn(a: float, b: float) -> float:
     return abs((b - a + math.pi) % (2 * math.pi) - math.pi)
 
 
+#: Metres between the points of a path checked for contact (the map's cell size).
+CONTACT_STEP = 0.05
+
+
+def _samples(pts: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points every ``step`` metres along the polyline ``pts`` ((k, 2), both ends and every corner
+    included), and for each the number of the polyline's corners after the first it has passed."""
+    out, upto = [pts[0]], [0]
+    for i in range(1, len(pts)):
+        a, b = pts[i - 1], pts[i]
+        n = max(1, int(math.ceil(float(np.hypot(*(b - a))) / step)))
+        t = np.arange(1, n + 1)[:, None] / n
+        out.extend(a + (b - a) * t)
+        upto.extend([i - 1] * (n - 1) + [i])
+    return np.array(out), np.array(upto)
+
+
 def move_time(pose, waypoints, yaw: float, *, linear_speed: float, angular_speed: float) -> tuple[float, float]:
     """(seconds, metres) to drive from ``pose`` through ``waypoints`` ((k, 2) metres) and end
     facing ``yaw``: the path length at ``linear_speed`` plus the heading change at
@@ -50,6 +67,8 @@ class Robot:
         For the odometry noise.
     time_s, path_length_m : float
         The clock and the distance driven so far (0 at the start).
+    stops : int
+        Moves cut short at contact with an obstacle so far (see ``move``'s ``contact``).
     trajectory : list of (x, y, yaw)
         The poses so far; set from ``pose``.
 
@@ -74,11 +93,14 @@ class Robot:
     time_s: float = 0.0
     path_length_m: float = 0.0
     trajectory: list = field(default_factory=list)
+    stops: int = 0
 
     def __post_init__(self) -> None:
+        self.stopped = False
         self._rng = check_random_state(self.seed)
         self.pose = tuple(float(v) for v in self.pose)
         self.trajectory = [self.pose]
+        self.contact = None
 
     @classmethod
     def real(cls, pose, **kw) -> "Robot":
@@ -93,16 +115,37 @@ class Robot:
         """
         return move_time(self.pose, waypoints, yaw, linear_speed=self.linear_speed, angular_speed=self.angular_speed)
 
-    def move(self, waypoints, yaw: float, *, is_free=None) -> float:
+    def move(self, waypoints, yaw: float, *, is_free=None, contact=None) -> float:
         """Drive through ``waypoints`` to face ``yaw``; returns the seconds it took.
 
         With odometry noise the pose reached is off by a Gaussian error, unless ``is_free``
         (a callable on (x, y)) rejects that position, in which case the planned one is kept.
+        With ``contact`` (a callable on (k, 2) points, returning the index of the first that
+        touches an obstacle or -1), the path is followed in steps of ``CONTACT_STEP`` metres and
+        the robot stops at the last one clear of obstacles, facing as it was: ``stopped`` tells
+        (the move ends there, with no turn and no odometry noise).
         """
-        seconds, length = self.move_time(waypoints, yaw)
         pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+        self.stopped = False
+        if contact is not None and len(pts):
+            samples, upto = _samples(np.vstack([np.asarray(self.pose[:2])[None], pts]), CONTACT_STEP)
+            k = contact(samples[1:])
+            if k >= 0:
+                self.stopped = True
+                self.stops += 1
+                self.contact = (tuple(samples[k]), tuple(samples[k + 1]))  # last clear, first touching
+                # drive the waypoints passed, then to the last clear sample (or stay)
+                reached = [tuple(p) for p in pts[: upto[k]]] + [tuple(samples[k])]
+                seconds = self._drive(np.array(reached, dtype=float).reshape(-1, 2), self.pose[2], noise=False)
+                # a stop costs a step's time at least: a robot that keeps bumping runs out of time
+                self.time_s += CONTACT_STEP / self.linear_speed
+                return seconds + CONTACT_STEP / self.linear_speed
+        return self._drive(pts, yaw, noise=True, is_free=is_free)
+
+    def _drive(self, pts: np.ndarray, yaw: float, *, noise: bool, is_free=None) -> float:
+        seconds, length = self.move_time(pts, yaw)
         x, y = (pts[-1] if len(pts) else self.pose[:2])
-        if self.odometry_noise > 0 and length > 0:
+        if noise and self.odometry_noise > 0 and length > 0:
             nx_, ny_ = np.array([x, y]) + self._rng.normal(0.0, self.odometry_noise, 2)
             if is_free is None or is_free(nx_, ny_):
                 x, y = nx_, ny_

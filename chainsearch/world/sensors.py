@@ -11,7 +11,7 @@ from chainsearch._utils import check_random_state
 from chainsearch.exceptions import WorldError
 from chainsearch.maps.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 
-__all__ = ["Lidar", "Camera", "Detection", "render_labels", "empty_grid", "true_grid", "seen_floor"]
+__all__ = ["Lidar", "Bumper", "Camera", "Detection", "render_labels", "empty_grid", "true_grid", "seen_floor"]
 
 
 def empty_grid(house, *, resolution: float = 0.05, margin: float = 1.0) -> OccupancyGrid:
@@ -108,6 +108,49 @@ def _sensor_number(owner: str, name: str, value, *, low: float, high: float = ma
         rng = f"{'>' if low_open else '>='} {low:g}" + (f" and <= {high:g}" if high != math.inf else "")
         raise WorldError(f"{owner} {name}: expected a finite number {rng}, got {value!r}")
 
+
+
+class Bumper:
+    """Where the robot touched an obstacle, kept as occupied cells of its map: a bumper, or a
+    collision monitor's layer. The simulator's robot stops at contact (``Robot.move``'s
+    ``contact``); the bumper puts what it touched on the map, so the searcher learns it from the
+    next frame even where the lidar does not see it.
+
+    Parameters
+    ----------
+    shape : (H, W)
+        The map's shape (the simulator's map does not grow).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from chainsearch.maps.grid import OccupancyGrid
+    >>> from chainsearch.world import Bumper
+    >>> grid = OccupancyGrid(np.zeros((20, 20), dtype=np.int8), 0.05)
+    >>> bumper = Bumper(grid.shape)
+    >>> bumper.touch(grid, ((0.30, 0.50), (0.35, 0.50)), reach=0.15)   # last clear place, first touching
+    >>> bumper.update(grid); int(grid.data[10, 10]), int(grid.data[10, 9])
+    (100, 0)
+    """
+
+    def __init__(self, shape) -> None:
+        self.cells = np.zeros(shape, dtype=bool)
+
+    def touch(self, grid: OccupancyGrid, contact, *, reach: float) -> None:
+        """Mark what a robot moving from ``contact[0]`` to ``contact[1]`` ((x, y) metres) touched:
+        the cells up to ``reach`` metres ahead of the second place."""
+        (x0, y0), (x1, y1) = contact
+        d = math.hypot(x1 - x0, y1 - y0) or 1.0
+        ux, uy = (x1 - x0) / d, (y1 - y0) / d
+        ahead = np.array([(x1 + r * ux, y1 + r * uy) for r in (reach * 0.5, reach)])
+        rc = grid.world_to_cell(ahead)
+        rc = rc[grid.contains(rc)]
+        self.cells[rc[:, 0], rc[:, 1]] = True
+        self.update(grid)
+
+    def update(self, grid: OccupancyGrid) -> None:
+        """Put the cells touched so far on ``grid`` (after the lidar has drawn it)."""
+        grid.data[self.cells] = OCCUPIED
 
 
 @dataclass(frozen=True)

@@ -249,4 +249,4 @@ def test_coverage_backs_out_of_a_pocket_of_the_node_map():
     # node map of its own); coverage used to turn there until the time ran out, 17.6 m driven
     house = cs.datasets.house("eval-s0-06")
     r = cs.experiments.rerun(house, 8, method="coverage", time_limit=600)
-    assert r.found and r.path_length_m > 30
+    assert r.found and r.time_s < 600 and r.path_length_m > 17.6

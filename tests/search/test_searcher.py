@@ -28,18 +28,24 @@ def own_loop(house, *, target, method, seed, time_limit):
     rng = np.random.default_rng(seed)
     robot = cs.world.Robot(cs.world.sample_free_pose(house, rng), odometry_noise=0.05, seed=rng)
     lidar, camera, grid = cs.world.Lidar(), cs.world.Camera(), cs.world.empty_grid(house)
+    bumper, solid = cs.world.Bumper(grid.shape), cs.world.obstacles(house)
     searcher = Searcher(target=target, method=method, camera=camera, seed=rng, time_limit=time_limit,
                         truth=house if method == "oracle" else None)
     while True:
         pose = robot.pose
         lidar.update(grid, pose, lidar.scan(house.world, pose))
+        bumper.update(grid)
         floor = cs.world.seen_floor(house.world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
         frame = camera.detect(house.world, pose, seed=rng, categories=sorted(house.categories))
         decision = searcher.update(grid, pose, frame.categories, time_s=robot.time_s, floor=floor)
         if decision.status != "searching":
             return decision, robot, searcher
         for leg in decision.legs:
-            robot.move(leg.waypoints, leg.yaw, is_free=lambda x, y: cs.world.is_free(house, x, y, 0.15))
+            robot.move(leg.waypoints, leg.yaw, is_free=lambda x, y: cs.world.is_free(house, x, y, 0.15),
+                       contact=lambda pts: cs.world.first_contact(solid, pts, 0.15))
+            if robot.stopped:
+                bumper.touch(grid, robot.contact, reach=0.15)
+                break
 
 
 @pytest.mark.parametrize("method", cs.search.methods())
