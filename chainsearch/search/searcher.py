@@ -104,6 +104,24 @@ def check_time_limit(time_limit, *, optional: bool = False) -> float | None:
     return float(time_limit)
 
 
+def _driven_to(line: np.ndarray, xy) -> int:
+    """The index of the segment of the polyline ``line`` ((k, 2), k >= 2) nearest ``xy``: the
+    first within a millimetre of the nearest distance (a route that comes back past a place the
+    robot stopped at was not driven beyond it).
+
+    >>> _driven_to(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), (1.0, 0.1))
+    0
+    >>> _driven_to(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), (2.05, 2.0))
+    1
+    """
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    den = np.maximum((ab ** 2).sum(1), 1e-18)
+    t = np.clip(((np.asarray(xy, dtype=float) - a) * ab).sum(1) / den, 0.0, 1.0)
+    d = np.hypot(*(a + t[:, None] * ab - np.asarray(xy, dtype=float)).T)
+    return int(np.flatnonzero(d <= d.min() + 1e-3)[0])
+
+
 class Searcher:
     """An object search, one camera frame at a time: ``update`` after each frame, drive to the goal.
 
@@ -394,16 +412,18 @@ class Searcher:
         self.grid = grid
 
     def _record_track(self, pose) -> None:
-        """The robot's track: the route of the last decision's legs (once, however many frames the
-        robot takes on the way), then where it is now."""
+        """The robot's track: the part of the last decision's route it has driven (once, however
+        many frames it takes on the way), then where it is now.
+
+        The route's corners count as driven up to the segment of the route nearest the robot: a
+        robot that stopped short (at contact, or a real robot's next frame on the way) has not
+        been to the corners beyond, and a way back along the track must not lead there."""
         if self.last is not None and not self._tracked:
             self._tracked = True
-            legs = self.last.legs
-            for k, leg in enumerate(legs):
-                pts = list(leg.waypoints)
-                self.track.extend(pts[:-1])
-                if k < len(legs) - 1:  # where a leg before the last ended, as planned
-                    self.track.append(pts[-1] if pts else self.track[-1])
+            route = [p for leg in self.last.legs for p in leg.waypoints]
+            if route and self.track:
+                line = np.array([self.track[-1], *route], dtype=float)
+                self.track.extend(tuple(map(float, p)) for p in line[1:_driven_to(line, pose[:2]) + 1])
         self.track.append((pose[0], pose[1]))
 
     def lap(self, timings: dict, phase: str, since: float) -> float:
