@@ -23,8 +23,11 @@ ON_THE_FLOOR = 1e-6
 
 def obstacles(house):
     """What a robot in ``house`` can touch, as one (prepared) shapely geometry: the walls, the
-    furniture's footprints, and everything outside the rooms. A doorway, a gap in a wall between
-    two rooms, is not an obstacle; nor is a boundary between rooms that no wall marks.
+    furniture's footprints, and everything outside the box that holds the rooms and the walls. A
+    doorway, a gap in a wall between two rooms, is not an obstacle; nor is a boundary between
+    rooms that no wall marks, nor free floor outside the rooms' outlines (a house made from a
+    real map, whose rooms are drawn by hand, has free cells beyond them that its lidar sees as
+    free): only what the sensors can see stops the robot.
 
     Examples
     --------
@@ -38,10 +41,10 @@ def obstacles(house):
     from shapely.geometry import Polygon, box
     from shapely.ops import unary_union
 
-    rooms = unary_union([r.shape for r in house.rooms])
-    x0, y0, x1, y1 = rooms.bounds
-    parts = [box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0).difference(rooms)]
-    parts += [Polygon(w) for w in house.walls]
+    walls = [Polygon(w) for w in house.walls]
+    x0, y0, x1, y1 = unary_union([r.shape for r in house.rooms] + walls).bounds
+    parts = [box(x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0).difference(box(x0, y0, x1, y1))]
+    parts += walls
     parts += [o.footprint() for o in house.objects if o.kind == "furniture"]
     geom = unary_union(parts)
     shapely.prepare(geom)
@@ -61,7 +64,11 @@ def first_contact(geometry, points, radius: float) -> int:
 
 
 def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
-    """Whether a robot of radius ``clearance`` fits at (x, y): inside a room, clear of walls and furniture.
+    """Whether a robot of radius ``clearance`` fits at (x, y): inside the rooms, clear of walls and furniture.
+
+    The rooms count as one floor: a boundary between two rooms that no wall marks (an open-plan
+    room split in two, or the rooms drawn on a real map) is free; only the rooms' outer outline
+    keeps the robot ``clearance`` (and a small margin) away.
 
     What the simulator uses to keep the robot's odometry noise off obstacles.
 
@@ -89,14 +96,25 @@ def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
     from shapely.geometry import Point, Polygon
 
     p = Point(x, y)
-    r = house.room_at((x, y))
-    if r < 0:
+    if house.room_at((x, y)) < 0:
         return False
-    if p.distance(house.rooms[r].shape.exterior) < clearance + ROOM_MARGIN:
+    if p.distance(_floor(house).boundary) < clearance + ROOM_MARGIN:
         return False
     if any(Polygon(w).distance(p) < clearance for w in house.walls):
         return False
     return not any(o.kind == "furniture" and o.footprint().distance(p) < clearance for o in house.objects)
+
+
+def _floor(house):
+    """The union of the rooms' outlines (kept on the house: it does not change)."""
+    floor = house.__dict__.get("_floor_shape")
+    key = tuple(r.polygon for r in house.rooms)
+    if floor is None or floor[0] != key:
+        from shapely.ops import unary_union
+
+        floor = (key, unary_union([r.shape for r in house.rooms]))
+        house.__dict__["_floor_shape"] = floor
+    return floor[1]
 
 
 def clear_of_floor_objects(house, x: float, y: float, clearance: float) -> bool:

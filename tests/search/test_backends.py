@@ -13,7 +13,7 @@ from chainsearch.experiments import trial_plan
     ("chain-graph", "eval-s1-02", 0, 40.0),
     ("coverage", "eval-s3-05", 2, 60.0),
     ("coverage", "eval-s0-00", 1, 40.0),
-    ("random", "eval-s1-02", 3, 60.0),
+    ("random", "eval-s3-05", 5, 60.0),
     ("random", "eval-s0-00", 2, 40.0),
 ])
 def test_embree_and_numpy_give_the_same_trial(method, name, trial, limit):
