@@ -52,7 +52,9 @@ class CoveragePolicy(Policy):
     visited yet (or any node not visited); once every node of the robot's part of the node map
     has been visited, out to another part if there is one (back along its track,
     `retrace`, or across free cells,
-    `cross`), else it starts over.
+    `cross`), else it starts over, once: when the second pass is done too, the search ends
+    ``"exhausted"`` (reason ``"covered twice"``; the camera misses 5% of what it sees, two passes
+    0.25%), so that a search for a target that is not in the house ends by itself.
 
     Parameters
     ----------
@@ -76,6 +78,7 @@ class CoveragePolicy(Policy):
         super().__init__(searcher, options)
         self._visited: set = set()
         self._looks_here = 0
+        self._passes = 1
 
     def decide(self, searcher, grid, pose) -> Decision:
         self._looks_here += 1
@@ -108,6 +111,9 @@ class CoveragePolicy(Policy):
             over = cross(nm, here, grid)
             if over is not None:
                 return Decision("searching", over[-1].end(pose), (spin, *over), "cross")
+            if self._passes >= 2:
+                return Decision("exhausted", None, (), "covered twice")
+            self._passes += 1
             self._visited.clear()
             return Decision("searching", spin.end(pose), (spin,), "turn")
         goal = min(pool, key=lambda n: (dist.get(n, np.inf), n))
@@ -281,13 +287,21 @@ class OraclePolicy(Policy):
         _, pts, yaw, key = min(options, key=lambda o: o[0])
         self._tried.add(key)
         self._arrived, self._turned, self._again = True, False, 0
-        leg = _leg(pts, yaw)
+        if key[0] != "direct":
+            # along the node map's edges from where the robot stands (straight lines between
+            # nodes, and from the robot to the nearest node, can cut corners round furniture)
+            leg = route(self._nm, self._here(pose), key[0], yaw, start_xy=pose[:2])
+        else:
+            leg = _leg(pts, yaw)
         return Decision("searching", leg.end(pose), (leg,), "oracle")
+
+    def _here(self, pose):
+        """The node nearest the robot."""
+        return self._nodes[int(np.argmin(((self._xy - np.array(pose[:2])) ** 2).sum(1)))]
 
     def _options(self, pose) -> list:
         """The candidates not tried yet, reachable from ``pose``: (seconds, waypoints, yaw, key)."""
-        here_xy = np.array(pose[:2])
-        here = self._nodes[int(np.argmin(((self._xy - here_xy) ** 2).sum(1)))]
+        here_xy, here = np.array(pose[:2]), self._here(pose)
         _, routes = nx.single_source_dijkstra(self._nm, here, weight="length")
         options = []  # (seconds, waypoints, yaw, key)
         for n, yaw in self._node_cand:

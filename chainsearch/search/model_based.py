@@ -25,6 +25,7 @@ from chainsearch.inference.sampling import SampleResult, sample
 from chainsearch.maps.nodemap import WAYPOINT_SPACING, build_node_map
 from chainsearch.maps.views import HEADINGS, Viewpoints, heading_index, viewpoint_id, viewpoints
 from chainsearch.search.decision import Decision, _leg
+from chainsearch.search.floor import camera_floor
 from chainsearch.search.incremental import IncrementalModel
 from chainsearch.search.model import compiled_environment, detection_evidence, environment_model
 from chainsearch.search.moves import (HEADING_STEP, awaiting_map, cross, nearest_part, retrace, robot_component, route,
@@ -188,6 +189,9 @@ class ChainGraphPolicy(Policy):
         self._plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
         self._last_sample = None  # with ``persist``, the last replan's sample
         self._turns = 0  # turns in place in a row with nothing worth a move
+        #: option ``explored="again"``: from the second pass on, (the look it began at, the floor
+        #: seen since, the looks counted in it), else None
+        self._again: tuple[int, np.ndarray, int] | None = None
         self._models: dict[bool, IncrementalModel] = {}  # option ``incremental``: by ``local``
         #: with option ``incremental``, the environment model of the last decision (its square's
         #: or the whole map's), an ``IncrementalModel``
@@ -201,11 +205,25 @@ class ChainGraphPolicy(Policy):
             box = region_box(grid, pose, self.options.region)
             if box is not None:
                 r0, c0, h, w = box
-                local = self._decide(searcher, grid.crop(r0, c0, h, w), searcher.seen[r0:r0 + h, c0:c0 + w], pose,
-                                     timings, local=True)
+                local = self._decide(searcher, grid.crop(r0, c0, h, w), self.seen(searcher)[r0:r0 + h, c0:c0 + w],
+                                     pose, timings, local=True)
                 if local is not None:
                     return local
-        return self._decide(searcher, grid, searcher.seen, pose, timings)
+        return self._decide(searcher, grid, self.seen(searcher), pose, timings)
+
+    def seen(self, searcher) -> np.ndarray:
+        """The floor seen in this pass over the map: all the searcher has seen in the first; in
+        the second (option ``explored="again"``), what the camera saw from the looks since it
+        began (`camera_floor` on the current map)."""
+        if self._again is None:
+            return searcher.seen
+        began, mask, counted = self._again
+        if mask.shape != searcher.seen.shape:  # the map grew: its cells moved, count again
+            mask, counted = np.zeros(searcher.seen.shape, dtype=bool), began
+        for pose, _ in searcher.looks[counted:]:
+            mask |= camera_floor(searcher.grid, pose, searcher.camera)
+        self._again = (began, mask, len(searcher.looks))
+        return mask
 
     # ------------------------------------------------------------------ the stages
     def map_stage(self, searcher, grid, pose, *, local: bool) -> MapStage:
@@ -361,14 +379,22 @@ class ChainGraphPolicy(Policy):
         posterior = self.posterior_stage(searcher, model, evidence)
         t = searcher.lap(timings, "inference", t)
         value, p_target = self.value_stage(searcher, m, posterior, grid, seen)
-        if o.explored == "stop" and not local and not any(f for _, f in m.node_map.nodes(data="frontier")):
+        if o.explored != "continue" and not local and not any(f for _, f in m.node_map.nodes(data="frontier")):
             cam = searcher.camera
             known = view_novelty(vp.poses, grid, seen, fov=cam.fov, range_m=cam.range_m, near=self._near,
                                  unknown="block")
             if known.max(initial=0.0) < RECOUNT_BELOW:
-                searcher.node_map = m.node_map
-                return Decision("exhausted", None, (), "explored", viewpoint_ids=tuple(vp.ids),
-                                viewpoint_poses=vp.poses, probability=p_target, value=value, timings=timings)
+                if o.explored == "again" and self._again is None:
+                    # explored once: the second pass looks at it all again, from what it sees now
+                    self._again = (len(searcher.looks), np.zeros(searcher.seen.shape, dtype=bool),
+                                   len(searcher.looks))
+                    seen = self.seen(searcher)
+                    value, p_target = self.value_stage(searcher, m, posterior, grid, seen)
+                else:
+                    searcher.node_map = m.node_map
+                    return Decision("exhausted", None, (), "explored" if o.explored == "stop" else "explored twice",
+                                    viewpoint_ids=tuple(vp.ids), viewpoint_poses=vp.poses, probability=p_target,
+                                    value=value, timings=timings)
         times = vp.travel_times(linear_speed=searcher.robot.linear_speed, angular_speed=searcher.robot.angular_speed)
         start = vp.index[viewpoint_id(m.here, heading_index(pose[2], n=vp.per_node))]
         # from the robot's own viewpoint every move costs at least a little

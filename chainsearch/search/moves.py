@@ -138,9 +138,53 @@ def pull_straight(start: np.ndarray, line: np.ndarray, grid, mask: np.ndarray) -
             if detour is not None and len(detour) > 2:
                 out.extend(pull_straight(anchor, detour[1:-1], grid, mask))
                 anchor = out[-1]
+            elif detour is None:
+                # the robot stands outside the safe space (it stopped at contact, or odometry put
+                # it near an obstacle): out of it through free cells, the nearer an obstacle the
+                # dearer, round what the map knows is in the way (a bumper's marks)
+                out_of = _way_out(grid, mask, anchor, line[i])
+                if out_of is not None and len(out_of) > 2:
+                    out.extend(out_of[1:-1:OUT_STEP])
+                    anchor = out[-1]
         out.append(line[j])
         anchor, i = line[j], j + 1
     return out
+
+
+#: Cells between the points of a way out of the margin of the safe space (15 cm).
+OUT_STEP = 3
+
+
+def _way_out(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:
+    """The cheapest way from ``a`` to ``b`` (metres) through free cells of ``grid`` within
+    ``margin`` metres of the box they span, a cell of ``mask`` costing 1 and one outside it the
+    more the nearer it is to a cell that is not free (up to 11): from the margin of the safe space
+    away from the obstacle first. As cell centres in metres, both ends included; None if the way
+    is closed."""
+    from scipy import ndimage
+    from skimage.graph import route_through_array
+
+    ra, rb = grid.world_to_cell(np.array([a, b], dtype=float))
+    pad = int(np.ceil(margin / grid.resolution))
+    r0, c0 = np.maximum(np.minimum(ra, rb) - pad, 0)
+    r1, c1 = np.minimum(np.maximum(ra, rb) + pad + 1, mask.shape)
+    free = grid.free()[r0:r1, c0:c1]
+    inside = mask[r0:r1, c0:c1]
+    ia, ib = (ra[0] - r0, ra[1] - c0), (rb[0] - r0, rb[1] - c0)
+    if not (free[ia] and free[ib]):
+        return None
+    d = ndimage.distance_transform_edt(free)
+    reach = d[inside].min() if inside.any() else 4.0
+    cost = np.where(inside, 1.0, 1.0 + 10.0 * np.clip(1.0 - d / reach, 0.0, 1.0))
+    cost[~free] = np.inf
+    try:
+        cells, total = route_through_array(cost, ia, ib, fully_connected=True, geometric=True)
+    except ValueError:
+        return None
+    if not np.isfinite(total):
+        return None
+    cells = np.asarray(cells) + (r0, c0)
+    return np.vstack([np.asarray(a, dtype=float)[None], grid.cell_to_world(cells)[1:-1], np.asarray(b, dtype=float)[None]])
 
 
 def _way_through(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:

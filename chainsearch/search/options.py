@@ -42,7 +42,7 @@ CHOICES = {
     "links": ("aligned", "all"),
     "pairwise": ("ratio", "joint", "learned"),
     "objective": ("ratio", "best-prefix", "expected-time"),
-    "explored": ("continue", "stop"),
+    "explored": ("again", "continue", "stop"),
     "waypoints": ("even", "anchored"),
 }
 
@@ -170,11 +170,15 @@ class ModelOptions(_Options):
     wander : bool
         With nothing worth a move, cross to another part of the node map or look from elsewhere
         in the robot's part before turning in place.
-    explored : {'continue', 'stop'}
+    explored : {'again', 'continue', 'stop'}
         Once the map is explored completely (no frontier node left, and no look would add
-        ``RECOUNT_BELOW`` of its view of known floor): look on (``"continue"``, the default, as
-        the experiments do: the camera misses 5% of what it sees) or end the search
-        ``"exhausted"`` (``"stop"``, what a robot that must give up wants).
+        ``RECOUNT_BELOW`` of its view of known floor): look at it all once more, as if nothing
+        had been seen, and end the search ``"exhausted"`` (reason ``"explored twice"``) when that
+        second pass is done too (``"again"``, the default: the camera misses 5% of what it
+        sees, so two passes miss a target in view 0.25% of the time, and a search for a target
+        that is not in the house ends by itself); end at the first (``"stop"``, reason
+        ``"explored"``); or look on until the time limit (``"continue"``, the rule of the
+        experiments before this option, and of a search that must not give up).
     region : float
         Metres: the side of the square around the robot that a decision's node map, model,
         values and plan cover, so that its work does not grow with the map (0, the default: the
@@ -219,7 +223,7 @@ class ModelOptions(_Options):
     unknown: str = "block"
     recount: bool = True
     wander: bool = True
-    explored: str = "continue"
+    explored: str = "again"
     region: float = 0.0
     max_viewpoints: int = 0
     waypoints: str = "even"

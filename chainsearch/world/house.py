@@ -321,8 +321,18 @@ class House:
         return cls.from_dict(read_document(path, "house spec"), source=str(path))
 
     @classmethod
-    def from_ros_map(cls, yaml_path, *, rooms, objects, name: str | None = None) -> "House":
-        """A house from a real occupancy map: walls from its occupied cells, your rooms and objects.
+    def from_ros_map(cls, yaml_path, *, rooms, objects, name: str | None = None, check_visible: bool = True) -> "House":
+        """A house from a real occupancy map: walls and furniture from its cells, your rooms and objects.
+
+        A SLAM map draws furniture as an occupied outline round unknown cells. Each enclosed
+        pocket of unknown cells (up to ``from_map.POCKET_MAX_AREA`` m²) with its outline becomes furniture:
+        the listed piece of furniture whose footprint it is under (its category's height from
+        the catalogue, ``datasets/commonsense/objects.csv``), else ``"unlisted furniture"``
+        ``from_map.UNLISTED_HEIGHT`` m high; listed furniture outside any pocket is a box of its category's
+        size grown over the map's outline of it; an object above the floor where the map is
+        occupied stands on a thin shelf; the other occupied cells, and the unknown cells that
+        touch free ones or what became furniture, are wall-high walls. The rooms count as one
+        floor: a boundary between two of them that no wall marks is free.
 
         Parameters
         ----------
@@ -331,11 +341,41 @@ class House:
         rooms : sequence of (category, polygon)
             Room polygons ((k, 2) metres, map frame) with their categories.
         objects : sequence of mappings, or a DataFrame
-            Each with ``category``, ``x``, ``y`` and optionally ``z`` (default 0), ``size``
-            (``(sx, sy, sz)`` metres, default 0.3 m cube) and ``name``.
+            Each with ``category``, ``x``, ``y`` and optionally ``z`` (default 0), ``yaw``,
+            ``size`` (``(sx, sy, sz)`` metres; default the category's in the catalogue, else a
+            0.3 m cube) and ``name``.
+        name : str, optional
+            The house's name (default the file's stem).
+        check_visible : bool
+            Refuse the objects that the default camera sees from no free pose 0.6 to 3.5 m away
+            (inside walls or furniture, or above its view), all of them named in one error.
+
+        Returns
+        -------
+        House
+            The house, its listed objects first (in their order), then the furniture parts,
+            unlisted furniture and shelves it made.
+
+        Raises
+        ------
+        DataError
+            For a malformed room or object, one outside the map, or one nobody could see.
+
+        Examples
+        --------
+        >>> import chainsearch as cs
+        >>> house = cs.datasets.aws_small_house()       # House.from_ros_map on the shipped map
+        >>> bed = next(o for o in house.objects if o.category == "bed")
+        >>> bed.kind, bed.size[2]                        # furniture of a bed's height
+        ('furniture', 0.55)
+
+        See Also
+        --------
+        chainsearch.world.from_map.furniture_pockets : the pockets and the map's open edge.
         """
         from chainsearch.maps.grid import OccupancyGrid
         from chainsearch.world.from_map import house_from_grid
 
         grid = OccupancyGrid.from_ros(yaml_path)
-        return house_from_grid(grid, rooms=rooms, objects=objects, name=name or Path(yaml_path).stem)
+        return house_from_grid(grid, rooms=rooms, objects=objects, name=name or Path(yaml_path).stem,
+                               check_visible=check_visible)

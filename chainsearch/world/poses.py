@@ -29,6 +29,16 @@ def obstacles(house):
     real map, whose rooms are drawn by hand, has free cells beyond them that its lidar sees as
     free): only what the sensors can see stops the robot.
 
+    Parameters
+    ----------
+    house : House
+        The house.
+
+    Returns
+    -------
+    shapely geometry
+        Prepared for many queries (the simulator asks it at every move).
+
     Examples
     --------
     >>> import chainsearch as cs
@@ -52,8 +62,28 @@ def obstacles(house):
 
 
 def first_contact(geometry, points, radius: float) -> int:
-    """The index of the first of ``points`` ((k, 2) metres) where a disc of ``radius`` touches
-    ``geometry`` ([`obstacles`][chainsearch.world.obstacles]), or -1 if none does."""
+    """The index of the first of ``points`` where a disc of ``radius`` touches ``geometry``.
+
+    Parameters
+    ----------
+    geometry : shapely geometry
+        What can be touched ([`obstacles`][chainsearch.world.obstacles]).
+    points : (k, 2) array_like
+        Metres, in the order the robot passes them.
+    radius : float
+        The robot's radius, metres.
+
+    Returns
+    -------
+    int
+        The index, or -1 if no point touches it.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> first_contact(box(1.0, -1.0, 2.0, 1.0), [(0.0, 0.0), (0.5, 0.0), (0.9, 0.0)], 0.2)
+    2
+    """
     import shapely
 
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)

@@ -21,6 +21,8 @@ def _turn(a: float, b: float) -> float:
 
 #: Metres between the points of a path checked for contact (the map's cell size).
 CONTACT_STEP = 0.05
+#: Seconds a stop at contact costs (halting, and the controller's recovery).
+STOP_S = 1.0
 
 
 def _samples(pts: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -137,9 +139,10 @@ class Robot:
                 # drive the waypoints passed, then to the last clear sample (or stay)
                 reached = [tuple(p) for p in pts[: upto[k]]] + [tuple(samples[k])]
                 seconds = self._drive(np.array(reached, dtype=float).reshape(-1, 2), self.pose[2], noise=False)
-                # a stop costs a step's time at least: a robot that keeps bumping runs out of time
-                self.time_s += CONTACT_STEP / self.linear_speed
-                return seconds + CONTACT_STEP / self.linear_speed
+                # a stop costs STOP_S: the robot halts and its controller recovers before the next
+                # goal (and a robot that keeps bumping runs out of time, not of frames)
+                self.time_s += STOP_S
+                return seconds + STOP_S
         return self._drive(pts, yaw, noise=True, is_free=is_free)
 
     def _drive(self, pts: np.ndarray, yaw: float, *, noise: bool, is_free=None) -> float:

@@ -129,7 +129,7 @@ class Bumper:
     >>> grid = OccupancyGrid(np.zeros((20, 20), dtype=np.int8), 0.05)
     >>> bumper = Bumper(grid.shape)
     >>> bumper.touch(grid, ((0.30, 0.50), (0.35, 0.50)), reach=0.15)   # last clear place, first touching
-    >>> bumper.update(grid); int(grid.data[10, 10]), int(grid.data[10, 9])
+    >>> bumper.update(grid); int(grid.data[10, 10]), int(grid.data[10, 6])   # ahead, behind
     (100, 0)
     """
 
@@ -138,11 +138,13 @@ class Bumper:
 
     def touch(self, grid: OccupancyGrid, contact, *, reach: float) -> None:
         """Mark what a robot moving from ``contact[0]`` to ``contact[1]`` ((x, y) metres) touched:
-        the cells up to ``reach`` metres ahead of the second place."""
+        the cells up to ``reach`` metres ahead of the second place, over the front of the robot
+        (45 degrees either side of the way it was going: a bumper says that it hit, and roughly
+        where)."""
         (x0, y0), (x1, y1) = contact
-        d = math.hypot(x1 - x0, y1 - y0) or 1.0
-        ux, uy = (x1 - x0) / d, (y1 - y0) / d
-        ahead = np.array([(x1 + r * ux, y1 + r * uy) for r in (reach * 0.5, reach)])
+        heading = math.atan2(y1 - y0, x1 - x0)
+        ahead = np.array([(x1 + r * math.cos(heading + a), y1 + r * math.sin(heading + a))
+                          for r in (reach * 0.5, reach) for a in np.radians(np.arange(-45.0, 46.0, 15.0))])
         rc = grid.world_to_cell(ahead)
         rc = rc[grid.contains(rc)]
         self.cells[rc[:, 0], rc[:, 1]] = True

@@ -10,7 +10,7 @@ import shapely
 import chainsearch as cs
 from chainsearch.maps.nodemap import safe_space
 from chainsearch.search.loop import MOVE_CLEARANCE
-from chainsearch.world.robot import CONTACT_STEP, _samples
+from chainsearch.world.robot import STOP_S, _samples
 
 HOUSES = ["eval-s4-02", "eval-s1-00", "eval-s2-03"]
 
@@ -97,7 +97,7 @@ def test_a_robot_stops_at_contact_and_a_move_clear_of_obstacles_is_unchanged():
     assert robot.stopped and robot.stops == 1 and yaw == 0.0          # stopped, facing as it was
     assert MOVE_CLEARANCE <= solid.distance(shapely.Point(x, y)) < MOVE_CLEARANCE + 0.06
     # the way to the stop, and a step's time for the stop itself
-    assert seconds == pytest.approx(2.0 - y + CONTACT_STEP / robot.linear_speed)
+    assert seconds == pytest.approx(2.0 - y + STOP_S)
     assert robot.path_length_m == pytest.approx(2.0 - y)
     free = cs.world.Robot((2.0, 2.0, 0.0))
     expected = free.move_time([(3.0, 2.0)], 0.0)[0]

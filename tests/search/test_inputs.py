@@ -99,7 +99,7 @@ class TestRealMapObjects:
         ({"category": "mug", "x": 9.0, "y": 1.0}, "outside the map"),
         ({"category": "mug", "x": math.nan, "y": 1.0}, "expected finite x"),
         ({"category": "mug", "x": 1.0, "y": 1.0, "size": (0.1, -0.1, 0.1)}, "three positive sizes"),
-        ({"category": "mug", "x": 1.25, "y": 0.75, "size": (0.1, 0.1, 0.1)}, "every map cell under it is occupied"),
+        ({"category": "mug", "x": 1.25, "y": 0.75, "size": (0.1, 0.1, 0.1)}, "no free pose 0.6 to 3.5 m away sees it"),
         ({"category": "mug", "x": "near", "y": 1.0}, "expected category, x and y"),
     ])
     def test_refused_naming_the_object(self, grid, obj, match):

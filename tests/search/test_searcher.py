@@ -124,7 +124,8 @@ def test_a_room_seen_completely_ends_exhausted():
         for leg in d.legs:
             t += 1.0
         pose = d.goal
-    assert d.status == "exhausted" and d.reason == "nothing left to look at"
+    # the default looks at it all twice (explored="again"), then ends
+    assert d.status == "exhausted" and d.reason == "explored twice"
     assert s.seen_area_m2 > 0.8 * float((grid.data == 0).sum()) * grid.resolution ** 2
 
 
@@ -132,7 +133,7 @@ def test_a_searcher_told_to_stop_ends_once_the_map_is_explored():
     # the same room with explored="stop": no frontier and every known floor cell seen ends it
     # (a house, where furniture hides unknown cells from the lidar, takes the same rule)
     ends = {}
-    for rule in ("continue", "stop"):
+    for rule in ("again", "continue", "stop"):
         s = Searcher(target="mug", method="chain-graph", seed=0, options={"n_samples": 20, "explored": rule})
         grid, pose = room(), (0.5, 1.0, 0.0)
         for k in range(200):
@@ -142,6 +143,9 @@ def test_a_searcher_told_to_stop_ends_once_the_map_is_explored():
             pose = d.goal
         ends[rule] = (d.status, d.reason, k)
     assert ends["stop"][:2] == ("exhausted", "explored")
+    # the default looks at it all once more first (two passes: the camera misses 5%)
+    assert ends["again"][0] == "exhausted" and ends["again"][2] > ends["stop"][2]
+    assert cs.search.ChainGraphOptions().explored == "again"
     assert ends["continue"][:2] == ("exhausted", "nothing left to look at")
     assert ends["stop"][2] <= ends["continue"][2]
     with pytest.raises(cs.OptionError, match="option explored: expected one of"):
@@ -356,3 +360,37 @@ def test_a_budget_above_the_squares_viewpoints_gives_the_squares_search(house):
 def test_a_bad_viewpoint_budget_is_refused(options, match):
     with pytest.raises(cs.exceptions.OptionError, match=match):
         cs.search.ChainGraphOptions(**options)
+
+
+def _two_rooms():
+    """A small mapped house of two rooms joined by a doorway, with a bed and a toilet."""
+    from chainsearch.world.from_map import house_from_grid
+
+    d = np.full((70, 100), -1, dtype=np.int8)
+    d[5:65, 5:95] = 0
+    d[5, 5:95] = d[64, 5:95] = 100
+    d[5:65, 5] = d[5:65, 94] = 100
+    d[5:65, 50] = 100
+    d[30:42, 50] = 0  # the doorway
+    rooms = [("bedroom", [(0.25, 0.25), (2.5, 0.25), (2.5, 3.25), (0.25, 3.25)]),
+             ("bathroom", [(2.5, 0.25), (4.75, 0.25), (4.75, 3.25), (2.5, 3.25)])]
+    objects = [{"category": "bed", "x": 1.0, "y": 1.0}, {"category": "toilet", "x": 4.2, "y": 2.8}]
+    return house_from_grid(cs.OccupancyGrid(d, 0.05), rooms=rooms, objects=objects, name="two rooms")
+
+
+@pytest.mark.parametrize("method", ["chain-graph", "coverage"])
+def test_a_search_for_an_absent_target_ends_by_itself(method):
+    # no toothbrush in the house: the search ends exhausted once the house is seen, long before
+    # the time limit, and a searcher without a time limit ends the same way
+    house = _two_rooms()
+    ends = []
+    r = cs.search.run_trial(house, target="toothbrush", method=method, seed=0, time_limit=5000, start=(1.5, 2.5, 0.0),
+                            on_frame=lambda t, grid, pose, det, d: ends.append((t, d.status, d.reason)))
+    assert not r.found and r.stopped == "exhausted"
+    t, status, reason = ends[-1]
+    assert status == "exhausted" and t < 1000
+    assert r.area_m2 > 0.8 * sum(room.shape.area for room in house.rooms) - 1.0
+    s = Searcher(target="toothbrush", method=method, seed=0, time_limit=None)
+    assert s.time_limit is None
+    run = cs.search.loop.simulate(house, s, cs.world.Robot((1.5, 2.5, 0.0)), seed=0)
+    assert run.decision.status == "exhausted"

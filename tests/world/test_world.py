@@ -289,8 +289,13 @@ def test_house_from_a_real_ros_map():
     objects = objects[~structural].rename(columns={"model": "category"})
     rooms = [("living room", [(-9.5, -5.5), (0.0, -5.5), (0.0, 5.5), (-9.5, 5.5)]),
              ("kitchen", [(0.0, -5.5), (9.5, -5.5), (9.5, 5.5), (0.0, 5.5)])]
+    # one object the camera cannot see from any free pose (a portrait hung at 1.8 m behind the tv
+    # stand) is refused by name; without it, every listed object is in the house
+    with pytest.raises(cs.DataError, match=r"objects\[40\] \(PortraitD_01\).*no free pose"):
+        House.from_ros_map(HOUSE_DIR / "map.yaml", rooms=rooms, objects=objects)
+    objects = objects[objects["category"] != "PortraitD_01"]
     house = House.from_ros_map(HOUSE_DIR / "map.yaml", rooms=rooms, objects=objects)
-    assert len(house.objects) == len(objects) and len(house.walls) > 50
+    assert set(objects["name"]) <= {o.name for o in house.objects} and len(house.walls) > 50
     grid = OccupancyGrid.from_ros(HOUSE_DIR / "map.yaml")
     # a lidar scan from a free node of the real map hits where the map is occupied
     nm = cs.build_node_map(grid, robot_radius=0.2, waypoint_spacing=1.5)
