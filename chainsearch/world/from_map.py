@@ -42,6 +42,8 @@ FILL = 1.5
 #: on each side, and this thick.
 SUPPORT_MARGIN = 0.1
 SHELF = 0.03
+#: Metres: the thickness of the top of listed furniture over free cells of the map (a table).
+TOP = 0.05
 #: Metres: a pocket narrower than the first and longer than the second is the inside of a wall
 #: the map drew as two lines (the catalogue's shallowest furniture is 0.4 m deep).
 WALL_LIKE = (0.3, 1.0)
@@ -253,6 +255,13 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
             parts = [WorldObject(label if j == 0 else f"{label} ({j + 1})", cat, "furniture", house.room_at((bx, by)),
                                  bx, by, 0.0, (sx, sy, height), byaw) for j, (bx, by, sx, sy, byaw) in enumerate(boxes)]
             obj, extra[i] = parts[0], parts[1:]
+        elif grid.free()[_cells_under(guess.footprint(), grid)].mean() > 0.5:
+            # the lidar mapped the floor under it (a table, a desk: legs the map does not draw):
+            # its top only, which the camera sees and the lidar passes under
+            top = min(TOP, height)
+            obj = WorldObject(label, cat, "furniture", house.room_at((x, y)), x, y, z + height - top,
+                              (*(size or typical)[:2], top), yaw)
+            cells = np.zeros(grid.shape, dtype=bool)
         else:
             # no pocket: its box, grown over the map's outline of it and the unknown cells that
             # outline holds (a nightstand against a wall the lidar never saw behind it)
@@ -304,9 +313,16 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
                                                 yaw))
                 not_wall[rr, cc] = True
         made[i] = obj
-    # what was walls and is now furniture must not open the house to the unknown beyond it
-    edge |= grid.unknown() & (pockets == 0) & ndimage.binary_dilation(not_wall, structure=np.ones((3, 3), bool))
-    house.walls = _wall_boxes((occupied | edge) & ~not_wall, grid)
+    # what the map never saw is solid (but furniture's insides): the edge of the map's free space,
+    # what was walls and is now furniture, and the unknown inside the rooms' outlines (a room
+    # drawn by hand over space the robot never mapped must not be driven or started in)
+    x0, y0, x1, y1 = _rooms_box(room_list)
+    rows, cols = np.indices(grid.shape)
+    centres = grid.cell_to_world(np.column_stack([rows.ravel(), cols.ravel()])).reshape(*grid.shape, 2)
+    near = ((centres[..., 0] > x0 - 0.5) & (centres[..., 0] < x1 + 0.5)
+            & (centres[..., 1] > y0 - 0.5) & (centres[..., 1] < y1 + 0.5))
+    unseen = grid.unknown() & (pockets == 0) & (near | edge)
+    house.walls = _wall_boxes((occupied | unseen) & ~not_wall, grid)
     house.objects = [*made, *(p for i in sorted(extra) for p in extra[i]), *unlisted, *supports]
     if check_visible:
         hidden = [i for i in range(len(records)) if not _seen_from_somewhere(house, i)]
@@ -320,6 +336,12 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
 
 #: Metres: an object's bottom this close to 0 stands on the floor.
 ON_THE_FLOOR = 0.02
+
+
+def _rooms_box(rooms) -> tuple[float, float, float, float]:
+    """(xmin, ymin, xmax, ymax) of the rooms' corners."""
+    xy = np.array([p for r in rooms for p in r.polygon], dtype=float)
+    return float(xy[:, 0].min()), float(xy[:, 1].min()), float(xy[:, 0].max()), float(xy[:, 1].max())
 
 
 def _record(i: int, o, grid: OccupancyGrid) -> tuple:
