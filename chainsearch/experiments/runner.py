@@ -98,13 +98,18 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     """
     from chainsearch.world.poses import sample_free_pose
 
-    if not house.objects:
+    # the furniture a house made from a map adds of its own, and the second boxes of a listed
+    # piece, are no targets of their own
+    from chainsearch.world.from_map import is_listed
+
+    targets = [o for o in house.objects if is_listed(o)]
+    if not targets:
         raise DataError(f"house {house.name!r}: it has no objects to search for")
     if isinstance(trial, (bool, np.bool_)) or not isinstance(trial, (int, np.integer)) or trial < 0:
         raise OptionError(f"trial: expected a non-negative int, got {trial!r}")
     name_key = int.from_bytes(hashlib.sha256(house.name.encode()).digest()[:8], "little")
     rng = np.random.default_rng(np.random.SeedSequence([root_seed(seed), name_key, int(trial)]))
-    target = house.objects[int(rng.integers(len(house.objects)))].category
+    target = targets[int(rng.integers(len(targets)))].category
     start = sample_free_pose(house, rng)
     return {"house": house.name, "trial": int(trial), "target": target, "start": [float(v) for v in start],
             "seed": int(rng.integers(2**31))}

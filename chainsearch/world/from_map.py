@@ -23,7 +23,7 @@ from chainsearch.exceptions import DataError
 from chainsearch.maps.grid import OccupancyGrid
 from chainsearch.world.house import House, Room, WorldObject, check_rooms
 
-__all__ = ["house_from_grid", "furniture_pockets", "POCKET_MAX_AREA", "UNLISTED_HEIGHT"]
+__all__ = ["house_from_grid", "furniture_pockets", "is_listed", "POCKET_MAX_AREA", "UNLISTED_HEIGHT"]
 
 #: Square metres: an enclosed pocket of unknown cells up to this size is a piece of furniture's
 #: inside (a bed's is about 3.9 m² with its outline); a larger one is unexplored space, walled off.
@@ -49,6 +49,20 @@ TOP = 0.05
 WALL_LIKE = (0.3, 1.0)
 #: Metres: the nearest and farthest a pose that sees a listed object is looked for.
 LOOK_FROM = (0.6, 3.5)
+
+
+def is_listed(obj: WorldObject) -> bool:
+    """Whether ``obj`` is one of the objects the house was made with, not furniture of the map's
+    own (``"unlisted furniture"``, a shelf) nor a second box of a listed piece (``"name (2)"``).
+
+    >>> from chainsearch.world import WorldObject
+    >>> [is_listed(WorldObject(n, c, "furniture", 0, 0.0, 0.0, 0.0, (1.0, 1.0, 1.0)))
+    ...  for n, c in [("Sofa_1", "sofa"), ("Sofa_1 (2)", "sofa"), ("unlisted furniture 3", UNLISTED)]]
+    [True, False, False]
+    """
+    import re
+
+    return obj.category != UNLISTED and not re.search(r" \(\d+\)$", obj.name)
 
 
 def _wall_boxes(occ: np.ndarray, grid: OccupancyGrid) -> list[tuple[tuple[float, float], ...]]:

@@ -67,3 +67,12 @@ def test_the_oracle_finds_every_object_of_the_real_house(house, seed):
         if not r.found:
             missed.append((category, r.stopped))
     assert missed == []
+
+
+def test_the_experiments_targets_are_the_listed_objects(house):
+    from chainsearch.experiments import trial_plan
+    from chainsearch.world.from_map import is_listed
+
+    targets = {trial_plan(house, k, seed=0)["target"] for k in range(88)}
+    assert targets == {o.category for o in house.objects if is_listed(o)}
+    assert sum(is_listed(o) for o in house.objects) == 12  # the categorised rows of the object list
