@@ -79,6 +79,7 @@ class CoveragePolicy(Policy):
         self._visited: set = set()
         self._looks_here = 0
         self._passes = 1
+        self._retraces: set = set()
 
     def decide(self, searcher, grid, pose) -> Decision:
         self._looks_here += 1
@@ -106,7 +107,9 @@ class CoveragePolicy(Policy):
             # pocket that odometry noise or furniture closed behind it, a half-seen doorway),
             # back out along its track, or across free cells to one; else once more from here
             back = retrace(searcher.track, nm)
-            if back is not None:
+            here_back = (round(pose[0], 2), round(pose[1], 2), None if back is None else back.waypoints)
+            if back is not None and here_back not in self._retraces:
+                self._retraces.add(here_back)  # a way back leading nowhere is not taken again
                 return Decision("searching", back.end(pose), (spin, back), "retrace")
             over = cross(nm, here, grid)
             if over is not None:

@@ -189,6 +189,7 @@ class ChainGraphPolicy(Policy):
         self._plan_ids: list[str] = []  # the rest of the last plan, by viewpoint id
         self._last_sample = None  # with ``persist``, the last replan's sample
         self._turns = 0  # turns in place in a row with nothing worth a move
+        self._retraces: set = set()  # (place, way back) taken, so that a way back leading nowhere is not taken again
         #: option ``explored="again"``: from the second pass on, (the look it began at, the floor
         #: seen since, the looks counted in it), else None
         self._again: tuple[int, np.ndarray, int] | None = None
@@ -340,11 +341,11 @@ class ChainGraphPolicy(Policy):
         else across free cells to another part, else to the part's place farthest from every look
         (option ``wander``), else turn to the next heading (``"exhausted"`` after a full turn)."""
         back = retrace(searcher.track, m.node_map)
-        if back is not None:
+        if back is not None and not self._retraced_from(pose, back):
             return self._move((back,), "retrace", pose, shown)
         if self.options.wander:
             over = cross(m.node_map, m.here, grid)
-            if over is not None:
+            if over is not None and not self._retraced_from(pose, over[-1]):
                 return self._move(over, "cross", pose, shown)
             far = wander(m.node_map, m.here, [p for p, _ in searcher.looks])
             if far is not None:
@@ -429,6 +430,15 @@ class ChainGraphPolicy(Policy):
                 continue
             out[viewpoint_id(nodes[i], heading_index(pose[2], n=vp.per_node))] = cats
         return out
+
+    def _retraced_from(self, pose, back) -> bool:
+        """Whether the same way back was taken from this place already (the robot did not get
+        anywhere on it: stopped at once at contact, or the way leads where it stands): then it is
+        no way out, and the fallback goes on to its other moves."""
+        here = (round(pose[0], 2), round(pose[1], 2), back.waypoints)
+        again = here in self._retraces
+        self._retraces.add(here)
+        return again
 
     def _move(self, legs, reason, pose, shown, *, turning: bool = False) -> Decision:
         if not turning:
