@@ -3,8 +3,8 @@ parameters, example models and the real map.
 
 Everything the tutorials, the command line and the experiments read comes from here: the 60
 evaluation and 20 training houses, the labelled image pairs, the default search parameters, the
-example model, the commonsense placement table, and a real SLAM map of a furnished house (the AWS
-RoboMaker small house, MIT-0, with its object list). Nothing depends on the working directory.
+example model, the commonsense placement table, and two real SLAM maps with their object lists
+(the AWS RoboMaker small house and bookstore, MIT-0). Nothing depends on the working directory.
 
 Examples
 --------
@@ -20,6 +20,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -50,6 +51,14 @@ __all__ = [
     "aws_small_house",
     "AWS_SMALL_HOUSE_CATEGORIES",
     "AWS_SMALL_HOUSE_ROOMS",
+    "aws_bookstore_map",
+    "aws_bookstore_objects",
+    "aws_bookstore",
+    "AWS_BOOKSTORE_CATEGORIES",
+    "AWS_BOOKSTORE_ROOMS",
+    "AWS_BOOKSTORE_LEFT_OUT",
+    "real_house",
+    "REAL_HOUSES",
 ]
 
 #: Where each kind of shipped house is kept, under the data folder.
@@ -70,6 +79,29 @@ AWS_SMALL_HOUSE_ROOMS = [
     ("living room", [(-9.5, -5.5), (0.0, -5.5), (0.0, 5.5), (-9.5, 5.5)]),
     ("kitchen", [(0.0, -5.5), (9.5, -5.5), (9.5, 5.5), (0.0, 5.5)]),
 ]
+
+#: The AWS bookstore's model names that are object categories of the default parameters. The
+#: catalogue is of homes: a shop's bookshelves, desks (the information desk among them), books and
+#: its one computer (a laptop, the catalogue's only computer) have a category; its chairs, tablets
+#: and their holders, cubes, bicycle and wall clock have none, and are left out as its lights and
+#: walls are.
+AWS_BOOKSTORE_CATEGORIES = {
+    "BookshelfA_01": "bookshelf", "BookshelfB_01": "bookshelf", "BookshelfC_01": "bookshelf",
+    "DeskA_01": "desk", "DeskB_01": "desk", "InfoDesk_01": "desk", "Computer_01": "laptop",
+    "BookD_01": "book", "BookE_01": "book", "BookF_01": "book",
+}
+#: Its one room, the shop floor, as (category, polygon): a room of books, bookshelves, desks and a
+#: computer is what the catalogue calls a study. The polygon leaves out the unmapped corner behind
+#: the information desk.
+AWS_BOOKSTORE_ROOMS = [
+    ("study", [(-7.9, -7.1), (7.6, -7.1), (7.6, 2.3), (2.5, 2.3), (2.5, 7.4), (-7.9, 7.4)]),
+]
+#: Categorised rows of the bookstore's world file that its house leaves out, and why.
+AWS_BOOKSTORE_LEFT_OUT = {
+    "BookE_01_009": "the world file puts it 343583 m up",
+    **{name: "a bookshelf against the wall, which the map draws as wall: no free pose sees it"
+       for name in ("BookshelfB_01_001", "BookshelfB_01_006", "BookshelfB_01_007", "BookshelfB_01_008")},
+}
 
 
 def root() -> Path:
@@ -405,7 +437,7 @@ def aws_small_house() -> "House":
     Returns
     -------
     chainsearch.world.House
-        Made with ``House.from_ros_map``.
+        Made with ``House.from_ros_map`` (once a session: each call returns a new copy).
 
     Examples
     --------
@@ -414,9 +446,121 @@ def aws_small_house() -> "House":
     >>> house.name, sorted({r.category for r in house.rooms})
     ('aws-small-house', ['kitchen', 'living room'])
     """
+    return real_house("aws-small-house")
+
+
+def aws_bookstore_map() -> "OccupancyGrid":
+    """The SLAM occupancy map of the AWS RoboMaker bookstore (5 cm cells), made by a TurtleBot3.
+
+    Returns
+    -------
+    chainsearch.OccupancyGrid
+        Read from the shipped ROS map_server files (``real/aws-bookstore/map.yaml``).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> grid = cs.datasets.aws_bookstore_map()
+    >>> grid.data.shape, grid.resolution
+    ((384, 384), 0.05)
+    """
+    from chainsearch.maps import OccupancyGrid
+
+    return OccupancyGrid.from_ros(path("real", "aws-bookstore", "map.yaml"))
+
+
+def aws_bookstore_objects() -> "pd.DataFrame":
+    """The AWS bookstore's model instances, as listed by its world file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``name, model, x, y, z, yaw`` (metres and radians in the map frame), and
+        ``category``: the parameters' object category for the models of
+        `AWS_BOOKSTORE_CATEGORIES`, empty for the rest.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> objects = cs.datasets.aws_bookstore_objects()
+    >>> len(objects), objects["category"].value_counts().to_dict()
+    (139, {'': 75, 'book': 39, 'bookshelf': 16, 'desk': 8, 'laptop': 1})
+    """
+    import pandas as pd
+
+    table = pd.read_csv(path("real", "aws-bookstore", "objects.csv"))
+    return table.assign(category=table["model"].map(AWS_BOOKSTORE_CATEGORIES).fillna(""))
+
+
+def aws_bookstore() -> "House":
+    """A searchable house made from the bookstore's real map: one room, the shop floor.
+
+    Its objects are the categorised rows of
+    [`aws_bookstore_objects`][chainsearch.datasets.aws_bookstore_objects] but those of
+    `AWS_BOOKSTORE_LEFT_OUT`; `AWS_BOOKSTORE_ROOMS` is its room.
+
+    Returns
+    -------
+    chainsearch.world.House
+        Made with ``House.from_ros_map`` (once a session: each call returns a new copy).
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> shop = cs.datasets.aws_bookstore()
+    >>> shop.name, [r.category for r in shop.rooms], len(shop.objects_of("bookshelf"))
+    ('aws-bookstore', ['study'], 12)
+    """
+    return real_house("aws-bookstore")
+
+
+#: The houses made from the shipped real maps, by name: (data folder, rows, rooms, rows left out).
+REAL_HOUSES = {
+    "aws-small-house": ("aws-small-house", aws_small_house_objects, AWS_SMALL_HOUSE_ROOMS, {}),
+    "aws-bookstore": ("aws-bookstore", aws_bookstore_objects, AWS_BOOKSTORE_ROOMS, AWS_BOOKSTORE_LEFT_OUT),
+}
+
+
+def real_house(name: str) -> "House":
+    """The house made from a shipped real map, by name (one of `REAL_HOUSES`).
+
+    Built once a session (the visibility check of every listed object takes seconds); each call
+    returns a new copy, so changing one changes no other.
+
+    Parameters
+    ----------
+    name : str
+        ``"aws-small-house"`` or ``"aws-bookstore"``.
+
+    Returns
+    -------
+    chainsearch.world.House
+
+    Raises
+    ------
+    DataError
+        If there is no such real house.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> cs.datasets.real_house("aws-bookstore") == cs.datasets.aws_bookstore()
+    True
+    """
     from chainsearch.world import House
 
-    objects = aws_small_house_objects()
-    objects = objects[objects["category"] != ""]
-    return House.from_ros_map(path("real", "aws-small-house", "map.yaml"), rooms=AWS_SMALL_HOUSE_ROOMS,
-                              objects=objects, name="aws-small-house")
+    if name not in REAL_HOUSES:
+        raise DataError(f"real house {name!r}: not a shipped real map (shipped: {', '.join(REAL_HOUSES)})")
+    return House.from_dict(_real_house_doc(name), source=f"real house {name!r}")
+
+
+@functools.lru_cache(maxsize=None)
+def _real_house_doc(name: str) -> dict:
+    """The house of a shipped real map, as its spec document (built once)."""
+    from chainsearch.world import House
+
+    folder, rows, rooms, left_out = REAL_HOUSES[name]
+    objects = rows()
+    objects = objects[(objects["category"] != "") & ~objects["name"].isin(list(left_out))]
+    house = House.from_ros_map(path("real", folder, "map.yaml"), rooms=rooms, objects=objects, name=name)
+    return house.to_dict()

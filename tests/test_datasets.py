@@ -20,6 +20,7 @@ def test_every_shipped_house_loads_under_its_name():
     (lambda: cs.datasets.pairs("validation"), "pairs: expected one of"),
     (lambda: cs.datasets.model("three-viewpoints"), "not a shipped model"),
     (lambda: cs.datasets.path("params", "other.json"), "no such file"),
+    (lambda: cs.datasets.real_house("aws-big-house"), "not a shipped real map"),
 ])
 def test_a_wrong_name_is_a_data_error_naming_it(call, message):
     with pytest.raises(DataError, match=message):
@@ -35,6 +36,28 @@ def test_the_real_map_comes_with_its_licence_and_object_list():
     assert set(objects["category"]) - {""} == set(cs.datasets.AWS_SMALL_HOUSE_CATEGORIES.values())
     params = cs.datasets.default_parameters()
     assert set(cs.datasets.AWS_SMALL_HOUSE_CATEGORIES.values()) <= set(params.categories)
+
+
+def test_the_bookstore_comes_with_its_licence_and_object_list():
+    folder = cs.datasets.path("real", "aws-bookstore")
+    assert "MIT No Attribution" in (folder / "LICENSE").read_text()
+    grid = cs.datasets.aws_bookstore_map()
+    assert grid.data.shape == (384, 384) and grid.origin[:2] == (-10.0, -10.0)
+    objects = cs.datasets.aws_bookstore_objects()
+    assert set(objects["category"]) - {""} == set(cs.datasets.AWS_BOOKSTORE_CATEGORIES.values())
+    assert set(cs.datasets.AWS_BOOKSTORE_CATEGORIES.values()) <= set(cs.datasets.default_parameters().categories)
+    # every row left out is a categorised row of the list
+    left = objects.set_index("name").loc[list(cs.datasets.AWS_BOOKSTORE_LEFT_OUT)]
+    assert (left["category"] != "").all()
+
+
+def test_a_real_house_is_built_once_and_each_call_gets_its_own_copy():
+    one, two = cs.datasets.aws_bookstore(), cs.datasets.real_house("aws-bookstore")
+    assert one == two and one is not two
+    one.objects.pop()
+    one.walls.clear()
+    three = cs.datasets.aws_bookstore()
+    assert three == two and len(three.walls) > 0
 
 
 def test_the_data_does_not_depend_on_the_working_directory(tmp_path, monkeypatch):

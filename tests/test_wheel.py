@@ -82,7 +82,8 @@ def test_the_wheel_carries_the_data_the_package_reads(wheel):
     assert carried & set(NOT_IN_WHEEL) == set()
     assert not any(n.startswith("datasets/") for n in names)   # never a top-level datasets folder
     assert {"chainsearch/py.typed", "chainsearch-%s.dist-info/licenses/LICENSE" % VERSION,
-            "chainsearch-%s.dist-info/licenses/datasets/real/aws-small-house/LICENSE" % VERSION} <= names
+            "chainsearch-%s.dist-info/licenses/datasets/real/aws-small-house/LICENSE" % VERSION,
+            "chainsearch-%s.dist-info/licenses/datasets/real/aws-bookstore/LICENSE" % VERSION} <= names
     from chainsearch._datasets import REPOSITORY_ONLY
 
     assert {"/".join(p) for p in REPOSITORY_ONLY} == set(NOT_IN_WHEEL) - {"README.md"}
@@ -133,6 +134,8 @@ assert cs.datasets.aws_small_house_map().data.shape == (500, 500)
 assert len(cs.datasets.aws_small_house_objects()) == 87
 assert "MIT No Attribution" in (data / "real" / "aws-small-house" / "LICENSE").read_text()
 assert cs.datasets.aws_small_house().name == "aws-small-house"
+assert cs.datasets.aws_bookstore_map().data.shape == (384, 384)
+assert "MIT No Attribution" in (data / "real" / "aws-bookstore" / "LICENSE").read_text()
 assert len(cs.world.generate_house(0, seed=1).objects) > 0
 cs.search.Searcher(target="mug", method="chain-graph", options={"pairwise": "learned"}, seed=0)  # links.json
 result = cs.search.run_trial(house, target="toothbrush", method="chain-graph", seed=0, time_limit=120)

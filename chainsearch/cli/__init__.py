@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from chainsearch._utils import optional_module
-from chainsearch.cli.arguments import (_PARAMS_HELP, _house, _jobs, _method, _methods, _non_negative_int, _option,
-                                       _params, _parse_evidence, _positive_float, _positive_int, _start)
+from chainsearch.cli.arguments import (_PARAMS_HELP, _TARGETS_HELP, _house, _jobs, _method, _methods, _non_negative_int, _option,
+                                       _params, _parse_evidence, _positive_float, _positive_int, _start, _targets)
 from chainsearch.exceptions import ChainsearchError, EvidenceError, FormatError, OptionError, OutputError
 
 __all__ = ["main"]
@@ -143,10 +143,10 @@ def _cmd_nodemap(args: argparse.Namespace) -> int:
     if args.output:
         check_output_path(args.output, what="figure")
     source = args.map
-    if source == "aws-small-house" and not Path(source).exists():
-        from chainsearch import datasets
+    from chainsearch import datasets
 
-        source = datasets.path("real", "aws-small-house", "map.yaml")
+    if source in datasets.REAL_HOUSES and not Path(source).exists():
+        source = datasets.path("real", datasets.REAL_HOUSES[source][0], "map.yaml")
     with tqdm(total=2 + bool(args.output), desc="node map", unit="step", disable=None, leave=False) as bar:
         bar.set_postfix_str("reading the map")
         grid = OccupancyGrid.from_ros(source)
@@ -217,7 +217,7 @@ def _cmd_rerun(args: argparse.Namespace) -> int:
     from chainsearch.experiments.runner import trial_plan
 
     house = _house(args.house)
-    plan = trial_plan(house, args.trial, seed=args.seed)
+    plan = trial_plan(house, args.trial, seed=args.seed, targets=args.targets)
     print(f"trial {args.trial} of {house.name} (experiment seed {args.seed}): target {plan['target']!r}, "
           f"start ({plan['start'][0]:.3f}, {plan['start'][1]:.3f}, {plan['start'][2]:.3f}), seed {plan['seed']}")
     return _run_search(house, plan["target"], args.method, plan["seed"], args.time_limit, args.plot,
@@ -299,7 +299,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     with _scheduler(args.scheduler) as jobs:
-        df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, n_jobs=jobs or args.jobs,
+        df = run(houses, methods=methods, n_trials=args.trials, seed=args.seed, targets=args.targets, n_jobs=jobs or args.jobs,
                  time_limit=args.time_limit, checkpoint=args.checkpoint, backend=args.backend, params=args.params,
                  progress=sys.stderr.isatty(), on_start=header, **options)
     wall = time.perf_counter() - t0
@@ -443,7 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_show)
 
     p = _sub(sub, "nodemap", "build the node map of a ROS map file and draw it")
-    p.add_argument("map", help="ROS map_server YAML file, or aws-small-house for the shipped real map")
+    p.add_argument("map", help="ROS map_server YAML file, or aws-small-house or aws-bookstore for a shipped real map")
     p.add_argument("-o", "--output", default=None, metavar="FILE.png", help="draw the node map here")
     p.add_argument("--robot-radius", type=_positive_float, default=0.2, help="metres")
     p.add_argument("--spacing", type=_positive_float, default=1.5, help="waypoint spacing in metres")
@@ -477,13 +477,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--house", required=True, help="house spec (.json) or a shipped house's name, e.g. eval-s3-05")
     p.add_argument("--trial", required=True, type=_non_negative_int, help="the trial number of the table's row")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="the experiment's seed")
+    p.add_argument("--targets", type=_targets, default="objects", help=_TARGETS_HELP)
     trial_options(p, start=False)
     p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the search here")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_cmd_rerun)
 
     p = _sub(sub, "record", "run one simulated search and write it as a ROS 2 bag")
-    p.add_argument("house", help="house spec (.json) or a shipped house's name (eval-s0-00, aws-small-house)")
+    p.add_argument("house", help="house spec (.json) or a shipped house's name (eval-s0-00, aws-small-house, aws-bookstore)")
     p.add_argument("bag", help="the bag directory to create")
     p.add_argument("--target", required=True, help="object category to find")
     p.add_argument("--seed", type=_non_negative_int, default=0, help="random seed (the world's and the searcher's)")
@@ -506,6 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--houses", nargs="+", action="extend", default=None, metavar="HOUSE",
                    help="house specs, glob patterns, shipped house names or kinds (eval, train, eval-floors, train-floors; default: the 60 shipped evaluation houses)")
     p.add_argument("--trials", type=_positive_int, default=10, help="trials per house")
+    p.add_argument("--targets", type=_targets, default="objects", help=_TARGETS_HELP)
     p.add_argument("--methods", type=_methods, default="chain-graph,coverage,random,oracle",
                    help=f"comma-separated, from: {method_names}")
     p.add_argument("--jobs", type=_jobs, default=1, help="parallel jobs, or -1 for all cores")

@@ -59,6 +59,20 @@ def _option(text: str) -> tuple[str, object]:
 
 
 #: The help line of every command's ``--params``.
+_TARGETS_HELP = ("how each trial's target is picked: 'objects', the category of a random object (the paper's way), "
+                 "or 'categories', the house's categories in turn (default: objects)")
+
+
+def _targets(text: str) -> str:
+    """``--targets``, checked by the experiments' own rule."""
+    from chainsearch.experiments.runner import check_targets
+
+    try:
+        return check_targets(text)
+    except OptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 _PARAMS_HELP = "search parameters from 'chainsearch fit', or the shipped 'default' or 'floors' (default: the shipped default)"
 
 
@@ -113,12 +127,12 @@ def _method(text: str) -> str:
 
 
 def _house(text: str):
-    """A house spec by path, or by the name of a shipped evaluation or training house."""
+    """A house spec by path, or by the name of a shipped house (evaluation, training or real map)."""
     from chainsearch import datasets
     from chainsearch.world import House
 
     if Path(text).exists():
         return House.load(text)
-    return datasets.aws_small_house() if text == "aws-small-house" else datasets.house(text)
+    return datasets.real_house(text) if text in datasets.REAL_HOUSES else datasets.house(text)
 
 

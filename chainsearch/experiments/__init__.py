@@ -5,6 +5,7 @@ from chainsearch.experiments.checkpoint import load_checkpoint
 from chainsearch.experiments.runner import (
     COLUMNS,
     PHASES,
+    TARGETS,
     plan_trials,
     rerun,
     run,
@@ -13,4 +14,4 @@ from chainsearch.experiments.runner import (
 from chainsearch.experiments.tables import mean_ratio, paired, plot_times, spl, summary
 
 __all__ = ["run", "rerun", "summary", "paired", "mean_ratio", "plan_trials", "trial_plan", "load_checkpoint", "spl", "plot_times", "COLUMNS",
-           "PHASES"]
+           "PHASES", "TARGETS"]

@@ -24,7 +24,7 @@ from chainsearch.exceptions import DataError, OptionError
 from chainsearch.experiments.checkpoint import CheckpointLock, _row_key, append_row, checkpoint_text, load_checkpoint
 from chainsearch.experiments.tables import spl
 
-__all__ = ["run", "rerun", "plan_trials", "trial_plan", "load_checkpoint", "COLUMNS", "PHASES"]
+__all__ = ["run", "rerun", "plan_trials", "trial_plan", "load_checkpoint", "COLUMNS", "PHASES", "TARGETS"]
 
 #: The phases of a model-based replan whose compute seconds a result row carries.
 PHASES = ("map", "model", "inference", "value", "plan")
@@ -60,13 +60,21 @@ def root_seed(seed) -> int:
     return int(seed)
 
 
-def trial_plan(house, trial: int, *, seed=0) -> dict:
+#: How an experiment picks each trial's target: the category of a random object (the paper's
+#: way), or the house's categories in turn (each equally often, however many objects it has).
+TARGETS = ("objects", "categories")
+
+
+def trial_plan(house, trial: int, *, seed=0, targets: str = "objects") -> dict:
     """The start pose, target and simulation seed of trial number ``trial`` in ``house``.
 
     Derived from ``seed``, the house's name and the trial number alone, so a house's trials are
     the same whichever other houses are in the run and however many trials it has: trial 4 of
     ``eval-s3-05`` in the full experiment is trial 4 of that house run on its own. As in the
-    paper, the start is a random free pose and the target the category of a random object.
+    paper, the start is a random free pose and the target the category of a random object;
+    with ``targets="categories"`` trial k searches for the k-th of the house's categories in
+    turn (sorted, from trial 0), so a house with forty books and one computer has as many
+    searches for the computer as for a book. The start is the same either way.
 
     Parameters
     ----------
@@ -76,6 +84,8 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
         The trial's number, from 0.
     seed : int, Generator or None
         The experiment's seed.
+    targets : {"objects", "categories"}
+        How the target is picked (see above).
 
     Returns
     -------
@@ -86,7 +96,9 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     Raises
     ------
     DataError
-        If the house has no objects, or ``trial`` or ``seed`` is not a non-negative int.
+        If the house has no objects.
+    OptionError
+        If ``trial`` or ``seed`` is not a non-negative int, or ``targets`` is not one of `TARGETS`.
 
     Examples
     --------
@@ -102,20 +114,31 @@ def trial_plan(house, trial: int, *, seed=0) -> dict:
     # piece, are no targets of their own
     from chainsearch.world.from_map import is_listed
 
-    targets = [o for o in house.objects if is_listed(o)]
-    if not targets:
+    listed = [o for o in house.objects if is_listed(o)]
+    if not listed:
         raise DataError(f"house {house.name!r}: it has no objects to search for")
     if isinstance(trial, (bool, np.bool_)) or not isinstance(trial, (int, np.integer)) or trial < 0:
         raise OptionError(f"trial: expected a non-negative int, got {trial!r}")
+    check_targets(targets)
     name_key = int.from_bytes(hashlib.sha256(house.name.encode()).digest()[:8], "little")
     rng = np.random.default_rng(np.random.SeedSequence([root_seed(seed), name_key, int(trial)]))
-    target = targets[int(rng.integers(len(targets)))].category
+    target = listed[int(rng.integers(len(listed)))].category
+    if targets == "categories":
+        categories = sorted({o.category for o in listed})
+        target = categories[int(trial) % len(categories)]
     start = sample_free_pose(house, rng)
     return {"house": house.name, "trial": int(trial), "target": target, "start": [float(v) for v in start],
             "seed": int(rng.integers(2**31))}
 
 
-def plan_trials(houses, n_trials: int, seed) -> list[dict]:
+def check_targets(targets) -> str:
+    """``targets``, checked: one of `TARGETS`, else an `OptionError` naming them."""
+    if not isinstance(targets, str) or targets not in TARGETS:
+        raise OptionError(f"targets: expected one of {', '.join(TARGETS)}, got {targets!r}")
+    return targets
+
+
+def plan_trials(houses, n_trials: int, seed, *, targets: str = "objects") -> list[dict]:
     """The [`trial_plan`][chainsearch.experiments.trial_plan] of trials ``0 .. n_trials - 1`` of every house.
 
     Every method of an experiment runs these same trials: the same starts and targets.
@@ -128,6 +151,8 @@ def plan_trials(houses, n_trials: int, seed) -> list[dict]:
         Trials per house.
     seed : int, Generator or None
         The experiment's seed.
+    targets : {"objects", "categories"}
+        How each trial's target is picked ([`trial_plan`][chainsearch.experiments.trial_plan]).
 
     Returns
     -------
@@ -145,17 +170,20 @@ def plan_trials(houses, n_trials: int, seed) -> list[dict]:
     True
     """
     root = root_seed(seed)
-    return [trial_plan(house, k, seed=root) for house in houses for k in range(n_trials)]
+    return [trial_plan(house, k, seed=root, targets=targets) for house in houses for k in range(n_trials)]
 
 
-def _settings(time_limit: float, options: dict, params, trial_settings: dict) -> dict:
+def _settings(time_limit: float, options: dict, params, trial_settings: dict, targets: str = "objects") -> dict:
     from dataclasses import asdict
 
     from chainsearch.world.sensors import Camera, Lidar
 
-    return {"time_limit": float(time_limit), "options": options,
-            "params": params.digest()[:16],
-            "robot": trial_settings, "lidar": asdict(Lidar()), "camera": asdict(Camera())}
+    settings = {"time_limit": float(time_limit), "options": options,
+                "params": params.digest()[:16],
+                "robot": trial_settings, "lidar": asdict(Lidar()), "camera": asdict(Camera())}
+    if targets != "objects":  # the paper's way leaves the digests of earlier runs as they were
+        settings["targets"] = targets
+    return settings
 
 
 def _options_of(method: str, options: dict) -> dict:
@@ -185,7 +213,8 @@ def _one(house_doc: dict, method: str, plan: dict, time_limit: float, options: d
             "settings": settings}
 
 
-def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit: float = 600.0, **kwargs):
+def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit: float = 600.0,
+          targets: str = "objects", **kwargs):
     """Run trial number ``trial`` of ``house`` alone, as [`run`][chainsearch.experiments.run] with the same ``seed``
     runs it.
 
@@ -205,6 +234,8 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
         The experiment's seed.
     time_limit : float
         Simulated seconds, as in the experiment.
+    targets : {"objects", "categories"}
+        How the experiment picked its targets, as in it.
     **kwargs
         Passed to [`chainsearch.search.run_trial`][chainsearch.search.run_trial] (``params``, ``backend``, method
         options).
@@ -225,7 +256,7 @@ def rerun(house, trial: int, *, method: str = "chain-graph", seed=0, time_limit:
     """
     from chainsearch.search.simulation import run_trial
 
-    plan = trial_plan(house, trial, seed=seed)
+    plan = trial_plan(house, trial, seed=seed, targets=targets)
     return run_trial(house, target=plan["target"], start=plan["start"], method=method, seed=plan["seed"],
                      time_limit=time_limit, **kwargs)
 
@@ -243,6 +274,7 @@ def run(
     params=None,
     backend: str | None = None,
     on_start: Callable[[int], None] | None = None,
+    targets: str = "objects",
     **options,
 ) -> pd.DataFrame:
     """Run ``n_trials`` per house and method; one row per trial.
@@ -277,6 +309,9 @@ def run(
     on_start : callable, optional
         Called with the number of trials left to run once every argument and the checkpoint
         have been checked, before the first trial (the command line prints its header there).
+    targets : {"objects", "categories"}
+        How each trial's target is picked: the category of a random object (the paper's way), or
+        the house's categories in turn ([`trial_plan`][chainsearch.experiments.trial_plan]).
     **options
         Method options, each passed to [`run_trial`][chainsearch.search.run_trial] for every method
         of the run that reads it (``horizon=6`` reaches the paper's method, not coverage); a name
@@ -293,7 +328,7 @@ def run(
     ------
     OptionError
         For unknown or repeated methods, an option no method of the run reads or a bad option
-        value, a bad ``n_trials``, ``n_jobs``, ``time_limit`` or ``seed``.
+        value, a bad ``n_trials``, ``n_jobs``, ``time_limit``, ``seed`` or ``targets``.
     DataError
         For no houses or two of one name, or a checkpoint whose rows were computed with other
         settings (checked before any trial runs).
@@ -338,6 +373,7 @@ def run(
     if isinstance(n_jobs, (bool, np.bool_)) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0 or n_jobs < -1:
         raise OptionError(f"n_jobs: expected a positive int or -1 (all cores), got {n_jobs!r}")
     check_time_limit(time_limit)
+    check_targets(targets)
     from chainsearch.world.house import House
 
     if isinstance(houses, (str, bytes, House)) or not hasattr(houses, "__len__") or \
@@ -354,9 +390,10 @@ def run(
         check_output_path(checkpoint, what="checkpoint", append=True)
     params = params if params is not None else default_parameters()
     defaults = inspect.signature(run_trial).parameters
-    base = _digest(_settings(time_limit, dict(options), params, {k: defaults[k].default for k in _TRIAL_SETTINGS}))
+    base = _digest(_settings(time_limit, dict(options), params, {k: defaults[k].default for k in _TRIAL_SETTINGS},
+                             targets))
     root = root_seed(seed)
-    plans = plan_trials(houses, n_trials, root)
+    plans = plan_trials(houses, n_trials, root, targets=targets)
     docs = {h.name: h.to_dict() for h in houses}
     settings = {name: f"{base}-{_digest(doc)}" for name, doc in docs.items()}
     wanted = {_row_key({**p, "method": m}) for p in plans for m in methods}

@@ -4,7 +4,7 @@ an occluding logical camera, robot motion."""
 from chainsearch.world.geometry import World
 from chainsearch.world.generate import FLOOR_ROOMS, STRUCTURES, generate_floor, generate_house, object_table
 from chainsearch.world.house import ROOMS, Door, House, Room, WorldObject
-from chainsearch.world.poses import first_contact, is_free, obstacles, sample_free_pose
+from chainsearch.world.poses import first_contact, free_points, is_free, obstacles, sample_free_pose
 from chainsearch.world.robot import SPEEDS, Robot
 from chainsearch.world.sensors import Bumper, Camera, Detection, Lidar, empty_grid, render_labels, seen_floor
 
@@ -29,6 +29,7 @@ __all__ = [
     "Robot",
     "SPEEDS",
     "is_free",
+    "free_points",
     "Bumper",
     "obstacles",
     "first_contact",

@@ -388,13 +388,15 @@ def _record(i: int, o, grid: OccupancyGrid) -> tuple:
 def _seen_from_somewhere(house: House, index: int, *, clearance: float = 0.2, bearings: int = 16) -> bool:
     """Whether the default camera sees ``house.objects[index]`` from a free pose facing it,
     `LOOK_FROM` metres away (nearest first)."""
-    from chainsearch.world.poses import is_free
+    from chainsearch.world.poses import free_points
     from chainsearch.world.sensors import Camera
 
     cam, obj = Camera(), house.objects[index]
-    for d in np.arange(LOOK_FROM[0], LOOK_FROM[1] + 1e-9, 0.3):
-        for a in np.linspace(0.0, 2 * math.pi, bearings, endpoint=False):
-            x, y = obj.x + d * math.cos(a), obj.y + d * math.sin(a)
-            if is_free(house, x, y, clearance) and index in cam.visible_objects(house.world, (x, y, a + math.pi)):
-                return True
+    d, a = np.meshgrid(np.arange(LOOK_FROM[0], LOOK_FROM[1] + 1e-9, 0.3),
+                       np.linspace(0.0, 2 * math.pi, bearings, endpoint=False), indexing="ij")
+    d, a = d.ravel(), a.ravel()
+    xy = np.column_stack([obj.x + d * np.cos(a), obj.y + d * np.sin(a)])
+    for k in np.flatnonzero(free_points(house, xy, clearance)):
+        if index in cam.visible_objects(house.world, (xy[k, 0], xy[k, 1], a[k] + math.pi)):
+            return True
     return False

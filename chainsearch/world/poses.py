@@ -123,16 +123,53 @@ def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:
     >>> cs.world.is_free(house, 2.0, 2.0, 0.15), cs.world.is_free(house, -5.0, 2.0, 0.15)
     (True, False)
     """
-    from shapely.geometry import Point, Polygon
+    return bool(free_points(house, [(x, y)], clearance)[0])
 
-    p = Point(x, y)
-    if house.room_at((x, y)) < 0:
-        return False
-    if p.distance(_floor(house).boundary) < clearance + ROOM_MARGIN:
-        return False
-    if any(Polygon(w).distance(p) < clearance for w in house.walls):
-        return False
-    return not any(o.kind == "furniture" and o.footprint().distance(p) < clearance for o in house.objects)
+
+def free_points(house, points, clearance: float = 0.3) -> np.ndarray:
+    """[`is_free`][chainsearch.world.is_free] at many places at once: the same test, with the
+    house's outlines built once.
+
+    Parameters
+    ----------
+    house : House
+        The house.
+    points : (k, 2) array_like
+        Places, metres.
+    clearance : float
+        The robot's radius, metres.
+
+    Returns
+    -------
+    (k,) bool ndarray
+        True where a robot of radius ``clearance`` fits.
+
+    Examples
+    --------
+    >>> import chainsearch as cs
+    >>> house = cs.datasets.house("eval-s1-00")
+    >>> cs.world.free_points(house, [(2.0, 2.0), (-5.0, 2.0)], 0.15).tolist()
+    [True, False]
+    """
+    import shapely
+    from shapely.geometry import Polygon
+
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    p = shapely.points(pts)
+    free = np.zeros(len(pts), dtype=bool)
+    for r in house.rooms:
+        free |= shapely.covers(r.shape, p)
+    todo = np.flatnonzero(free)
+    if todo.size:
+        edge = shapely.distance(_floor(house).boundary, p[todo]) >= clearance + ROOM_MARGIN
+        free[todo[~edge]] = False
+        shapes = [Polygon(w) for w in house.walls]
+        shapes += [o.footprint() for o in house.objects if o.kind == "furniture"]
+        todo = np.flatnonzero(free)
+        if shapes and todo.size:
+            near = shapely.distance(np.array(shapes, dtype=object)[:, None], p[todo][None, :]) < clearance
+            free[todo[near.any(axis=0)]] = False
+    return free
 
 
 def _floor(house):

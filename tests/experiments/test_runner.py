@@ -122,8 +122,8 @@ def test_a_checkpoint_of_other_settings_is_refused_and_left_as_it_was(tmp_path, 
     ck = tmp_path / "trials.jsonl"
     run(houses[:1], methods=["random"], n_trials=1, seed=0, time_limit=20, progress=False, checkpoint=ck)
     before = ck.read_text()
-    for other in ({"time_limit": 30}, {"step": 0.25}, {"params": cs.search.default_parameters().merge(
-            cs.search.default_parameters())}):
+    for other in ({"time_limit": 30}, {"step": 0.25}, {"targets": "categories"},
+                  {"params": cs.search.default_parameters().merge(cs.search.default_parameters())}):
         kwargs = {"time_limit": 20, **other}
         with pytest.raises(cs.DataError, match="other settings than this run's"):
             run(houses[:1], methods=["random"], n_trials=1, seed=0, progress=False, checkpoint=ck, **kwargs)
@@ -190,6 +190,7 @@ def test_outputs_are_checked_before_any_trial_runs(tmp_path, houses):
     ({"time_limit": -1}, "time_limit"),
     ({"seed": -3}, "seed"),
     ({"seed": "0"}, "seed"),
+    ({"targets": "rooms"}, "targets: expected one of objects, categories"),
 ])
 def test_bad_run_arguments_are_refused_naming_the_argument(houses, kwargs, match):
     args = {"methods": ["oracle"], "n_trials": 1, "progress": False, **kwargs}
@@ -214,3 +215,12 @@ def test_an_option_reaches_the_methods_that_read_it(houses):
     assert sorted(df["method"]) == ["coverage", "greedy"]
     with pytest.raises(cs.OptionError, match=r"option horizon: no method of the run reads it \(greedy\)"):
         run(houses[:1], methods=["greedy"], n_trials=1, time_limit=20, progress=False, horizon=6)
+
+
+def test_targets_by_category_search_for_each_category_equally_often(houses):
+    categories = sorted(houses[0].categories)
+    plans = plan_trials(houses[:1], 2 * len(categories), seed=3, targets="categories")
+    assert [p["target"] for p in plans] == categories * 2
+    df = run(houses[:1], methods=["oracle"], n_trials=3, seed=3, targets="categories", time_limit=30, progress=False)
+    assert list(df["target"]) == categories[:3]
+    assert rerun(houses[0], 2, method="oracle", seed=3, targets="categories", time_limit=30).time_s == df["time_s"].iloc[2]

@@ -1,3 +1,4 @@
+import functools
 import math
 from pathlib import Path
 
@@ -359,3 +360,35 @@ def test_any_floor_is_a_tree_of_rooms_that_tiles_its_footprint(seed, length, dep
     assert sum(r.shape.area for r in floor.rooms) == pytest.approx(length * width)  # no overlaps
     assert {r.category for r in floor.rooms} <= set(FLOOR_ROOMS)
     assert all(floor.rooms[o.room].shape.contains(o.footprint()) for o in floor.objects)
+
+
+@settings(max_examples=25, deadline=None)
+@given(xy=st.lists(st.tuples(st.floats(-2.0, 16.0), st.floats(-2.0, 11.0)), min_size=1, max_size=12),
+       clearance=st.sampled_from([0.0, 0.15, 0.3, 0.6]))
+def test_free_points_is_is_free_at_every_point(xy, clearance):
+    house = _free_points_house()
+    expected = [_fits(house, x, y, clearance) for x, y in xy]
+    assert cs.world.free_points(house, xy, clearance).tolist() == expected
+    assert [cs.world.is_free(house, x, y, clearance) for x, y in xy] == expected
+
+
+def _fits(house, x, y, clearance):
+    """The rule of ``is_free``, one shape at a time."""
+    from shapely.geometry import Point
+    from shapely.ops import unary_union
+
+    from chainsearch.world.poses import ROOM_MARGIN
+
+    p = Point(x, y)
+    if not any(r.shape.covers(p) for r in house.rooms):
+        return False
+    if p.distance(unary_union([r.shape for r in house.rooms]).boundary) < clearance + ROOM_MARGIN:
+        return False
+    if any(Polygon(w).distance(p) < clearance for w in house.walls):
+        return False
+    return not any(o.kind == "furniture" and o.footprint().distance(p) < clearance for o in house.objects)
+
+
+@functools.lru_cache(maxsize=1)
+def _free_points_house():
+    return cs.datasets.house("eval-s1-00")
