@@ -102,10 +102,12 @@ class CoveragePolicy(Policy):
         searcher.lap({}, "plan", t0)
         searcher.replans += 1
         searcher.node_map = nm
-        if not pool:
-            # all of the robot's part covered: if there are other parts of the node map (a
-            # pocket that odometry noise or furniture closed behind it, a half-seen doorway),
-            # back out along its track, or across free cells to one; else once more from here
+        if not pool or searcher.stalls >= 2:
+            # all of the robot's part covered, or two moves in a row that went nowhere (the part
+            # lies beyond something the robot cannot pass): if there are other parts of the node
+            # map (a pocket that odometry noise or furniture closed behind it, a half-seen
+            # doorway), back out along its track, or across free cells to one; else once more
+            # from here
             back = retrace(searcher.track, nm)
             here_back = (round(pose[0], 2), round(pose[1], 2), None if back is None else back.waypoints)
             if back is not None and here_back not in self._retraces:
@@ -114,6 +116,7 @@ class CoveragePolicy(Policy):
             over = cross(nm, here, grid)
             if over is not None:
                 return Decision("searching", over[-1].end(pose), (spin, *over), "cross")
+        if not pool:
             if self._passes >= 2:
                 return Decision("exhausted", None, (), "covered twice")
             self._passes += 1

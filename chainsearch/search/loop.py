@@ -112,6 +112,7 @@ def simulate(house, searcher, robot: Robot, *, world=None, seed=None, on_look: C
     while True:
         pose = robot.pose
         lidar.update(grid, pose, lidar.scan(world, pose))
+        bumper.clear_under(grid, pose, MOVE_CLEARANCE)
         bumper.update(grid)
         floor = seen_floor(world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
         seen |= floor

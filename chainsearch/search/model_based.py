@@ -340,6 +340,17 @@ class ChainGraphPolicy(Policy):
         """With nothing worth a move: out of a pocket by the way the robot came, if it is in one,
         else across free cells to another part, else to the part's place farthest from every look
         (option ``wander``), else turn to the next heading (``"exhausted"`` after a full turn)."""
+        other = self._other_way(searcher, m, grid, pose, shown)
+        if other is not None:
+            return other
+        self._turns += 1
+        if self._turns > HEADINGS:
+            return Decision("exhausted", None, (), "nothing left to look at", **shown)
+        return self._move((_leg((), pose[2] + HEADING_STEP),), "turn", pose, shown, turning=True)
+
+    def _other_way(self, searcher, m: MapStage, grid, pose, shown: dict) -> Decision | None:
+        """Out of a pocket by the way the robot came, else across free cells to another part,
+        else (option ``wander``) to the place farthest from every look; None if there is none."""
         back = retrace(searcher.track, m.node_map)
         if back is not None and not self._retraced_from(pose, back):
             return self._move((back,), "retrace", pose, shown)
@@ -350,10 +361,7 @@ class ChainGraphPolicy(Policy):
             far = wander(m.node_map, m.here, [p for p, _ in searcher.looks])
             if far is not None:
                 return self._move((far,), "wander", pose, shown)
-        self._turns += 1
-        if self._turns > HEADINGS:
-            return Decision("exhausted", None, (), "nothing left to look at", **shown)
-        return self._move((_leg((), pose[2] + HEADING_STEP),), "turn", pose, shown, turning=True)
+        return None
 
     # ------------------------------------------------------------------ one decision
     def _decide(self, searcher, grid, seen, pose, timings, *, local: bool = False) -> Decision | None:
@@ -415,6 +423,12 @@ class ChainGraphPolicy(Policy):
                                 if i != start))
         if nxt == start or value.max() <= 0:
             return self.fallback(searcher, m, grid, pose, shown)
+        if searcher.stalls >= 2:
+            # two moves in a row went nowhere (something the map does not show is in the way):
+            # another way first, if there is one
+            other = self._other_way(searcher, m, grid, pose, shown)
+            if other is not None:
+                return other
         node, yaw = vp.nodes[nxt], vp.poses[nxt, 2]
         return self._move((route(m.node_map, m.here, node, yaw, start_xy=pose[:2]),), "plan", pose, shown)
 

@@ -113,20 +113,34 @@ def route(nm: nx.Graph, start_node, node, yaw: float, *, start_xy=None) -> Leg:
     return _leg([tuple(map(float, p)) for p in pull_straight(start, line, *safe)], yaw)
 
 
-def pull_straight(start: np.ndarray, line: np.ndarray, grid, mask: np.ndarray) -> list:
+def pull_straight(start: np.ndarray, line: np.ndarray, grid, mask: np.ndarray, *, escape: bool = True) -> list:
     """The corners of ``line`` ((k, 2) metres) a robot at ``start`` needs: from each corner, the
     farthest point of the line reached by a straight segment that stays in ``mask`` (cells of
-    ``grid``), checked every half cell. Where no straight segment from the start stays in it (the
-    robot is in the mask's margin), the first point of the line is the first corner."""
+    ``grid``), checked every half cell. Where no straight segment from the start stays in it, the
+    way there is the shortest one through the mask; where the robot stands outside the mask (in
+    its margin, or in a pocket of it cut off from the line), a way out through free cells
+    (``escape``), to the first cell of the mask's part that holds the line, pulled straight over
+    free cells in turn."""
     out = []
     anchor, i = start, 0
     step = grid.resolution / 2
     n = len(line)
+    parts = None
 
     def clear(a, b) -> bool:
         k = max(2, int(np.ceil(np.hypot(*(b - a)) / step)) + 1)
         return grid.segment_in(mask, a, b, k)
 
+    def part(xy) -> int:  # the mask's connected part a place is in (0: none)
+        nonlocal parts
+        if parts is None:
+            from skimage.measure import label
+
+            parts = label(mask, connectivity=2)
+        rc = grid.world_to_cell(np.asarray(xy, dtype=float)[None])[0]
+        return int(parts[rc[0], rc[1]]) if grid.contains(rc[None]).all() else 0
+
+    escaped = -1
     while i < n:
         j = i
         while j + 1 < n and clear(anchor, line[j + 1]):
@@ -135,24 +149,30 @@ def pull_straight(start: np.ndarray, line: np.ndarray, grid, mask: np.ndarray) -
             # not even the next point in a straight line (the robot stands off the skeleton, across
             # a corner from it): the shortest way there through the mask, pulled straight in turn
             detour = _way_through(grid, mask, anchor, line[i])
+            if detour is None and part(anchor) and part(anchor) == part(line[i]):
+                detour = _way_through(grid, mask, anchor, line[i], margin=grid.resolution * max(grid.shape))
             if detour is not None and len(detour) > 2:
-                out.extend(pull_straight(anchor, detour[1:-1], grid, mask))
+                out.extend(pull_straight(anchor, detour[1:-1], grid, mask, escape=False))
                 anchor = out[-1]
-            elif detour is None:
+            elif detour is None and escape and escaped != i:
                 # the robot stands outside the safe space (it stopped at contact, or odometry put
-                # it near an obstacle): out of it through free cells, the nearer an obstacle the
-                # dearer, round what the map knows is in the way (a bumper's marks)
+                # it near an obstacle) or in a pocket of it cut off from the line: out through free
+                # cells, the nearer an obstacle the dearer, round what the map knows is in the way
+                # (a bumper's marks), as far as the part of the safe space that holds the line
+                escaped = i
                 out_of = _way_out(grid, mask, anchor, line[i])
                 if out_of is not None and len(out_of) > 2:
-                    out.extend(out_of[1:-1:OUT_STEP])
+                    way = out_of[1:-1]
+                    goal = part(line[i])
+                    on = [k for k, p in enumerate(way) if goal and part(p) == goal]
+                    way = way[: on[0] + 1] if on else way
+                    out.extend(pull_straight(anchor, way, grid, grid.free(), escape=False))
                     anchor = out[-1]
+                    if on:
+                        continue
         out.append(line[j])
         anchor, i = line[j], j + 1
     return out
-
-
-#: Cells between the points of a way out of the margin of the safe space (15 cm).
-OUT_STEP = 3
 
 
 def _way_out(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:
@@ -162,52 +182,47 @@ def _way_out(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | 
     away from the obstacle first. As cell centres in metres, both ends included; None if the way
     is closed."""
     from scipy import ndimage
-    from skimage.graph import route_through_array
 
-    ra, rb = grid.world_to_cell(np.array([a, b], dtype=float))
-    pad = int(np.ceil(margin / grid.resolution))
-    r0, c0 = np.maximum(np.minimum(ra, rb) - pad, 0)
-    r1, c1 = np.minimum(np.maximum(ra, rb) + pad + 1, mask.shape)
-    free = grid.free()[r0:r1, c0:c1]
-    inside = mask[r0:r1, c0:c1]
-    ia, ib = (ra[0] - r0, ra[1] - c0), (rb[0] - r0, rb[1] - c0)
-    if not (free[ia] and free[ib]):
-        return None
-    d = ndimage.distance_transform_edt(free)
-    reach = d[inside].min() if inside.any() else 4.0
-    cost = np.where(inside, 1.0, 1.0 + 10.0 * np.clip(1.0 - d / reach, 0.0, 1.0))
-    cost[~free] = np.inf
-    try:
-        cells, total = route_through_array(cost, ia, ib, fully_connected=True, geometric=True)
-    except ValueError:
-        return None
-    if not np.isfinite(total):
-        return None
-    cells = np.asarray(cells) + (r0, c0)
-    return np.vstack([np.asarray(a, dtype=float)[None], grid.cell_to_world(cells)[1:-1], np.asarray(b, dtype=float)[None]])
+    def cost(box) -> np.ndarray:
+        free, inside = grid.free()[box], mask[box]
+        d = ndimage.distance_transform_edt(free)
+        reach = d[inside].min() if inside.any() else 4.0
+        out = np.where(inside, 1.0, 1.0 + 10.0 * np.clip(1.0 - d / reach, 0.0, 1.0))
+        out[~free] = np.inf
+        return out
+
+    return _cheapest_way(grid, a, b, cost, margin)
 
 
 def _way_through(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:
     """The shortest way from ``a`` to ``b`` (metres) through the cells of ``mask``, as cell
     centres in metres (both ends included), within ``margin`` metres of the box they span; None
     if there is none there."""
+    return _cheapest_way(grid, a, b, lambda box: np.where(mask[box], 1.0, np.inf), margin)
+
+
+def _cheapest_way(grid, a, b, cost, margin: float) -> np.ndarray | None:
+    """The way of least ``cost`` from ``a`` to ``b`` (metres) within ``margin`` metres of the
+    box of cells they span: ``cost(box)`` gives the box's cells their costs (a pair of slices of
+    the grid; inf where the way is closed). As cell centres in metres, both ends included; None
+    if the way is closed."""
     from skimage.graph import route_through_array
 
     ra, rb = grid.world_to_cell(np.array([a, b], dtype=float))
     pad = int(np.ceil(margin / grid.resolution))
     r0, c0 = np.maximum(np.minimum(ra, rb) - pad, 0)
-    r1, c1 = np.minimum(np.maximum(ra, rb) + pad + 1, mask.shape)
-    box = mask[r0:r1, c0:c1]
-    if not (box[ra[0] - r0, ra[1] - c0] and box[rb[0] - r0, rb[1] - c0]):
+    r1, c1 = np.minimum(np.maximum(ra, rb) + pad + 1, grid.shape)
+    costs = cost((slice(r0, r1), slice(c0, c1)))
+    ia, ib = (ra[0] - r0, ra[1] - c0), (rb[0] - r0, rb[1] - c0)
+    if not (np.isfinite(costs[ia]) and np.isfinite(costs[ib])):
         return None
     try:
-        cells, _ = route_through_array(np.where(box, 1.0, np.inf), (ra[0] - r0, ra[1] - c0), (rb[0] - r0, rb[1] - c0),
-                                       fully_connected=True, geometric=True)
+        cells, total = route_through_array(costs, ia, ib, fully_connected=True, geometric=True)
     except ValueError:  # no way through the box
         return None
-    cells = np.asarray(cells) + (r0, c0)
-    if not mask[cells[:, 0], cells[:, 1]].all():
+    if not np.isfinite(total):
         return None
+    cells = np.asarray(cells) + (r0, c0)
     return np.vstack([np.asarray(a, dtype=float)[None], grid.cell_to_world(cells)[1:-1], np.asarray(b, dtype=float)[None]])
 
 

@@ -36,6 +36,12 @@ __all__ = ["Searcher", "register_method", "methods", "default_parameters", "chec
 #: The method a searcher uses when none is named: the paper's.
 DEFAULT_METHOD = "chain-graph"
 
+#: A move stalled when the robot, told to drive, is less than ``STALL_DISTANCE`` metres from
+#: where it was told, ``STALL_S`` seconds later or more (it stopped at contact, or its controller
+#: gave up): ``Searcher.stalls`` counts such moves in a row, for a policy to try another way.
+STALL_DISTANCE = 0.02
+STALL_S = 1.0
+
 
 #: Frames after a sighting of the target that must name it too before the searcher reports it ...
 CONFIRM_FRAMES = 2
@@ -231,6 +237,9 @@ class Searcher:
         self.modelled: Decision | None = None
         self.node_map = None
         self.replans = 0
+        #: Moves in a row that made no progress (see `STALL_DISTANCE`).
+        self.stalls = 0
+        self._told: tuple[float, float, float] | None = None  # (time, x, y) of a move not judged yet
         self.compute_s = 0.0
         self.timings: dict[str, float] = {}
         self._sighting = 0   # frames of the current sighting, the first one included
@@ -300,8 +309,11 @@ class Searcher:
         if settled is not None:
             return settled
         grid, pose = frame[0], frame[2]
+        self._judge_move(pose, time_s)
         t0 = _time.perf_counter()
         decision = self._decided(self.policy.decide(self, grid, pose))
+        if self._told is None and any(leg.waypoints for leg in decision.legs):
+            self._told = (float(time_s), float(pose[0]), float(pose[1]))
         self.compute_s += _time.perf_counter() - t0
         if decision.status != "searching":
             self._ended = decision
@@ -385,6 +397,14 @@ class Searcher:
     def _end(self, status: str, reason: str) -> Decision:
         self._ended = self._decided(Decision(status, None, (), reason, sighting=self._sighting))
         return self._ended
+
+    def _judge_move(self, pose, time_s: float) -> None:
+        """Count the last move told to the robot as stalled (`stalls`) or not, once `STALL_S`
+        seconds have passed since."""
+        if self._told is not None and time_s - self._told[0] >= STALL_S:
+            moved = math.hypot(pose[0] - self._told[1], pose[1] - self._told[2])
+            self.stalls = self.stalls + 1 if moved < STALL_DISTANCE else 0
+            self._told = None
 
     def _decided(self, decision: Decision) -> Decision:
         if self.last is None or decision.goal != self.last.goal:

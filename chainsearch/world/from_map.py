@@ -245,7 +245,7 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
     house = House(name, room_list, [], [], [], None)
     catalogue = _catalogue()
     pockets, edge = furniture_pockets(grid)
-    occupied = grid.occupied()
+    occupied, free = grid.occupied(), grid.free()
     not_wall = np.zeros(grid.shape, dtype=bool)  # cells that are furniture, not walls
     made: list[WorldObject | None] = [None] * len(records)
     claimed: set[int] = set()
@@ -258,7 +258,8 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
         # the pocket under most of its footprint (the listed place may be the model's corner,
         # or on the outline)
         guess = WorldObject(label, cat, "furniture", -1, x, y, z, size or typical, yaw)
-        under = pockets[_cells_under(guess.footprint(), grid)]
+        footprint = _cells_under(guess.footprint(), grid)
+        under = pockets[footprint]
         under = under[(under > 0) & ~np.isin(under, list(claimed))]
         height = (size or typical)[2]
         if under.size:
@@ -269,7 +270,7 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
             parts = [WorldObject(label if j == 0 else f"{label} ({j + 1})", cat, "furniture", house.room_at((bx, by)),
                                  bx, by, 0.0, (sx, sy, height), byaw) for j, (bx, by, sx, sy, byaw) in enumerate(boxes)]
             obj, extra[i] = parts[0], parts[1:]
-        elif grid.free()[_cells_under(guess.footprint(), grid)].mean() > 0.5:
+        elif free[footprint].mean() > 0.5:
             # the lidar mapped the floor under it (a table, a desk: legs the map does not draw):
             # its top only, which the camera sees and the lidar passes under
             top = min(TOP, height)
@@ -280,8 +281,8 @@ def house_from_grid(grid: OccupancyGrid, *, rooms, objects, name: str = "mapped 
             # no pocket: its box, grown over the map's outline of it and the unknown cells that
             # outline holds (a nightstand against a wall the lidar never saw behind it)
             cells = np.zeros(grid.shape, dtype=bool)
-            cells[_cells_under(guess.footprint(), grid)] = True
-            grown = ndimage.binary_dilation(cells, iterations=GROW_CELLS) & ~grid.free() & (pockets == 0)
+            cells[footprint] = True
+            grown = ndimage.binary_dilation(cells, iterations=GROW_CELLS) & ~free & (pockets == 0)
             cells |= grown
             bx, by, sx, sy, byaw = _box_of(np.argwhere(cells), grid)
             obj = WorldObject(label, cat, "furniture", house.room_at((bx, by)), bx, by, z, (sx, sy, height), byaw)

@@ -129,7 +129,7 @@ class Bumper:
     >>> grid = OccupancyGrid(np.zeros((20, 20), dtype=np.int8), 0.05)
     >>> bumper = Bumper(grid.shape)
     >>> bumper.touch(grid, ((0.30, 0.50), (0.35, 0.50)), reach=0.15)   # last clear place, first touching
-    >>> bumper.update(grid); int(grid.data[10, 10]), int(grid.data[10, 6])   # ahead, behind
+    >>> int(grid.data[10, 10]), int(grid.data[10, 6])   # ahead, behind
     (100, 0)
     """
 
@@ -149,6 +149,17 @@ class Bumper:
         rc = rc[grid.contains(rc)]
         self.cells[rc[:, 0], rc[:, 1]] = True
         self.update(grid)
+
+    def clear_under(self, grid: OccupancyGrid, pose, radius: float) -> None:
+        """Forget the marks whose cells' centres lie within ``radius`` metres of ``pose``: the
+        robot stands there, so nothing else does (a mark of a bump elsewhere can fall where the
+        robot later drives, as a costmap clears the robot's footprint)."""
+        if not self.cells.any():
+            return
+        rc = np.argwhere(self.cells)
+        xy = grid.cell_to_world(rc)
+        under = np.hypot(xy[:, 0] - pose[0], xy[:, 1] - pose[1]) <= radius
+        self.cells[rc[under, 0], rc[under, 1]] = False
 
     def update(self, grid: OccupancyGrid) -> None:
         """Put the cells touched so far on ``grid`` (after the lidar has drawn it)."""

@@ -22,7 +22,11 @@ def leg_points(pose, decision) -> np.ndarray:
 
 def off_safe_space(grid, pose, decision, radius: float) -> int:
     """Samples (every half cell) of a decision's legs outside the cells where the robot fits, not
-    counting those before the route first enters them (a robot in its map's margin backs out)."""
+    counting those before the route first enters the part of them where it ends (a robot in its
+    map's margin, or in a pocket of them that its bumps cut off, backs out through free cells);
+    and every sample in a cell that is not free."""
+    from skimage.measure import label
+
     pts = leg_points(pose, decision)
     if len(pts) < 2:
         return 0
@@ -30,11 +34,16 @@ def off_safe_space(grid, pose, decision, radius: float) -> int:
     s, _ = _samples(pts, grid.resolution / 2)
     rc = grid.world_to_cell(s)
     ok = grid.contains(rc)
-    inside = np.zeros(len(s), dtype=bool)
-    inside[ok] = safe[rc[ok, 0], rc[ok, 1]]
+    part = np.zeros(len(s), dtype=np.int64)
+    part[ok] = label(safe, connectivity=2)[rc[ok, 0], rc[ok, 1]]
+    inside = part > 0
+    if part[-1]:
+        inside = part == part[-1]
     if not inside[0]:
         inside[: int(np.argmax(inside)) if inside.any() else len(inside)] = True
-    return int((~inside).sum())
+    free = np.zeros(len(s), dtype=bool)
+    free[ok] = grid.free()[rc[ok, 0], rc[ok, 1]]
+    return int((~inside).sum() + (~free[1:]).sum())
 
 
 @pytest.mark.parametrize("method", ["chain-graph", "coverage", "random"])
@@ -68,6 +77,27 @@ def test_on_the_real_map_every_route_stays_where_the_robot_fits():
                 routes += 1
                 bad += off_safe_space(grid, (x, y, 0.0), d, 0.2) > 0
     assert routes >= 12 and bad == 0
+
+
+@pytest.mark.parametrize("method", ["chain-graph", "coverage", "random"])
+@pytest.mark.parametrize(("real", "target"), [("aws-small-house", "vase"), ("aws-bookstore", "laptop")])
+def test_searches_of_the_real_maps_keep_every_leg_where_the_robot_fits_and_out_of_obstacles(real, target, method):
+    # frame by frame on the searcher's own map, and every driven path against the true house
+    house = cs.datasets.real_house(real)
+    bad, legs = [], 0
+
+    def check(t, grid, pose, detections, decision):
+        nonlocal legs
+        legs += len(decision.legs)
+        n = off_safe_space(grid, pose, decision, 0.2)
+        if n:
+            bad.append((round(t, 1), decision.reason, n))
+
+    r = cs.search.run_trial(house, target=target, method=method, seed=3, time_limit=120, on_frame=check)
+    assert legs > 5 and not bad
+    pts, _ = _samples(np.array([p[:2] for p in r.path], dtype=float), 0.05)
+    solid = cs.world.obstacles(house)
+    assert len(pts) > 20 and not shapely.contains_xy(solid, pts[:, 0], pts[:, 1]).any()
 
 
 @pytest.mark.parametrize("method", ["chain-graph", "coverage", "random", "oracle"])

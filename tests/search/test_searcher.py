@@ -34,6 +34,7 @@ def own_loop(house, *, target, method, seed, time_limit):
     while True:
         pose = robot.pose
         lidar.update(grid, pose, lidar.scan(house.world, pose))
+        bumper.clear_under(grid, pose, 0.15)
         bumper.update(grid)
         floor = cs.world.seen_floor(house.world, pose, camera, grid, np.zeros(grid.shape, dtype=bool))
         frame = camera.detect(house.world, pose, seed=rng, categories=sorted(house.categories))
