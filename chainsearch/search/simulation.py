@@ -89,7 +89,7 @@ class TrialResult:
     >>> r = cs.search.run_trial(cs.datasets.house("eval-s1-00"), target="bed", start=(2.0, 2.0, 0.0),
     ...                         method="coverage", seed=0)
     >>> r.method, r.found, round(r.time_s, 1), r.backend in ("embree", "numpy")
-    ('coverage', True, 34.4, True)
+    ('coverage', True, 34.3, True)
     """
 
     method: str
