@@ -118,6 +118,16 @@ def test_rerun_replays_one_trial_of_the_experiment(capsys):
     assert "ray casting: " in out and "trimesh" in out
 
 
+def test_rerun_of_a_real_map_s_trial_by_category(capsys):
+    assert main(["rerun", "--house", "aws-bookstore", "--trial", "3", "--targets", "categories", "--method", "oracle",
+                 "--time-limit", "60", "-q"]) == 0
+    assert "trial 3 of aws-bookstore (experiment seed 0): target 'laptop'" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["rerun", "--house", "aws-bookstore", "--trial", "3", "--targets", "rooms"])
+    assert exit_.value.code == 2
+    assert "--targets: targets: expected one of objects, categories, got 'rooms'" in capsys.readouterr().err
+
+
 def test_rerun_takes_the_experiments_method_options(capsys):
     from chainsearch.experiments import rerun
 
