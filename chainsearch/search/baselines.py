@@ -12,7 +12,7 @@ from chainsearch.exceptions import MapError
 from chainsearch.maps.nodemap import WAYPOINT_SPACING, build_node_map
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.decision import Decision, _leg
-from chainsearch.search.moves import HEADING_STEP, awaiting_map, cross, retrace, robot_component, route
+from chainsearch.search.moves import HEADING_STEP, awaiting_map, back_up, cross, retrace, robot_component, route
 from chainsearch.search.options import RandomOptions
 from chainsearch.search.policy import Policy, register_method
 from chainsearch.search.loop import MOVE_CLEARANCE
@@ -108,12 +108,19 @@ class CoveragePolicy(Policy):
             # map (a pocket that odometry noise or furniture closed behind it, a half-seen
             # doorway), back out along its track, or across free cells to one; else once more
             # from here
+            if searcher.stalls >= 2:
+                # two moves that went nowhere: back the way the robot came, once from each place
+                up = back_up(searcher.track, safe=nm.graph.get("safe"))
+                here_up = (round(pose[0], 2), round(pose[1], 2), None if up is None else up.waypoints)
+                if up is not None and here_up not in self._retraces:
+                    self._retraces.add(here_up)
+                    return Decision("searching", up.end(pose), (up,), "back up")
             back = retrace(searcher.track, nm)
             here_back = (round(pose[0], 2), round(pose[1], 2), None if back is None else back.waypoints)
             if back is not None and here_back not in self._retraces:
                 self._retraces.add(here_back)  # a way back leading nowhere is not taken again
                 return Decision("searching", back.end(pose), (spin, back), "retrace")
-            over = cross(nm, here, grid)
+            over = cross(nm, here, grid, start_xy=pose[:2])
             if over is not None:
                 return Decision("searching", over[-1].end(pose), (spin, *over), "cross")
         if not pool:

@@ -80,8 +80,8 @@ class Decision:
     legs : tuple of Leg
         The route to the goal, as the searcher planned it.
     reason : str
-        Why this goal: ``"plan"``, ``"confirm"``, ``"turn"``, ``"retrace"``, ``"cross"``,
-        ``"wander"``, ``"cover"``, ``"random"``, ``"oracle"``, or the end's cause.
+        Why this goal: ``"plan"``, ``"confirm"``, ``"turn"``, ``"retrace"``, ``"back up"``,
+        ``"cross"``, ``"wander"``, ``"cover"``, ``"random"``, ``"oracle"``, or the end's cause.
     plan : tuple of (x, y, yaw)
         The looks planned from here, the goal first (model-based methods).
     viewpoint_ids : tuple of str

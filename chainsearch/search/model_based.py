@@ -28,8 +28,8 @@ from chainsearch.search.decision import Decision, _leg
 from chainsearch.search.floor import camera_floor
 from chainsearch.search.incremental import IncrementalModel
 from chainsearch.search.model import compiled_environment, detection_evidence, environment_model
-from chainsearch.search.moves import (HEADING_STEP, awaiting_map, cross, nearest_part, retrace, robot_component, route,
-                                      wander)
+from chainsearch.search.moves import (HEADING_STEP, awaiting_map, back_up, cross, nearest_part, retrace, robot_component,
+                                      route, wander)
 from chainsearch.search.options import ChainGraphOptions, ModelOptions
 from chainsearch.search.policy import Policy, register_method
 from chainsearch.search.value import view_novelty, viewpoint_values
@@ -355,11 +355,11 @@ class ChainGraphPolicy(Policy):
         if back is not None and not self._retraced_from(pose, back):
             return self._move((back,), "retrace", pose, shown)
         if self.options.wander:
-            over = cross(m.node_map, m.here, grid)
+            over = cross(m.node_map, m.here, grid, start_xy=pose[:2])
             if over is not None and not self._retraced_from(pose, over[-1]):
                 return self._move(over, "cross", pose, shown)
-            far = wander(m.node_map, m.here, [p for p, _ in searcher.looks])
-            if far is not None:
+            far = wander(m.node_map, m.here, [p for p, _ in searcher.looks], start_xy=pose[:2])
+            if far is not None and not self._retraced_from(pose, far):
                 return self._move((far,), "wander", pose, shown)
         return None
 
@@ -425,7 +425,10 @@ class ChainGraphPolicy(Policy):
             return self.fallback(searcher, m, grid, pose, shown)
         if searcher.stalls >= 2:
             # two moves in a row went nowhere (something the map does not show is in the way):
-            # another way first, if there is one
+            # back the way the robot came, once from each place, then another way, if there is one
+            back = back_up(searcher.track, safe=m.node_map.graph.get("safe"))
+            if back is not None and not self._retraced_from(pose, back):
+                return self._move((back,), "back up", pose, shown)
             other = self._other_way(searcher, m, grid, pose, shown)
             if other is not None:
                 return other

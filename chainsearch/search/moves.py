@@ -12,10 +12,14 @@ import numpy as np
 from chainsearch.maps.views import HEADINGS
 from chainsearch.search.decision import Leg, _leg
 
-__all__ = ["robot_component", "route", "pull_straight", "retrace", "cross", "wander", "awaiting_map", "HEADING_STEP"]
+__all__ = ["robot_component", "route", "pull_straight", "retrace", "back_up", "cross", "wander", "awaiting_map",
+           "HEADING_STEP"]
 
 #: Metres: a track that comes back this close to a place already on the way back has made a loop.
 LOOP_GAP = 0.25
+
+#: Metres: how far `back_up` takes the robot back along its track.
+BACK_UP = 0.5
 
 #: The turn between neighbouring viewpoints of a node (45 degrees).
 HEADING_STEP = 2 * math.pi / HEADINGS
@@ -179,19 +183,40 @@ def _way_out(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | 
     """The cheapest way from ``a`` to ``b`` (metres) through free cells of ``grid`` within
     ``margin`` metres of the box they span, a cell of ``mask`` costing 1 and one outside it the
     more the nearer it is to a cell that is not free (up to 11): from the margin of the safe space
-    away from the obstacle first. As cell centres in metres, both ends included; None if the way
-    is closed."""
+    away from the obstacle first. Outside the mask the way keeps at least as far from what is not
+    free as the robot stands at ``a`` (less half a cell), where such a way exists: a robot that
+    stopped at contact with what only its bumper's marks show backs away from them, not along
+    the gap between them and itself. As cell centres in metres, both ends included; None if the
+    way is closed.
+
+    >>> from chainsearch.maps.grid import OccupancyGrid
+    >>> data = np.zeros((30, 30), dtype=np.int8)
+    >>> data[10, 8:16] = 100                        # a bumper's marks, 4 cells in front of the robot
+    >>> mask = np.zeros((30, 30), dtype=bool)
+    >>> mask[:4] = True                             # the safe space, beyond the marks
+    >>> grid = OccupancyGrid(data, 0.05)
+    >>> way = _way_out(grid, mask, (0.6, 0.725), (0.6, 0.1))  # the robot 0.2 m from the marks
+    >>> marks = grid.cell_to_world(np.argwhere(data == 100))
+    >>> float(np.sqrt(((way[:, None] - marks[None]) ** 2).sum(-1)).min().round(3))   # round them, never nearer
+    0.2
+    """
     from scipy import ndimage
 
-    def cost(box) -> np.ndarray:
+    ra = grid.world_to_cell(np.asarray(a, dtype=float)[None])[0]
+
+    def cost(box, keep_clear: bool) -> np.ndarray:
         free, inside = grid.free()[box], mask[box]
         d = ndimage.distance_transform_edt(free)
         reach = d[inside].min() if inside.any() else 4.0
         out = np.where(inside, 1.0, 1.0 + 10.0 * np.clip(1.0 - d / reach, 0.0, 1.0))
         out[~free] = np.inf
+        if keep_clear:
+            here = d[ra[0] - box[0].start, ra[1] - box[1].start]
+            out[~inside & (d < here - 0.5)] = np.inf
         return out
 
-    return _cheapest_way(grid, a, b, cost, margin)
+    way = _cheapest_way(grid, a, b, lambda box: cost(box, True), margin)
+    return way if way is not None else _cheapest_way(grid, a, b, lambda box: cost(box, False), margin)
 
 
 def _way_through(grid, mask: np.ndarray, a, b, margin: float = 1.0) -> np.ndarray | None:
@@ -281,10 +306,83 @@ def retrace(track, nm: nx.Graph) -> Leg | None:
     return _leg(back, math.atan2(y1 - y0, x1 - x0))
 
 
-def cross(nm: nx.Graph, here, grid, reach: float = 3.0) -> tuple[Leg, Leg] | None:
+def back_up(track, distance: float = BACK_UP, *, safe=None) -> Leg | None:
+    """Back along the robot's own ``track`` ((x, y) places, the last one where it stands) for
+    ``distance`` metres (or to its start), facing the way it goes; None if it has not moved.
+
+    The way out of a tight spot after moves that went nowhere: the robot squeezed past
+    something its map does not show well enough (a gap between two posts narrower than it, a
+    table top the lidar passes under), every plan leads into it again, and the way it came is
+    the one way it knows it can drive. With ``safe`` (``(grid, mask)``, the node map's
+    ``graph["safe"]``) the way stops short of a cell of the grid that is not free, and where it
+    would leave the mask after being in it (the robot fits there again, and plans from there).
+
+    >>> back_up([(0.0, 0.0), (1.0, 0.0), (1.0, 0.2), (1.0, 0.3)], 0.4)
+    Leg(waypoints=((1.0, 0.2), (1.0, 0.0), (0.9, 0.0)), yaw=3.141592653589793)
+    >>> back_up([(1.0, 1.0)]) is None
+    True
+    """
+    pts = [tuple(map(float, p)) for p in track]
+    while len(pts) > 1 and pts[-2] == pts[-1]:
+        pts.pop()
+    if len(pts) < 2:
+        return None
+    here = np.asarray(pts[-1])
+    way, left = [], float(distance)
+    for p in reversed(pts[:-1]):
+        a, b = (np.asarray(way[-1]) if way else here), np.asarray(p)
+        step = float(np.hypot(*(b - a)))
+        if step == 0.0:
+            continue
+        if step >= left:
+            way.append(tuple(map(float, a + (b - a) * (left / step))))
+            break
+        way.append(p)
+        left -= step
+    if safe is not None:
+        way = _within(here, way, *safe)
+    if not way:
+        return None
+    (x0, y0), (x1, y1) = (way[-2] if len(way) > 1 else pts[-1]), way[-1]
+    return _leg(way, math.atan2(y1 - y0, x1 - x0))
+
+
+def _within(here: np.ndarray, way: list, grid, mask: np.ndarray) -> list:
+    """``way`` (the places after ``here``) cut at its last point, checked every half cell, before
+    a cell of ``grid`` that is not free or a step out of ``mask`` after being in it; [] if that
+    leaves less than a cell."""
+    line = np.vstack([here[None], np.asarray(way, dtype=float)])
+    step = grid.resolution / 2
+    free = grid.free()
+    out: list = []
+    last, was_in = here, False
+    for a, b in zip(line[:-1], line[1:]):
+        n = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+        for p in a + (b - a) * (np.arange(1, n + 1) / n)[:, None]:
+            rc = grid.world_to_cell(p[None])
+            r, c = rc[0]
+            ok = bool(grid.contains(rc).all()) and bool(free[r, c])
+            inside = ok and bool(mask[r, c])
+            if not ok or (was_in and not inside):
+                if not np.array_equal(last, out[-1] if out else here):
+                    out.append(last)
+                break
+            was_in |= inside
+            last = p
+        else:
+            out.append(b)
+            continue
+        break
+    if not out or np.hypot(*(np.asarray(out[-1]) - here)) < grid.resolution:
+        return []
+    return [tuple(map(float, q)) for q in out]
+
+
+def cross(nm: nx.Graph, here, grid, reach: float = 3.0, *, start_xy=None) -> tuple[Leg, Leg] | None:
     """From the robot's part ``nm`` to the nearest place of another part (see
     `robot_component`) that a node of it sees within ``reach`` metres along a straight
-    line of free cells of ``grid``: to that node, then straight on; None if there is none.
+    line of free cells of ``grid``: to that node (by `route`, from ``start_xy``, the robot's
+    actual place, if given), then straight on; None if there is none.
 
     A doorway the lidar saw through only from one side can leave the space beyond it a part of
     its own, joined to the robot's part by free cells too narrow for the node map's inflated
@@ -315,14 +413,14 @@ def cross(nm: nx.Graph, here, grid, reach: float = 3.0) -> tuple[Leg, Leg] | Non
         x0, y0 = mine[i]
         x1, y1 = elsewhere[j]
         yaw = math.atan2(y1 - y0, x1 - x0)
-        return route(nm, here, names[i], yaw), _leg([(float(x1), float(y1))], yaw)
+        return route(nm, here, names[i], yaw, start_xy=start_xy), _leg([(float(x1), float(y1))], yaw)
     return None
 
 
-def wander(nm: nx.Graph, here, looks, min_gap: float = 0.5) -> Leg | None:
+def wander(nm: nx.Graph, here, looks, min_gap: float = 0.5, *, start_xy=None) -> Leg | None:
     """To the node of the robot's part ``nm`` farthest from every place a look was taken from
-    (``looks``: (x, y, ...) poses), if one lies more than ``min_gap`` metres from all of them;
-    None otherwise.
+    (``looks``: (x, y, ...) poses), if one lies more than ``min_gap`` metres from all of them (by
+    `route`, from ``start_xy``, the robot's actual place, if given); None otherwise.
 
     The way on when nothing is worth a move and there is no pocket to leave: a doorway the lidar
     has mapped only as a thin wedge from one place leaves no node beyond it, and turning in place
@@ -345,7 +443,7 @@ def wander(nm: nx.Graph, here, looks, min_gap: float = 0.5) -> Leg | None:
     if gap[far] <= min_gap:
         return None
     x0, y0 = nm.nodes[here]["xy"]
-    return route(nm, here, nodes[far], math.atan2(xy[far, 1] - y0, xy[far, 0] - x0))
+    return route(nm, here, nodes[far], math.atan2(xy[far, 1] - y0, xy[far, 0] - x0), start_xy=start_xy)
 
 
 def awaiting_map(grid, xy) -> bool:

@@ -44,7 +44,7 @@ def obstacles(house):
     >>> import chainsearch as cs
     >>> house = cs.datasets.house("eval-s1-00")
     >>> geom = cs.world.obstacles(house)
-    >>> cs.world.first_contact(geom, [(2.0, 2.0), (2.0, 1.0), (-1.0, 2.0)], 0.15)   # the third is outside
+    >>> cs.world.first_contact(geom, [(2.0, 2.0), (2.0, 1.0), (-1.0, 2.0)], 0.15)   # the way to the third leaves
     2
     """
     import shapely
@@ -61,36 +61,52 @@ def obstacles(house):
     return geom
 
 
+#: Metres: a move from where the robot stands is blocked only where it would come this much
+#: nearer an obstacle than it stands (a robot at contact can back away, or slide along).
+CONTACT_SLACK = 1e-6
+
+
 def first_contact(geometry, points, radius: float) -> int:
-    """The index of the first of ``points`` where a disc of ``radius`` touches ``geometry``.
+    """The index of the first of ``points`` that a disc of ``radius`` moving from the first
+    along the polyline through them cannot reach without touching ``geometry``.
+
+    The disc is swept along each straight segment, not checked at the points alone (a segment
+    may graze an obstacle between two clear points), and a robot already nearer an obstacle
+    than ``radius`` (stopped at contact) is blocked only by what would take it nearer still:
+    it can back away the way it came. The first point is where the robot stands, never
+    unreachable.
 
     Parameters
     ----------
     geometry : shapely geometry
         What can be touched ([`obstacles`][chainsearch.world.obstacles]).
     points : (k, 2) array_like
-        Metres, in the order the robot passes them.
+        Metres: where the robot stands, then the places it passes, in order.
     radius : float
         The robot's radius, metres.
 
     Returns
     -------
     int
-        The index, or -1 if no point touches it.
+        The index (at least 1), or -1 if the disc reaches every point.
 
     Examples
     --------
     >>> from shapely.geometry import box
     >>> first_contact(box(1.0, -1.0, 2.0, 1.0), [(0.0, 0.0), (0.5, 0.0), (0.9, 0.0)], 0.2)
     2
+    >>> first_contact(box(1.0, -1.0, 2.0, 1.0), [(0.9, 0.0), (0.5, 0.0)], 0.2)   # backing away
+    -1
     """
     import shapely
 
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    if not len(pts):
+    if len(pts) < 2:
         return -1
-    hit = np.flatnonzero(shapely.dwithin(geometry, shapely.points(pts), radius))
-    return int(hit[0]) if hit.size else -1
+    reach = min(float(radius), float(shapely.distance(geometry, shapely.points(pts[0])))) - CONTACT_SLACK
+    segments = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+    hit = np.flatnonzero(shapely.dwithin(geometry, segments, reach))
+    return int(hit[0]) + 1 if hit.size else -1
 
 
 def is_free(house, x: float, y: float, clearance: float = 0.3) -> bool:

@@ -122,16 +122,18 @@ class Robot:
 
         With odometry noise the pose reached is off by a Gaussian error, unless ``is_free``
         (a callable on (x, y)) rejects that position, in which case the planned one is kept.
-        With ``contact`` (a callable on (k, 2) points, returning the index of the first that
-        touches an obstacle or -1), the path is followed in steps of ``CONTACT_STEP`` metres and
-        the robot stops at the last one clear of obstacles, facing as it was: ``stopped`` tells
-        (the move ends there, with no turn and no odometry noise).
+        With ``contact`` (a callable on (k, 2) points, the first where the robot stands,
+        returning the index of the first it cannot reach along them without touching an
+        obstacle, or -1: [`first_contact`][chainsearch.world.first_contact]), the path is
+        followed in steps of ``CONTACT_STEP`` metres and the robot stops at the last one it
+        reaches, facing as it was: ``stopped`` tells (the move ends there, with no turn and no
+        odometry noise).
         """
         pts = np.asarray(waypoints, dtype=float).reshape(-1, 2)
         self.stopped = False
         if contact is not None and len(pts):
             samples, upto = _samples(np.vstack([np.asarray(self.pose[:2])[None], pts]), CONTACT_STEP)
-            k = contact(samples[1:])
+            k = contact(samples) - 1
             if k >= 0:
                 self.stopped = True
                 self.stops += 1

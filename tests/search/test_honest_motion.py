@@ -134,3 +134,52 @@ def test_a_robot_stops_at_contact_and_a_move_clear_of_obstacles_is_unchanged():
     assert free.move([(3.0, 2.0)], 0.0, contact=contact) == pytest.approx(expected)
     assert not free.stopped and free.pose == (3.0, 2.0, 0.0)
     assert cs.world.first_contact(solid, [], 0.1) == -1
+
+
+@pytest.mark.parametrize("trial", [27, 75])
+def test_a_robot_stuck_at_contact_backs_out_and_finds_its_target(trial):
+    # bookstore trials (by category, laptop) in which the robot once stood at contact for 590 s:
+    # under a desk top the lidar passes below (27), between wall cells narrower than the robot (75)
+    house = cs.datasets.real_house("aws-bookstore")
+    bad, reasons = [], []
+
+    def check(t, grid, pose, detections, decision):
+        # every leg in free cells of the robot's own map (its bumps included), frame by frame
+        reasons.append(decision.reason)
+        pts, _ = _samples(leg_points(pose, decision), grid.resolution / 2)
+        rc = grid.world_to_cell(pts[1:])
+        if len(rc) and not (grid.contains(rc).all() and grid.free()[rc[:, 0], rc[:, 1]].all()):
+            bad.append((round(t, 1), decision.reason))
+
+    r = cs.experiments.rerun(house, trial, method="chain-graph", targets="categories", time_limit=300,
+                             on_frame=check)
+    assert r.target == "laptop" and r.found and not bad
+    assert "back up" in reasons or trial == 27
+    pts, _ = _samples(np.array([p[:2] for p in r.path], dtype=float), 0.05)
+    assert not shapely.contains_xy(cs.world.obstacles(house), pts[:, 0], pts[:, 1]).any()
+
+
+def test_a_path_the_robot_drove_it_can_drive_back():
+    # the disc is swept along each segment, and a robot at contact may back away: the way back
+    # along a driven path is never blocked (with 5 cm samples alone it could be, by 2 mm)
+    house = cs.datasets.real_house("aws-bookstore")
+    solid = cs.world.obstacles(house)
+
+    def contact(points):
+        return cs.world.first_contact(solid, points, MOVE_CLEARANCE)
+
+    rng = np.random.default_rng(0)
+    (x0, y0), (x1, y1) = np.asarray(house.bounds(), dtype=float).reshape(2, 2)
+    cand = rng.uniform((x0, y0), (x1, y1), size=(400, 2))
+    starts = cand[cs.world.free_points(house, cand, MOVE_CLEARANCE)][:40]
+    stopped = 0
+    for x, y in starts:
+        robot = cs.world.Robot((float(x), float(y), 0.0))
+        goal = np.array([x, y]) + rng.uniform(-3.0, 3.0, size=(3, 2))
+        robot.move(goal, 0.0, contact=contact)
+        stopped += robot.stopped
+        driven = [p[:2] for p in robot.trajectory]
+        back = cs.world.Robot(robot.pose)
+        back.move(driven[-2::-1], 0.0, contact=contact)
+        assert not back.stopped and np.allclose(back.pose[:2], (x, y))
+    assert stopped >= 10
